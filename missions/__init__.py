@@ -1,0 +1,1 @@
+"""Packaged mission files (``s1.yaml`` … ``s5.yaml``); see ``uavbridge/mission.py``."""

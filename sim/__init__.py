@@ -1,0 +1,1 @@
+"""Simulation: the shared vehicle model, the observation spec and the vectorized env."""

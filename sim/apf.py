@@ -1,0 +1,196 @@
+"""The potential-field model (paper Eq. 12–15): MCDDPG's Critic2 and the ``apf`` expert.
+
+Our reading of the paper (it writes potentials, we use their gradients as forces):
+
+* **Attraction** (Eq. 12) toward the UAV's *encirclement slot*, not the target centre (a
+  UAV cannot sit on a target, and a fixed wing cannot hover at a point). UAVs are
+  allocated to targets, ``k`` per target, greedily nearest-first and then improved by
+  pairwise swaps toward the min-sum matching (which has no crossing paths). The ``n`` UAVs
+  of a target, sorted by bearing, get slots ``φ₀ + 2πm/n``, ``φ₀`` the circular mean of
+  their offsets, so slots move as little as possible. The attraction's *direction* is a
+  Lyapunov guidance vector field onto the circle of the ring's mid radius ``R``
+  (inward far out, tangential — counter-clockwise — on the circle), plus the target's
+  velocity; its *magnitude* is 1 (full speed) beyond ``2R`` from the circle, and on it
+  ``0.5 − ε·(phase error)``, so UAVs ahead of their slot slow down and those behind
+  catch up. This is the gradient of no potential; it replaces ``½εd²``, whose gradient
+  points at the centre.
+* **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from
+  obstacles, other UAVs and the four bounds, ``d`` surface to surface, active inside ``d₀``.
+* ``F = F_att + F_rep`` (Eq. 14), its norm capped at ``apf.max_force``.
+* **Critic2** (Eq. 15): ``q_F(s, a) = −|F(s)|·(1 − cos χ)``, χ the angle between the
+  action (a velocity vector) and ``F``. ``F`` does not depend on the action, so the env
+  hands it out with each observation (``info["force"]``) and :func:`q_f` is a tiny
+  differentiable function of the action alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from numba import njit
+
+from uavbridge.sim.params import (
+    P_APF_D0_B, P_APF_D0_OBS, P_APF_D0_UAV, P_APF_EPS, P_APF_ETA, P_APF_FMAX, P_APF_HORIZON, P_K,
+    P_RING_IN, P_RING_OUT, P_UAV_R, P_UAV_VMAX, P_UAV_VMIN, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
+)
+from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, wrap_angle
+
+_GAP_MIN = 0.005  # keeps 1/d² finite at contact
+
+
+@njit(cache=True, inline="always")
+def _rep(gap: float, d0: float, eta: float) -> float:
+    if gap >= d0:
+        return 0.0
+    g = max(gap, _GAP_MIN)
+    return eta * (1.0 / g - 1.0 / d0) / (g * g)
+
+
+@njit(cache=True, inline="always")
+def _bearing_rank(assign, bear, i, j, N) -> int:
+    m = 0
+    for l in range(N):
+        if assign[l] == j and (bear[l] < bear[i] or (bear[l] == bear[i] and l < i)):
+            m += 1
+    return m
+
+
+@njit(cache=True)
+def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, assign, bear, out):
+    """``out[N, 2]`` = the force on each UAV. ``assign[N]``, ``bear[N]``: scratch.
+    Call :func:`uavbridge.sim.world.geometry` first for the distance tables."""
+    N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
+    k = int(P[P_K])
+    eps, eta = P[P_APF_EPS], P[P_APF_ETA]
+    r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
+    two_r = 2.0 * P[P_UAV_R]
+    # Greedy allocation: the globally nearest free (UAV, target) pair first, k per target.
+    for i in range(N):
+        assign[i] = -1
+    for _ in range(N):
+        best, bi, bj = np.inf, -1, -1
+        for i in range(N):
+            if assign[i] >= 0 or not uav_ok[i]:
+                continue
+            for j in range(T):
+                if tgt_ok[j] and d_ut[i, j] < best:
+                    n_j = 0
+                    for l in range(N):
+                        if assign[l] == j:
+                            n_j += 1
+                    if n_j < k:
+                        best, bi, bj = d_ut[i, j], i, j
+        if bi < 0:
+            break
+        assign[bi] = bj
+    # 2-opt: swap two UAVs' targets while that shortens the total distance. A min-sum
+    # matching has no crossing paths, and crossing fixed wings collide.
+    for _ in range(4):
+        improved = False
+        for i in range(N):
+            for l in range(i + 1, N):
+                a, b = assign[i], assign[l]
+                if a < 0 or b < 0 or a == b:
+                    continue
+                if d_ut[i, b] + d_ut[l, a] < d_ut[i, a] + d_ut[l, b] - 1e-9:
+                    assign[i], assign[l] = b, a
+                    improved = True
+        if not improved:
+            break
+    for i in range(N):
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
+    # Attraction: a Lyapunov guidance vector field onto the ring (fixed wings cannot
+    # hover, so "being at the slot" means orbiting), speed set to keep the slots spaced.
+    vmin, vmax = P[P_UAV_VMIN], P[P_UAV_VMAX]
+    s_orbit = 0.5
+    for j in range(T):
+        n = 0
+        for i in range(N):
+            if assign[i] == j:
+                bear[i] = math.atan2(uav[i, S_Y] - tgt[j, S_Y], uav[i, S_X] - tgt[j, S_X])
+                n += 1
+        if n == 0:
+            continue
+        # Slots: the m-th UAV by bearing gets φ₀ + 2πm/n, φ₀ the circular mean offset.
+        sx, sy = 0.0, 0.0
+        for i in range(N):
+            if assign[i] == j:
+                off = bear[i] - 2.0 * math.pi * _bearing_rank(assign, bear, i, j, N) / n
+                sx += math.cos(off)
+                sy += math.sin(off)
+        phi0 = math.atan2(sy, sx)
+        tvx = tgt[j, S_V] * math.cos(tgt[j, S_PSI]) / vmax
+        tvy = tgt[j, S_V] * math.sin(tgt[j, S_PSI]) / vmax
+        for i in range(N):
+            if assign[i] != j:
+                continue
+            px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+            r = max(math.hypot(px, py), 1e-9)
+            r2, R2 = r * r, r_mid * r_mid
+            h = (r2 - R2) / (r2 + R2)       # radial: inward outside the ring, outward inside
+            g = 2.0 * r * r_mid / (r2 + R2)  # tangential, counter-clockwise
+            dx = (-h * px - g * py) / r
+            dy = (-h * py + g * px) / r
+            slot = phi0 + 2.0 * math.pi * _bearing_rank(assign, bear, i, j, N) / n
+            err = wrap_angle(bear[i] - slot)  # > 0: ahead of the slot, slow down
+            near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
+            spd = near + (1.0 - near) * min(max(s_orbit - eps * err, 0.05), 1.0)
+            out[i, 0] = spd * dx + tvx
+            out[i, 1] = spd * dy + tvy
+    # Repulsion.
+    for i in range(N):
+        if not uav_ok[i]:
+            continue
+        x, y = uav[i, S_X], uav[i, S_Y]
+        fx, fy = 0.0, 0.0
+        for m in range(M):
+            if obst_ok[m]:
+                f = _rep(g_uo[i, m], P[P_APF_D0_OBS], eta)
+                if f > 0.0:
+                    d = max(g_uo[i, m] + obst[m, 2] + P[P_UAV_R], 1e-9)
+                    fx += f * (x - obst[m, 0]) / d
+                    fy += f * (y - obst[m, 1]) / d
+        vxi, vyi = uav[i, S_V] * math.cos(uav[i, S_PSI]), uav[i, S_V] * math.sin(uav[i, S_PSI])
+        for l in range(N):
+            if l != i and uav_ok[l]:
+                # Distance at the closest approach within the horizon (straight flight):
+                # fixed wings cannot stop, so a neighbour is repelled before it is near.
+                rx, ry = x - uav[l, S_X], y - uav[l, S_Y]
+                wx = vxi - uav[l, S_V] * math.cos(uav[l, S_PSI])
+                wy = vyi - uav[l, S_V] * math.sin(uav[l, S_PSI])
+                w2 = wx * wx + wy * wy
+                t = 0.0 if w2 < 1e-12 else min(max(-(rx * wx + ry * wy) / w2, 0.0), P[P_APF_HORIZON])
+                cx, cy = rx + wx * t, ry + wy * t
+                d = max(math.hypot(cx, cy), 1e-9)
+                f = _rep(d - two_r, P[P_APF_D0_UAV], eta)
+                if f > 0.0:
+                    fx += f * cx / d
+                    fy += f * cy / d
+        d0b = P[P_APF_D0_B]
+        fx += _rep(x - P[P_XMIN], d0b, eta) - _rep(P[P_XMAX] - x, d0b, eta)
+        fy += _rep(y - P[P_YMIN], d0b, eta) - _rep(P[P_YMAX] - y, d0b, eta)
+        fx += out[i, 0]
+        fy += out[i, 1]
+        norm = math.hypot(fx, fy)
+        if norm > P[P_APF_FMAX]:
+            fx *= P[P_APF_FMAX] / norm
+            fy *= P[P_APF_FMAX] / norm
+        out[i, 0] = fx
+        out[i, 1] = fy
+
+
+def apf_action(force: np.ndarray) -> np.ndarray:
+    """The ``apf`` expert: fly along F; ``|F|`` ≥ 1 is full speed. ``force[..., 2]``."""
+    norm = np.linalg.norm(force, axis=-1, keepdims=True)
+    return (force / np.maximum(norm, 1.0)).astype(np.float32)
+
+
+def q_f(force: torch.Tensor, action: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
+    """Critic2, Eq. 15: ``−|F|·(1 − cos χ)``; differentiable in ``action``. Shapes [..., 2]."""
+    fn = force.norm(dim=-1)
+    an = action.norm(dim=-1)
+    cos = (force * action).sum(-1) / (fn * an + eps)
+    return -fn * (1.0 - cos)

@@ -1,0 +1,151 @@
+"""A validated :class:`~uavbridge.mission.Mission` packed into flat arrays for the kernels.
+
+Compiled code takes a float64 vector ``P`` indexed by the constants below instead of a
+Python object; this module is the only place that knows both sides.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavbridge.mission import Mission
+from uavbridge.sim.vehicle import pack_limits
+
+# Indices into P (explicit, so compiled code and type checkers both see constants).
+P_XMIN = 0
+P_XMAX = 1
+P_YMIN = 2
+P_YMAX = 3
+P_CX = 4
+P_CY = 5
+P_L = 6
+P_DT = 7
+P_MAX_STEPS = 8
+P_KIND = 9
+P_K = 10
+P_RING_IN = 11
+P_RING_OUT = 12
+P_TOL = 13
+P_HOLD = 14
+P_UAV_R = 15
+P_TGT_R = 16
+P_DET_R = 17
+P_VIEW_HALF = 18
+P_UAV_VMAX = 19
+P_UAV_VMIN = 20
+P_UAV_ALT = 21
+P_R_TASK = 22
+P_R_DET = 23
+P_R_STEP = 24
+P_R_COL = 25
+P_R_OOB = 26
+P_APF_EPS = 27
+P_APF_ETA = 28
+P_APF_D0_OBS = 29
+P_APF_D0_UAV = 30
+P_APF_D0_B = 31
+P_APF_HORIZON = 32
+P_APF_FMAX = 33
+P_TGT_MODEL = 34
+P_WP_R = 35
+P_TGT_RX0 = 36
+P_TGT_RX1 = 37
+P_TGT_RY0 = 38
+P_TGT_RY1 = 39
+P_TGT_SX0 = 40
+P_TGT_SX1 = 41
+P_TGT_SY0 = 42
+P_TGT_SY1 = 43
+P_UAV_SX0 = 44
+P_UAV_SX1 = 45
+P_UAV_SY0 = 46
+P_UAV_SY1 = 47
+P_SPAWN_HEADING = 48
+P_ORND_N = 49
+P_ORND_RMIN = 50
+P_ORND_RMAX = 51
+P_ORND_X0 = 52
+P_ORND_X1 = 53
+P_ORND_Y0 = 54
+P_ORND_Y1 = 55
+P_ORND_CLEAR = 56
+P_SPAWN_SEP = 57
+P_DIM = 58
+
+KIND_ENCIRCLE, KIND_REACH = 0, 1
+MODEL_STATIC, MODEL_ROUTE, MODEL_RANDOM = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Packed:
+    """Everything a kernel needs to know about a mission."""
+
+    P: np.ndarray
+    uav_lim: np.ndarray
+    tgt_lim: np.ndarray
+    route: np.ndarray
+    """[W, 2] waypoints of the ``route`` motion model (W ≥ 1; unused otherwise)."""
+    fixed_obstacles: np.ndarray
+    """[F, 3] x, y, radius."""
+    n_uavs: int
+    n_targets: int
+    n_obstacles: int
+
+
+def pack(m: Mission) -> Packed:
+    P = np.zeros(P_DIM)
+    b = m.world.bounds
+    P[P_XMIN], P[P_XMAX], P[P_YMIN], P[P_YMAX] = b.x.min, b.x.max, b.y.min, b.y.max
+    P[P_CX], P[P_CY] = 0.5 * (b.x.min + b.x.max), 0.5 * (b.y.min + b.y.max)
+    P[P_L] = m.extent
+    P[P_DT] = m.world.dt
+    P[P_MAX_STEPS] = m.world.max_steps
+    P[P_KIND] = KIND_ENCIRCLE if m.task.kind == "encircle" else KIND_REACH
+    P[P_K] = m.task.uavs_per_target
+    P[P_RING_IN], P[P_RING_OUT] = m.task.ring.inner, m.task.ring.outer
+    P[P_TOL] = math.radians(m.task.angle_tolerance_deg)
+    P[P_HOLD] = m.task.hold_steps
+    P[P_UAV_R], P[P_TGT_R] = m.uav.radius, m.targets.radius
+    P[P_DET_R] = m.uav.detection_radius
+    P[P_VIEW_HALF] = math.radians(m.uav.view_angle_deg) / 2
+    P[P_UAV_VMAX], P[P_UAV_VMIN] = m.uav.max_speed, m.uav.min_speed
+    P[P_UAV_ALT] = m.world.altitude
+    r = m.rewards
+    P[P_R_TASK], P[P_R_DET], P[P_R_STEP] = r.task_completion, r.target_detection, r.step
+    P[P_R_COL], P[P_R_OOB] = r.collision, r.out_of_bounds
+    a = m.apf
+    P[P_APF_EPS], P[P_APF_ETA] = a.attraction, a.repulsion
+    P[P_APF_D0_OBS], P[P_APF_D0_UAV], P[P_APF_D0_B] = a.d0_obstacle, a.d0_uav, a.d0_bounds
+    P[P_APF_HORIZON], P[P_APF_FMAX] = a.horizon, a.max_force
+    mo = m.targets.motion
+    P[P_TGT_MODEL] = {"static": MODEL_STATIC, "route": MODEL_ROUTE,
+                      "random_waypoints": MODEL_RANDOM}[mo.model]
+    P[P_WP_R] = mo.waypoint_radius
+    reg = mo.region or m.targets.spawn
+    P[P_TGT_RX0], P[P_TGT_RX1], P[P_TGT_RY0], P[P_TGT_RY1] = reg.x.min, reg.x.max, reg.y.min, reg.y.max
+    s = m.targets.spawn
+    P[P_TGT_SX0], P[P_TGT_SX1], P[P_TGT_SY0], P[P_TGT_SY1] = s.x.min, s.x.max, s.y.min, s.y.max
+    s = m.uav.spawn
+    P[P_UAV_SX0], P[P_UAV_SX1], P[P_UAV_SY0], P[P_UAV_SY1] = s.x.min, s.x.max, s.y.min, s.y.max
+    h = m.uav.spawn_heading_deg
+    P[P_SPAWN_HEADING] = math.nan if h is None else math.radians(h)
+    P[P_SPAWN_SEP] = m.uav.spawn_separation
+    ro = m.obstacles.random
+    if ro is not None:
+        P[P_ORND_N] = ro.count
+        P[P_ORND_RMIN], P[P_ORND_RMAX] = ro.radius.min, ro.radius.max
+        rr = ro.region
+        P[P_ORND_X0], P[P_ORND_X1], P[P_ORND_Y0], P[P_ORND_Y1] = rr.x.min, rr.x.max, rr.y.min, rr.y.max
+        P[P_ORND_CLEAR] = ro.clearance
+    route = np.array(mo.waypoints, dtype=np.float64).reshape(-1, 2)
+    if len(route) == 0:
+        route = np.zeros((1, 2))
+    fixed = np.array([[c.x, c.y, c.radius] for c in m.obstacles.fixed],
+                     dtype=np.float64).reshape(-1, 3)
+    mpu = m.world.metres_per_unit
+    return Packed(P=P, uav_lim=pack_limits(m.uav, mpu), tgt_lim=pack_limits(m.targets, mpu),
+                  route=route, fixed_obstacles=fixed, n_uavs=m.uav.count,
+                  n_targets=m.targets.count, n_obstacles=m.num_obstacles)

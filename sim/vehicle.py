@@ -1,0 +1,112 @@
+"""The one vehicle model: fixed-wing-like kinematics after the paper's Eq. 5–6.
+
+Stepped by the training env (batched over envs × vehicles, inside the compiled env
+kernel) and by the SITL (one batch of N vehicles per tick) — the same function.
+
+State of one vehicle, a float64 row of ``STATE_DIM``:
+    x, y     position, env units (x east, y north)
+    alt      altitude above the mission origin, metres (the env holds it at cruise)
+    psi      heading, rad, 0 = +x (east), counter-clockwise positive
+    v        horizontal airspeed, env units / s, kept in [min_speed, max_speed]
+    w        yaw rate of the last step, rad/s (gives the bank angle for telemetry)
+
+Setpoint (what a real autopilot accepts in guided/offboard mode): heading, speed and
+altitude. Speed changes at most ``max_accel``; heading at most ``max_turn_rate`` and, when a
+bank limit is set, at most ``g·tan(bank)/v`` (a coordinated turn). A fixed wing with
+``min_speed > 0`` cannot hover: with no new setpoint it keeps flying its last one.
+
+The policy action is a commanded horizontal velocity vector ``a ∈ [-1, 1]²``:
+direction = commanded heading, ``|a|`` (clipped to 1) maps linearly onto
+``[min_speed, max_speed]``. :func:`action_to_setpoint` is that mapping, used by env and
+bridge alike, so "the bridge sends what the policy outputs" holds by construction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uavbridge.mission import Limits
+
+S_X, S_Y, S_ALT, S_PSI, S_V, S_W = range(6)
+STATE_DIM = 6
+
+# Packed limits (a float64 array, so compiled kernels take them as one argument).
+L_VMIN, L_VMAX, L_AMAX, L_WMAX, L_TANBANK, L_G, L_CLIMB = range(7)
+LIMITS_DIM = 7
+
+ACTION_DIM = 2
+G = 9.80665
+_DEADZONE = 1e-3  # |a| below this: hold the current heading (direction undefined)
+
+
+def pack_limits(lim: Limits, metres_per_unit: float) -> np.ndarray:
+    out = np.zeros(LIMITS_DIM)
+    out[L_VMIN] = lim.min_speed
+    out[L_VMAX] = lim.max_speed
+    out[L_AMAX] = lim.max_accel
+    out[L_WMAX] = math.radians(lim.max_turn_rate_deg)
+    out[L_TANBANK] = math.tan(math.radians(lim.max_bank_deg))
+    out[L_G] = G / metres_per_unit  # gravity in env units / s²
+    out[L_CLIMB] = lim.max_climb_rate
+    return out
+
+
+@njit(cache=True, inline="always")
+def wrap_angle(a: float) -> float:
+    """Wrap to (-π, π]."""
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def max_turn_rate(v: float, lim: np.ndarray) -> float:
+    w = lim[L_WMAX]
+    if lim[L_TANBANK] > 0.0 and v > 1e-9:
+        w = min(w, lim[L_G] * lim[L_TANBANK] / v)
+    return w
+
+
+@njit(cache=True)
+def step_one(s: np.ndarray, psi_cmd: float, v_cmd: float, alt_cmd: float,
+             lim: np.ndarray, dt: float) -> None:
+    """Advance one vehicle's state row ``s`` in place by ``dt`` toward the setpoint."""
+    v0 = s[S_V]
+    vc = min(max(v_cmd, lim[L_VMIN]), lim[L_VMAX])
+    dv = min(max(vc - v0, -lim[L_AMAX] * dt), lim[L_AMAX] * dt)
+    v1 = min(max(v0 + dv, lim[L_VMIN]), lim[L_VMAX])
+    wmax = max_turn_rate(v1, lim)
+    w = min(max(wrap_angle(psi_cmd - s[S_PSI]) / dt, -wmax), wmax)
+    # Midpoint rule: exact for a constant-rate arc up to O(dt³); the setpoint acts
+    # within the step it is given (Eq. 5 would delay it by one step).
+    psi_mid = s[S_PSI] + 0.5 * w * dt
+    v_mid = 0.5 * (v0 + v1)
+    s[S_X] += v_mid * math.cos(psi_mid) * dt
+    s[S_Y] += v_mid * math.sin(psi_mid) * dt
+    s[S_PSI] = wrap_angle(s[S_PSI] + w * dt)
+    s[S_V] = v1
+    s[S_W] = w
+    climb = lim[L_CLIMB] * dt
+    s[S_ALT] += min(max(alt_cmd - s[S_ALT], -climb), climb)
+
+
+@njit(cache=True)
+def step_batch(states: np.ndarray, setpoints: np.ndarray, lim: np.ndarray, dt: float) -> None:
+    """Advance ``states[N, STATE_DIM]`` in place; ``setpoints[N, 3]`` = heading, speed, alt."""
+    for i in range(states.shape[0]):
+        step_one(states[i], setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], lim, dt)
+
+
+@njit(cache=True)
+def action_to_setpoint(ax: float, ay: float, psi_now: float, lim: np.ndarray) -> tuple:
+    """Policy action (velocity vector in [-1, 1]²) → (heading rad, speed u/s)."""
+    mag = math.sqrt(ax * ax + ay * ay)
+    psi = psi_now if mag < _DEADZONE else math.atan2(ay, ax)
+    v = lim[L_VMIN] + (lim[L_VMAX] - lim[L_VMIN]) * min(mag, 1.0)
+    return psi, v
+
+
+def bank_angle(v: float, w: float, metres_per_unit: float) -> float:
+    """Roll of a coordinated turn at speed ``v`` (u/s) and yaw rate ``w`` (rad/s)."""
+    return math.atan2(v * metres_per_unit * w, G)
