@@ -29,18 +29,18 @@ import math
 
 import numpy as np
 import torch
-from numba import njit
+from uavbridge.sim.jit import jit
 
 from uavbridge.sim.params import (
     P_APF_D0_B, P_APF_D0_OBS, P_APF_D0_UAV, P_APF_EPS, P_APF_ETA, P_APF_FMAX, P_APF_HORIZON, P_K,
     P_RING_IN, P_RING_OUT, P_UAV_R, P_UAV_VMAX, P_UAV_VMIN, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
 )
-from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, wrap_angle
+from uavbridge.sim.vehicle import S_X, S_Y, norm2, wrap_angle
 
 _GAP_MIN = 0.005  # keeps 1/d² finite at contact
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _rep(gap: float, d0: float, eta: float) -> float:
     if gap >= d0:
         return 0.0
@@ -48,7 +48,7 @@ def _rep(gap: float, d0: float, eta: float) -> float:
     return eta * (1.0 / g - 1.0 / d0) / (g * g)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _bearing_rank(assign, bear, i, j, N) -> int:
     m = 0
     for l in range(N):
@@ -57,12 +57,16 @@ def _bearing_rank(assign, bear, i, j, N) -> int:
     return m
 
 
-@njit(cache=True)
-def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, assign, bear, out):
-    """``out[N, 2]`` = the force on each UAV. ``assign[N]``, ``bear[N]``: scratch.
-    Call :func:`uavbridge.sim.world.geometry` first for the distance tables."""
+@jit
+def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin, tv, assign,
+              bear, rank, count, out):
+    """``out[N, 2]`` = the force on each UAV. ``assign``, ``bear``, ``rank`` [N] and
+    ``count`` [T]: scratch.
+    Call :func:`uavbridge.sim.world.geometry` first for the tables."""
     N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
     k = int(P[P_K])
+    for j in range(T):
+        count[j] = 0
     eps, eta = P[P_APF_EPS], P[P_APF_ETA]
     r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
     two_r = 2.0 * P[P_UAV_R]
@@ -75,16 +79,12 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, assi
             if assign[i] >= 0 or not uav_ok[i]:
                 continue
             for j in range(T):
-                if tgt_ok[j] and d_ut[i, j] < best:
-                    n_j = 0
-                    for l in range(N):
-                        if assign[l] == j:
-                            n_j += 1
-                    if n_j < k:
-                        best, bi, bj = d_ut[i, j], i, j
+                if tgt_ok[j] and d_ut[i, j] < best and count[j] < k:
+                    best, bi, bj = d_ut[i, j], i, j
         if bi < 0:
             break
         assign[bi] = bj
+        count[bj] += 1
     # 2-opt: swap two UAVs' targets while that shortens the total distance. A min-sum
     # matching has no crossing paths, and crossing fixed wings collide.
     for _ in range(4):
@@ -118,23 +118,23 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, assi
         sx, sy = 0.0, 0.0
         for i in range(N):
             if assign[i] == j:
-                off = bear[i] - 2.0 * math.pi * _bearing_rank(assign, bear, i, j, N) / n
+                rank[i] = _bearing_rank(assign, bear, i, j, N)
+                off = bear[i] - 2.0 * math.pi * rank[i] / n
                 sx += math.cos(off)
                 sy += math.sin(off)
         phi0 = math.atan2(sy, sx)
-        tvx = tgt[j, S_V] * math.cos(tgt[j, S_PSI]) / vmax
-        tvy = tgt[j, S_V] * math.sin(tgt[j, S_PSI]) / vmax
+        tvx, tvy = tv[j, 0] / vmax, tv[j, 1] / vmax
         for i in range(N):
             if assign[i] != j:
                 continue
             px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
-            r = max(math.hypot(px, py), 1e-9)
+            r = max(norm2(px, py), 1e-9)
             r2, R2 = r * r, r_mid * r_mid
             h = (r2 - R2) / (r2 + R2)       # radial: inward outside the ring, outward inside
             g = 2.0 * r * r_mid / (r2 + R2)  # tangential, counter-clockwise
             dx = (-h * px - g * py) / r
             dy = (-h * py + g * px) / r
-            slot = phi0 + 2.0 * math.pi * _bearing_rank(assign, bear, i, j, N) / n
+            slot = phi0 + 2.0 * math.pi * rank[i] / n
             err = wrap_angle(bear[i] - slot)  # > 0: ahead of the slot, slow down
             near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
             spd = near + (1.0 - near) * min(max(s_orbit - eps * err, 0.05), 1.0)
@@ -153,18 +153,18 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, assi
                     d = max(g_uo[i, m] + obst[m, 2] + P[P_UAV_R], 1e-9)
                     fx += f * (x - obst[m, 0]) / d
                     fy += f * (y - obst[m, 1]) / d
-        vxi, vyi = uav[i, S_V] * math.cos(uav[i, S_PSI]), uav[i, S_V] * math.sin(uav[i, S_PSI])
+        vxi, vyi = kin[i, 2], kin[i, 3]
+        reach = 2.0 * P[P_UAV_VMAX] * P[P_APF_HORIZON]  # no closer than this within the horizon
         for l in range(N):
-            if l != i and uav_ok[l]:
+            if l != i and uav_ok[l] and d_uu[i, l] - two_r < P[P_APF_D0_UAV] + reach:
                 # Distance at the closest approach within the horizon (straight flight):
                 # fixed wings cannot stop, so a neighbour is repelled before it is near.
                 rx, ry = x - uav[l, S_X], y - uav[l, S_Y]
-                wx = vxi - uav[l, S_V] * math.cos(uav[l, S_PSI])
-                wy = vyi - uav[l, S_V] * math.sin(uav[l, S_PSI])
+                wx, wy = vxi - kin[l, 2], vyi - kin[l, 3]
                 w2 = wx * wx + wy * wy
                 t = 0.0 if w2 < 1e-12 else min(max(-(rx * wx + ry * wy) / w2, 0.0), P[P_APF_HORIZON])
                 cx, cy = rx + wx * t, ry + wy * t
-                d = max(math.hypot(cx, cy), 1e-9)
+                d = max(norm2(cx, cy), 1e-9)
                 f = _rep(d - two_r, P[P_APF_D0_UAV], eta)
                 if f > 0.0:
                     fx += f * cx / d
@@ -174,7 +174,7 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, assi
         fy += _rep(y - P[P_YMIN], d0b, eta) - _rep(P[P_YMAX] - y, d0b, eta)
         fx += out[i, 0]
         fy += out[i, 1]
-        norm = math.hypot(fx, fy)
+        norm = norm2(fx, fy)
         if norm > P[P_APF_FMAX]:
             fx *= P[P_APF_FMAX] / norm
             fy *= P[P_APF_FMAX] / norm

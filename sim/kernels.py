@@ -8,11 +8,15 @@ reset of other envs.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+
+from uavbridge.sim.jit import jit
 
 from uavbridge.sim.apf import apf_force
+from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.params import (
     MODEL_RANDOM, MODEL_ROUTE, MODEL_STATIC, P_DET_R, P_DT, P_HOLD, P_MAX_STEPS, P_ORND_CLEAR,
     P_ORND_N, P_ORND_RMAX, P_ORND_RMIN, P_ORND_X0, P_ORND_X1, P_ORND_Y0, P_ORND_Y1, P_R_COL,
@@ -22,14 +26,15 @@ from uavbridge.sim.params import (
     P_YMAX, P_YMIN,
 )
 from uavbridge.sim.vehicle import (
-    L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_W, S_X, S_Y, action_to_setpoint, step_one, wrap_angle,
+    L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM, action_to_setpoint, norm2,
+    step_one, wrap_angle,
 )
 from uavbridge.sim.world import build_obs, formation_holds, geometry, hazards
 
 _WP_STREAM = 1 << 40  # waypoint draws live far from the reset draws (int64 counters)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _mix(x):
     x = x + np.uint64(0x9E3779B97F4A7C15)
     x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -37,26 +42,26 @@ def _mix(x):
     return x ^ (x >> np.uint64(31))
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def episode_key(seed, e, ep):
     return _mix(_mix(_mix(np.uint64(seed)) ^ np.uint64(e)) ^ np.uint64(ep))
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def uniform(key, counter, lo, hi):
     u = (_mix(key ^ _mix(np.uint64(counter))) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
     return lo + (hi - lo) * u
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _box_gap(x, y, x0, x1, y0, y1):
     """Distance from a point to an axis-aligned box (0 inside)."""
     dx = max(x0 - x, 0.0, x - x1)
     dy = max(y0 - y, 0.0, y - y1)
-    return math.hypot(dx, dy)
+    return norm2(dx, dy)
 
 
-@njit(cache=True)
+@jit
 def _draw_waypoint(key, counter, P, route, j, idx, wps):
     """Next waypoint of target ``j`` into ``wps[j]``. Random waypoints keep two ring radii
     from the other targets' waypoints when they can, so rings rarely overlap."""
@@ -69,14 +74,14 @@ def _draw_waypoint(key, counter, P, route, j, idx, wps):
         y = uniform(key, counter + 2 * t + 1, P[P_TGT_RY0], P[P_TGT_RY1])
         ok = True
         for q in range(wps.shape[0]):
-            if q != j and math.hypot(x - wps[q, 0], y - wps[q, 1]) < sep:
+            if q != j and norm2(x - wps[q, 0], y - wps[q, 1]) < sep:
                 ok = False
         if ok:
             break
     wps[j, 0], wps[j, 1] = x, y
 
 
-@njit(cache=True)
+@jit
 def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, obst_ok):
     """Draw a fresh episode into one env's arrays."""
     N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
@@ -89,7 +94,7 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
             c += 2
             ok = True
             for q in range(j):
-                if math.hypot(x - tgt[q, S_X], y - tgt[q, S_Y]) < sep:
+                if norm2(x - tgt[q, S_X], y - tgt[q, S_Y]) < sep:
                     ok = False
             if ok:
                 break
@@ -122,10 +127,10 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
             c += 3
             ok = _box_gap(x, y, P[P_UAV_SX0], P[P_UAV_SX1], P[P_UAV_SY0], P[P_UAV_SY1]) > r + clear
             for j in range(T):
-                if math.hypot(x - tgt[j, S_X], y - tgt[j, S_Y]) < r + P[P_RING_OUT] + clear:
+                if norm2(x - tgt[j, S_X], y - tgt[j, S_Y]) < r + P[P_RING_OUT] + clear:
                     ok = False
             for q in range(m):
-                if obst_ok[q] and math.hypot(x - obst[q, 0], y - obst[q, 1]) < r + obst[q, 2] + clear:
+                if obst_ok[q] and norm2(x - obst[q, 0], y - obst[q, 1]) < r + obst[q, 2] + clear:
                     ok = False
             if ok:
                 obst[m, 0], obst[m, 1], obst[m, 2] = x, y, r
@@ -139,10 +144,10 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
             c += 2
             ok = True
             for l in range(i):
-                if math.hypot(x - uav[l, S_X], y - uav[l, S_Y]) < max(4.0 * ru, P[P_SPAWN_SEP]):
+                if norm2(x - uav[l, S_X], y - uav[l, S_Y]) < max(4.0 * ru, P[P_SPAWN_SEP]):
                     ok = False
             for m in range(M):
-                if obst_ok[m] and math.hypot(x - obst[m, 0], y - obst[m, 1]) < obst[m, 2] + 3.0 * ru:
+                if obst_ok[m] and norm2(x - obst[m, 0], y - obst[m, 1]) < obst[m, 2] + 3.0 * ru:
                     ok = False
             if ok:
                 break
@@ -155,13 +160,13 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
         uav[i, S_W] = 0.0
 
 
-@njit(cache=True)
+@jit
 def _move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
     if P[P_TGT_MODEL] == MODEL_STATIC:
         return
     dt = P[P_DT]
     for j in range(tgt.shape[0]):
-        if math.hypot(wp[j, 0] - tgt[j, S_X], wp[j, 1] - tgt[j, S_Y]) < P[P_WP_R]:
+        if norm2(wp[j, 0] - tgt[j, S_X], wp[j, 1] - tgt[j, S_Y]) < P[P_WP_R]:
             wp_idx[j] += 1
             _draw_waypoint(key, _WP_STREAM + step * 1024 + j * 32, P, route, j, wp_idx[j], wp)
         psi = math.atan2(wp[j, 1] - tgt[j, S_Y], wp[j, 0] - tgt[j, S_X])
@@ -170,96 +175,174 @@ def _move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
         tgt[j, S_Y] = min(max(tgt[j, S_Y], P[P_YMIN]), P[P_YMAX])
 
 
-@njit(cache=True)
-def _observe(e, P, uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, d_ut, d_uu, g_uo, near, fill,
-             assign, bear, obs, force):
-    geometry(uav[e], uav_ok, tgt[e], tgt_ok, obst[e], obst_ok[e], P, d_ut[e], d_uu[e], g_uo[e],
-             near[e], fill[e])
-    build_obs(uav[e], uav_ok, tgt[e], tgt_ok, obst[e], obst_ok[e], hold[e], P, d_ut[e], d_uu[e],
-              g_uo[e], fill[e], obs[e])
-    apf_force(uav[e], uav_ok, tgt[e], tgt_ok, obst[e], obst_ok[e], P, d_ut[e], d_uu[e], g_uo[e],
-              assign[e], bear[e], force[e])
+class State(NamedTuple):
+    """Per-env world state, batch first."""
+
+    uav: np.ndarray        # [E, N, STATE_DIM]
+    tgt: np.ndarray        # [E, T, STATE_DIM]
+    wp: np.ndarray         # [E, T, 2] current target waypoints
+    wp_idx: np.ndarray     # [E, T] waypoints reached so far (route index)
+    obst: np.ndarray       # [E, M, 3] x, y, radius
+    obst_ok: np.ndarray    # [E, M]
+    steps: np.ndarray      # [E] steps into the episode
+    hold: np.ndarray       # [E] consecutive steps the formation has held
+    episode: np.ndarray    # [E] episode counter (a key of the RNG)
+    detected: np.ndarray   # [E, N, T] target seen by UAV this episode
+    uav_ok: np.ndarray     # [N] presence masks (all true in the env)
+    tgt_ok: np.ndarray     # [T]
 
 
-@njit(cache=True, parallel=True)
-def reset_kernel(mask, seed, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, obst_ok,
-                 steps, hold, episode, detected, uav_ok, tgt_ok, d_ut, d_uu, g_uo, near, fill,
-                 assign, bear, obs, force):
-    for e in prange(uav.shape[0]):
-        if not mask[e]:
-            continue
-        episode[e] += 1
-        key = episode_key(seed, e, episode[e])
-        reset_world(key, P, ulim, tlim, route, fixed, uav[e], tgt[e], wp[e], wp_idx[e], obst[e],
-                    obst_ok[e])
-        steps[e] = 0
-        hold[e] = 0
-        detected[e, :, :] = False
-        _observe(e, P, uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, d_ut, d_uu, g_uo, near,
-                 fill, assign, bear, obs, force)
+class Scratch(NamedTuple):
+    """Per-env working tables (see ``world.geometry``)."""
+
+    d_ut: np.ndarray
+    d_uu: np.ndarray
+    g_uo: np.ndarray
+    near: np.ndarray
+    fill: np.ndarray
+    kin: np.ndarray
+    tv: np.ndarray
+    idx: np.ndarray
+    dist: np.ndarray
+    assign: np.ndarray
+    bear: np.ndarray
+    rank: np.ndarray
+    count: np.ndarray
+    collided: np.ndarray
+    outside: np.ndarray
 
 
-@njit(cache=True, parallel=True)
-def step_kernel(actions, seed, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, obst_ok,
-                steps, hold, episode, detected, uav_ok, tgt_ok, d_ut, d_uu, g_uo, near, fill,
-                assign, bear, obs, force, reward, done, success, collision, outside_any,
-                truncated, ep_len, final_obs, final_force, collided, outside):
+class Out(NamedTuple):
+    """What one call returns (double-buffered by the env)."""
+
+    obs: np.ndarray
+    force: np.ndarray
+    reward: np.ndarray
+    done: np.ndarray
+    success: np.ndarray
+    collision: np.ndarray
+    outside: np.ndarray
+    truncated: np.ndarray
+    ep_len: np.ndarray
+    final_obs: np.ndarray
+    final_force: np.ndarray
+
+
+def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Out]]:
+    f, i, b = np.float64, np.int64, np.bool_
+    st = State(np.zeros((E, N, STATE_DIM)), np.zeros((E, T, STATE_DIM)), np.zeros((E, T, 2)),
+               np.zeros((E, T), i), np.zeros((E, M, 3)), np.zeros((E, M), b), np.zeros(E, i),
+               np.zeros(E, i), np.full(E, -1, i), np.zeros((E, N, T), b), np.ones(N, b),
+               np.ones(T, b))
+    sc = Scratch(np.zeros((E, N, T)), np.zeros((E, N, N)), np.zeros((E, N, M)),
+                 np.zeros((E, N), i), np.zeros((E, T), i), np.zeros((E, N, 4)),
+                 np.zeros((E, T, 2)), np.zeros((E, 8), i), np.zeros((E, 8)), np.zeros((E, N), i),
+                 np.zeros((E, N), f), np.zeros((E, N), i), np.zeros((E, T), i), np.zeros((E, N), b),
+                 np.zeros((E, N), b))
+
+    def out() -> Out:
+        f32 = np.float32
+        return Out(np.zeros((E, N, OBS_DIM), f32), np.zeros((E, N, 2), f32), np.zeros((E, N), f32),
+                   np.zeros(E, b), np.zeros(E, b), np.zeros(E, b), np.zeros(E, b), np.zeros(E, b),
+                   np.zeros(E, i), np.zeros((E, N, OBS_DIM), f32), np.zeros((E, N, 2), f32))
+    return st, sc, (out(), out())
+
+
+@jit
+def _geometry(e, P, st, sc):
+    geometry(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
+             sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.near[e], sc.fill[e], sc.kin[e], sc.tv[e])
+
+
+@jit
+def _observe(e, P, st, sc, obs, force):
+    """Observation and force of env ``e``; :func:`_geometry` must be current."""
+    build_obs(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], st.hold[e],
+              P, sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.fill[e], sc.kin[e], sc.tv[e],
+              sc.idx[e], sc.dist[e], obs[e])
+    apf_force(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
+              sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.kin[e], sc.tv[e], sc.assign[e], sc.bear[e],
+              sc.rank[e], sc.count[e], force[e])
+
+
+@jit
+def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
+    st.episode[e] += 1
+    key = episode_key(seed, e, st.episode[e])
+    reset_world(key, P, ulim, tlim, route, fixed, st.uav[e], st.tgt[e], st.wp[e], st.wp_idx[e],
+                st.obst[e], st.obst_ok[e])
+    st.steps[e] = 0
+    st.hold[e] = 0
+    st.detected[e, :, :] = False
+    _geometry(e, P, st, sc)
+    _observe(e, P, st, sc, obs, force)
+
+
+@jit(parallel=True)
+def reset_kernel(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    for e in prange(st.uav.shape[0]):
+        if mask[e]:
+            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+
+
+@jit
+def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
     dt = P[P_DT]
-    N, T = uav.shape[1], tgt.shape[1]
-    for e in prange(uav.shape[0]):
-        key = episode_key(seed, e, episode[e])
-        for i in range(N):
-            psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[e, i, S_PSI], ulim)
-            step_one(uav[e, i], psi_c, v_c, P[P_UAV_ALT], ulim, dt)
-        _move_targets(key, steps[e], P, tlim, route, tgt[e], wp[e], wp_idx[e])
-        steps[e] += 1
-        geometry(uav[e], uav_ok, tgt[e], tgt_ok, obst[e], obst_ok[e], P, d_ut[e], d_uu[e],
-                 g_uo[e], near[e], fill[e])
-        hazards(uav[e], uav_ok, obst_ok[e], P, d_uu[e], g_uo[e], collided[e], outside[e])
-        any_col, any_out = False, False
-        for i in range(N):
-            any_col |= collided[e, i]
-            any_out |= outside[e, i]
-        if formation_holds(uav[e], uav_ok, tgt[e], tgt_ok, P, d_ut[e], near[e], fill[e], bear[e]):
-            hold[e] += 1
-        else:
-            hold[e] = 0
-        ok = hold[e] >= P[P_HOLD] and not any_col and not any_out
-        for i in range(N):
-            r = P[P_R_STEP]
-            psi = uav[e, i, S_PSI]
-            for j in range(T):
-                if detected[e, i, j] or d_ut[e, i, j] > P[P_DET_R]:
-                    continue
-                b = math.atan2(tgt[e, j, S_Y] - uav[e, i, S_Y], tgt[e, j, S_X] - uav[e, i, S_X])
-                if abs(wrap_angle(b - psi)) <= P[P_VIEW_HALF]:
-                    detected[e, i, j] = True
-                    r += P[P_R_DET]
-            if collided[e, i]:
-                r += P[P_R_COL]
-            if outside[e, i]:
-                r += P[P_R_OOB]
-            if ok:
-                r += P[P_R_TASK]
-            reward[e, i] = r
-        trunc = steps[e] >= P[P_MAX_STEPS] and not ok and not any_col and not any_out
-        success[e] = ok
-        collision[e] = any_col
-        outside_any[e] = any_out
-        truncated[e] = trunc
-        done[e] = ok or any_col or any_out or trunc
-        ep_len[e] = steps[e]
-        _observe(e, P, uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, d_ut, d_uu, g_uo, near,
-                 fill, assign, bear, obs, force)
-        if done[e]:
-            final_obs[e] = obs[e]
-            final_force[e] = force[e]
-            episode[e] += 1
-            key = episode_key(seed, e, episode[e])
-            reset_world(key, P, ulim, tlim, route, fixed, uav[e], tgt[e], wp[e], wp_idx[e],
-                        obst[e], obst_ok[e])
-            steps[e] = 0
-            hold[e] = 0
-            detected[e, :, :] = False
-            _observe(e, P, uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, d_ut, d_uu, g_uo,
-                     near, fill, assign, bear, obs, force)
+    N, T = st.uav.shape[1], st.tgt.shape[1]
+    uav, tgt = st.uav[e], st.tgt[e]
+    for i in range(N):
+        psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[i, S_PSI], ulim)
+        step_one(uav[i], psi_c, v_c, P[P_UAV_ALT], ulim, dt)
+    _move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, tgt,
+                  st.wp[e], st.wp_idx[e])
+    st.steps[e] += 1
+    _geometry(e, P, st, sc)
+    hazards(uav, st.uav_ok, st.obst_ok[e], P, sc.d_uu[e], sc.g_uo[e], sc.collided[e],
+            sc.outside[e])
+    any_col, any_out = False, False
+    for i in range(N):
+        any_col |= sc.collided[e, i]
+        any_out |= sc.outside[e, i]
+    if formation_holds(uav, st.uav_ok, tgt, st.tgt_ok, P, sc.d_ut[e], sc.near[e], sc.fill[e],
+                       sc.bear[e]):
+        st.hold[e] += 1
+    else:
+        st.hold[e] = 0
+    ok = st.hold[e] >= P[P_HOLD] and not any_col and not any_out
+    for i in range(N):
+        r = P[P_R_STEP]
+        for j in range(T):
+            if st.detected[e, i, j] or sc.d_ut[e, i, j] > P[P_DET_R]:
+                continue
+            b = math.atan2(tgt[j, S_Y] - uav[i, S_Y], tgt[j, S_X] - uav[i, S_X])
+            if abs(wrap_angle(b - uav[i, S_PSI])) <= P[P_VIEW_HALF]:
+                st.detected[e, i, j] = True
+                r += P[P_R_DET]
+        if sc.collided[e, i]:
+            r += P[P_R_COL]
+        if sc.outside[e, i]:
+            r += P[P_R_OOB]
+        if ok:
+            r += P[P_R_TASK]
+        out.reward[e, i] = r
+    trunc = st.steps[e] >= P[P_MAX_STEPS] and not ok and not any_col and not any_out
+    out.success[e] = ok
+    out.collision[e] = any_col
+    out.outside[e] = any_out
+    out.truncated[e] = trunc
+    done = ok or any_col or any_out or trunc
+    out.done[e] = done
+    out.ep_len[e] = st.steps[e]
+    _observe(e, P, st, sc, out.obs, out.force)
+    if done:
+        out.final_obs[e] = out.obs[e]
+        out.final_force[e] = out.force[e]
+        _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+
+
+@jit(parallel=True)
+def step_kernel(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    # The body lives in a function: numba's parfors lose writes made through
+    # NamedTuple fields directly inside a prange loop.
+    for e in prange(st.uav.shape[0]):
+        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)

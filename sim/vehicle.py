@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from uavbridge.sim.jit import jit
 
 from uavbridge.mission import Limits
 
@@ -54,13 +54,19 @@ def pack_limits(lim: Limits, metres_per_unit: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def wrap_angle(a: float) -> float:
-    """Wrap to (-π, π]."""
-    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+    """Wrap to [-π, π)."""
+    return a - 2.0 * math.pi * math.floor((a + math.pi) * (0.5 / math.pi))
 
 
-@njit(cache=True)
+@jit(inline="always")
+def norm2(x: float, y: float) -> float:
+    """|(x, y)|; plain sqrt — math.hypot's overflow care costs 5× and is never needed here."""
+    return math.sqrt(x * x + y * y)
+
+
+@jit
 def max_turn_rate(v: float, lim: np.ndarray) -> float:
     w = lim[L_WMAX]
     if lim[L_TANBANK] > 0.0 and v > 1e-9:
@@ -68,7 +74,7 @@ def max_turn_rate(v: float, lim: np.ndarray) -> float:
     return w
 
 
-@njit(cache=True)
+@jit
 def step_one(s: np.ndarray, psi_cmd: float, v_cmd: float, alt_cmd: float,
              lim: np.ndarray, dt: float) -> None:
     """Advance one vehicle's state row ``s`` in place by ``dt`` toward the setpoint."""
@@ -91,14 +97,14 @@ def step_one(s: np.ndarray, psi_cmd: float, v_cmd: float, alt_cmd: float,
     s[S_ALT] += min(max(alt_cmd - s[S_ALT], -climb), climb)
 
 
-@njit(cache=True)
+@jit
 def step_batch(states: np.ndarray, setpoints: np.ndarray, lim: np.ndarray, dt: float) -> None:
     """Advance ``states[N, STATE_DIM]`` in place; ``setpoints[N, 3]`` = heading, speed, alt."""
     for i in range(states.shape[0]):
         step_one(states[i], setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], lim, dt)
 
 
-@njit(cache=True)
+@jit
 def action_to_setpoint(ax: float, ay: float, psi_now: float, lim: np.ndarray) -> tuple:
     """Policy action (velocity vector in [-1, 1]²) → (heading rad, speed u/s)."""
     mag = math.sqrt(ax * ax + ay * ay)

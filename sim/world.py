@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from uavbridge.sim.jit import jit
 
 from uavbridge.sim.obs_spec import (
     K_OBSTACLES, K_TARGETS, K_UAVS, OBS_OFF, OBS_W, OWN_OFF, TASK_OFF, TGT_OFF, TGT_W, UAV_OFF,
@@ -27,29 +27,35 @@ from uavbridge.sim.params import (
     KIND_ENCIRCLE, P_CX, P_CY, P_HOLD, P_K, P_KIND, P_L, P_RING_IN, P_RING_OUT, P_TOL,
     P_UAV_R, P_UAV_VMAX, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
 )
-from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y
+from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, norm2
 
 
-@njit(cache=True)
-def geometry(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near, fill):
-    """Fill distance tables: ``d_ut[N,T]`` centre distances UAV–target, ``d_uu[N,N]``
-    UAV–UAV, ``g_uo[N,M]`` UAV–obstacle surface gaps; ``near[N]`` each UAV's nearest
-    target (−1 if none); ``fill[T]`` UAVs in each target's ring that are nearest to it."""
+@jit
+def geometry(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near, fill, kin, tv):
+    """Fill the tables every later stage reads: ``d_ut[N,T]`` centre distances
+    UAV–target, ``d_uu[N,N]`` UAV–UAV, ``g_uo[N,M]`` UAV–obstacle surface gaps; ``near[N]``
+    each UAV's nearest target (−1 if none); ``fill[T]`` UAVs in each target's ring that are
+    nearest to it; ``kin[N,4]`` UAV cos ψ, sin ψ, vx, vy; ``tv[T,2]`` target velocity."""
     N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
     rin, rout = P[P_RING_IN], P[P_RING_OUT]
     ru = P[P_UAV_R]
     for j in range(T):
         fill[j] = 0
+        tv[j, 0] = tgt[j, S_V] * math.cos(tgt[j, S_PSI])
+        tv[j, 1] = tgt[j, S_V] * math.sin(tgt[j, S_PSI])
     for i in range(N):
+        c, s = math.cos(uav[i, S_PSI]), math.sin(uav[i, S_PSI])
+        kin[i, 0], kin[i, 1] = c, s
+        kin[i, 2], kin[i, 3] = uav[i, S_V] * c, uav[i, S_V] * s
         xi, yi = uav[i, S_X], uav[i, S_Y]
         for l in range(i + 1, N):
-            d = math.hypot(uav[l, S_X] - xi, uav[l, S_Y] - yi)
+            d = norm2(uav[l, S_X] - xi, uav[l, S_Y] - yi)
             d_uu[i, l] = d
             d_uu[l, i] = d
         d_uu[i, i] = 0.0
         best, bj = np.inf, -1
         for j in range(T):
-            d = math.hypot(tgt[j, S_X] - xi, tgt[j, S_Y] - yi)
+            d = norm2(tgt[j, S_X] - xi, tgt[j, S_Y] - yi)
             d_ut[i, j] = d
             if tgt_ok[j] and d < best:
                 best, bj = d, j
@@ -57,10 +63,10 @@ def geometry(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near,
         if uav_ok[i] and bj >= 0 and rin <= best <= rout:
             fill[bj] += 1
         for m in range(M):
-            g_uo[i, m] = math.hypot(obst[m, 0] - xi, obst[m, 1] - yi) - obst[m, 2] - ru
+            g_uo[i, m] = norm2(obst[m, 0] - xi, obst[m, 1] - yi) - obst[m, 2] - ru
 
 
-@njit(cache=True)
+@jit
 def formation_holds(uav, uav_ok, tgt, tgt_ok, P, d_ut, near, fill, bear) -> bool:
     """The success geometry of this instant (see module doc). ``bear`` is scratch ≥ N."""
     N, T = uav.shape[0], tgt.shape[0]
@@ -93,99 +99,95 @@ def formation_holds(uav, uav_ok, tgt, tgt_ok, P, d_ut, near, fill, bear) -> bool
     return True
 
 
-@njit(cache=True, inline="always")
-def _take_nearest(vals, i, ok, exclude, taken, n_taken) -> int:
-    """Index of the smallest ``vals[i, j]`` with ``ok[j]``, ``j != exclude``, not yet in
-    ``taken[:n_taken]``; −1 if none."""
-    best, bj = np.inf, -1
+@jit(inline="always")
+def _nearest(vals, i, ok, exclude, k, idx, dist) -> int:
+    """The ``k`` smallest ``vals[i, j]`` (``ok[j]``, ``j != exclude``), nearest first, into
+    ``idx``/``dist``; returns how many were found."""
+    n = 0
     for j in range(vals.shape[1]):
-        if j == exclude or not ok[j] or vals[i, j] >= best:
+        if j == exclude or not ok[j]:
             continue
-        dup = False
-        for q in range(n_taken):
-            if taken[q] == j:
-                dup = True
-                break
-        if not dup:
-            best, bj = vals[i, j], j
-    return bj
+        d = vals[i, j]
+        if n == k and d >= dist[k - 1]:
+            continue
+        p = n if n < k else k - 1
+        while p > 0 and dist[p - 1] > d:
+            dist[p] = dist[p - 1]
+            idx[p] = idx[p - 1]
+            p -= 1
+        dist[p] = d
+        idx[p] = j
+        if n < k:
+            n += 1
+    return n
 
 
-@njit(cache=True)
-def build_obs(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, P, d_ut, d_uu, g_uo, fill, out):
+@jit
+def build_obs(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, P, d_ut, d_uu, g_uo, fill, kin, tv,
+              idx, dist, out):
     """Write the observation of every UAV into ``out[N, OBS_DIM]`` (see ``obs_spec``).
-    Call :func:`geometry` first for the distance tables."""
+    Call :func:`geometry` first for the tables; ``idx``, ``dist``: scratch of ≥ 4."""
     N = uav.shape[0]
-    L = P[P_L]
-    vmax = P[P_UAV_VMAX]
-    k = P[P_K]
-    taken = np.empty(max(K_UAVS, K_TARGETS, K_OBSTACLES), np.int64)
+    iL = 1.0 / P[P_L]  # reciprocals: a multiply is ~10× cheaper than a divide
+    iv = 1.0 / P[P_UAV_VMAX]
+    ik = 1.0 / P[P_K]
+    iN = 1.0 / N
     for i in range(N):
         o = out[i]
-        o[:] = 0.0
+        for q in range(o.shape[0]):
+            o[q] = 0.0
         if not uav_ok[i]:
             continue
-        x, y, psi, v = uav[i, S_X], uav[i, S_Y], uav[i, S_PSI], uav[i, S_V]
-        vx, vy = v * math.cos(psi), v * math.sin(psi)
-        o[OWN_OFF + 0] = (x - P[P_CX]) / L
-        o[OWN_OFF + 1] = (y - P[P_CY]) / L
-        o[OWN_OFF + 2] = math.cos(psi)
-        o[OWN_OFF + 3] = math.sin(psi)
-        o[OWN_OFF + 4] = v / vmax
-        o[OWN_OFF + 5] = (x - P[P_XMIN]) / L
-        o[OWN_OFF + 6] = (P[P_XMAX] - x) / L
-        o[OWN_OFF + 7] = (y - P[P_YMIN]) / L
-        o[OWN_OFF + 8] = (P[P_YMAX] - y) / L
-        o[TASK_OFF + 0] = P[P_RING_IN] / L
-        o[TASK_OFF + 1] = P[P_RING_OUT] / L
-        o[TASK_OFF + 2] = 1.0 / k
+        x, y, v = uav[i, S_X], uav[i, S_Y], uav[i, S_V]
+        vx, vy = kin[i, 2], kin[i, 3]
+        o[OWN_OFF + 0] = (x - P[P_CX]) * iL
+        o[OWN_OFF + 1] = (y - P[P_CY]) * iL
+        o[OWN_OFF + 2] = kin[i, 0]
+        o[OWN_OFF + 3] = kin[i, 1]
+        o[OWN_OFF + 4] = v * iv
+        o[OWN_OFF + 5] = (x - P[P_XMIN]) * iL
+        o[OWN_OFF + 6] = (P[P_XMAX] - x) * iL
+        o[OWN_OFF + 7] = (y - P[P_YMIN]) * iL
+        o[OWN_OFF + 8] = (P[P_YMAX] - y) * iL
+        o[TASK_OFF + 0] = P[P_RING_IN] * iL
+        o[TASK_OFF + 1] = P[P_RING_OUT] * iL
+        o[TASK_OFF + 2] = ik
         o[TASK_OFF + 3] = min(hold / P[P_HOLD], 1.0)
-        for s in range(K_TARGETS):
-            j = _take_nearest(d_ut, i, tgt_ok, -1, taken, s)
-            if j < 0:
-                break
-            taken[s] = j
+        for s in range(_nearest(d_ut, i, tgt_ok, -1, K_TARGETS, idx, dist)):
+            j = idx[s]
             b = TGT_OFF + s * TGT_W
-            tv, tp = tgt[j, S_V], tgt[j, S_PSI]
             rank = 0
             for l in range(N):
                 if l != i and uav_ok[l] and d_ut[l, j] < d_ut[i, j]:
                     rank += 1
             o[b + 0] = 1.0
-            o[b + 1] = (tgt[j, S_X] - x) / L
-            o[b + 2] = (tgt[j, S_Y] - y) / L
-            o[b + 3] = d_ut[i, j] / L
-            o[b + 4] = tv * math.cos(tp) / vmax
-            o[b + 5] = tv * math.sin(tp) / vmax
-            o[b + 6] = rank / N
-            o[b + 7] = fill[j] / k
-        for s in range(K_UAVS):
-            j = _take_nearest(d_uu, i, uav_ok, i, taken, s)
-            if j < 0:
-                break
-            taken[s] = j
+            o[b + 1] = (tgt[j, S_X] - x) * iL
+            o[b + 2] = (tgt[j, S_Y] - y) * iL
+            o[b + 3] = d_ut[i, j] * iL
+            o[b + 4] = tv[j, 0] * iv
+            o[b + 5] = tv[j, 1] * iv
+            o[b + 6] = rank * iN
+            o[b + 7] = fill[j] * ik
+        for s in range(_nearest(d_uu, i, uav_ok, i, K_UAVS, idx, dist)):
+            j = idx[s]
             b = UAV_OFF + s * UAV_W
-            vj, pj = uav[j, S_V], uav[j, S_PSI]
             o[b + 0] = 1.0
-            o[b + 1] = (uav[j, S_X] - x) / L
-            o[b + 2] = (uav[j, S_Y] - y) / L
-            o[b + 3] = d_uu[i, j] / L
-            o[b + 4] = (vj * math.cos(pj) - vx) / vmax
-            o[b + 5] = (vj * math.sin(pj) - vy) / vmax
-        for s in range(K_OBSTACLES):
-            j = _take_nearest(g_uo, i, obst_ok, -1, taken, s)
-            if j < 0:
-                break
-            taken[s] = j
+            o[b + 1] = (uav[j, S_X] - x) * iL
+            o[b + 2] = (uav[j, S_Y] - y) * iL
+            o[b + 3] = d_uu[i, j] * iL
+            o[b + 4] = (kin[j, 2] - vx) * iv
+            o[b + 5] = (kin[j, 3] - vy) * iv
+        for s in range(_nearest(g_uo, i, obst_ok, -1, K_OBSTACLES, idx, dist)):
+            j = idx[s]
             b = OBS_OFF + s * OBS_W
             o[b + 0] = 1.0
-            o[b + 1] = (obst[j, 0] - x) / L
-            o[b + 2] = (obst[j, 1] - y) / L
-            o[b + 3] = g_uo[i, j] / L
-            o[b + 4] = obst[j, 2] / L
+            o[b + 1] = (obst[j, 0] - x) * iL
+            o[b + 2] = (obst[j, 1] - y) * iL
+            o[b + 3] = g_uo[i, j] * iL
+            o[b + 4] = obst[j, 2] * iL
 
 
-@njit(cache=True)
+@jit
 def hazards(uav, uav_ok, obst_ok, P, d_uu, g_uo, collided, outside) -> None:
     """Per UAV: ``collided[i]`` (touching another UAV or an obstacle), ``outside[i]``
     (centre beyond the world bounds)."""

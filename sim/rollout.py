@@ -1,0 +1,134 @@
+"""Run a policy for a fixed set of episodes and measure it (used by ``sim`` and ``eval``).
+
+The episode set is fixed by (mission, seed, count): ``E = min(count, max_envs)`` envs run
+side by side and episode ``r·E + e`` is env ``e``'s ``r``-th episode. The same arguments
+give the same episodes and the same figures, whatever else ran before.
+
+Metrics: *success rate* with a 95 % Wilson interval; *average step cost* as the paper
+uses it — steps to complete, over successful episodes (``avg_step_cost``), and over all
+episodes with failures counted at their length (``mean_steps``); collision and
+out-of-bounds rates.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from uavbridge.mission import Mission
+from uavbridge.sim.env import UavEnv
+from uavbridge.sim.vehicle import S_X, S_Y
+
+Policy = Callable[[np.ndarray, UavEnv], np.ndarray]
+"""``policy(obs[E, N, O], env) -> actions[E, N, 2]``; may read ``env.force``."""
+
+
+@dataclass
+class Trajectory:
+    """One episode of env 0, for drawing: positions per step."""
+
+    uav: list[np.ndarray] = field(default_factory=list)   # each [N, 2]
+    tgt: list[np.ndarray] = field(default_factory=list)   # each [T, 2]
+    obstacles: np.ndarray | None = None                   # [M, 3] present ones
+    success: bool = False
+
+
+@dataclass
+class EvalResult:
+    episodes: int
+    success_rate: float
+    success_ci95: tuple[float, float]
+    avg_step_cost: float | None
+    mean_steps: float
+    collision_rate: float
+    out_of_bounds_rate: float
+    timeout_rate: float
+    trajectory: Trajectory | None = None
+
+    def summary(self) -> dict:
+        d = asdict(self)
+        d.pop("trajectory")
+        return d
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def random_policy(seed: int) -> Policy:
+    rng = np.random.default_rng(seed)
+
+    def act(obs: np.ndarray, env: UavEnv) -> np.ndarray:
+        return rng.uniform(-1, 1, (env.num_envs, env.num_uavs, 2)).astype(np.float32)
+    return act
+
+
+def apf_policy(obs: np.ndarray, env: UavEnv) -> np.ndarray:
+    from uavbridge.sim.apf import apf_action
+    return apf_action(env.force)
+
+
+def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
+             max_envs: int = 1024, record: bool = False,
+             progress: Callable[[int], None] | None = None) -> EvalResult:
+    if episodes < 1:
+        raise ValueError("episodes must be ≥ 1")
+    E = min(episodes, max_envs)
+    rounds = math.ceil(episodes / E)
+    env = UavEnv(mission, num_envs=E, seed=seed)
+    done_count = np.zeros(E, np.int64)
+    # per (round, env): success, collision, out, truncated, steps
+    res = np.zeros((rounds, E, 5), np.int64)
+    obs = env.obs
+    traj, cur = None, Trajectory() if record else None
+
+    def snap(t: Trajectory) -> None:
+        t.uav.append(env.uav[0, :, [S_X, S_Y]].T.copy())
+        t.tgt.append(env.tgt[0, :, [S_X, S_Y]].T.copy())
+
+    if cur is not None:
+        cur.obstacles = env.obst[0][env.obst_ok[0]].copy()
+        snap(cur)
+    finished = 0
+    while finished < episodes:
+        act = policy(obs, env)
+        obs, _, done, info = env.step(act)
+        if cur is not None:
+            if done[0]:
+                # the env reset already: the final positions are not observable any
+                # more, the last recorded step stands for them
+                cur.success = bool(info["success"][0])
+                if done_count[0] < rounds:
+                    traj = cur
+                cur = Trajectory(obstacles=env.obst[0][env.obst_ok[0]].copy())
+            snap(cur)
+        if not done.any():
+            continue
+        for e in np.flatnonzero(done):
+            r = done_count[e]
+            if r < rounds and r * E + e < episodes:
+                res[r, e] = (info["success"][e], info["collision"][e],
+                             info["out_of_bounds"][e], info["truncated"][e], info["steps"][e])
+                finished += 1
+                if progress is not None:
+                    progress(1)
+            done_count[e] += 1
+    flat = res.reshape(-1, 5)[:episodes]
+    n = len(flat)
+    succ = flat[:, 0].astype(bool)
+    k = int(succ.sum())
+    return EvalResult(
+        episodes=n, success_rate=k / n, success_ci95=wilson(k, n),
+        avg_step_cost=float(flat[succ, 4].mean()) if k else None,
+        mean_steps=float(flat[:, 4].mean()),
+        collision_rate=float(flat[:, 1].mean()), out_of_bounds_rate=float(flat[:, 2].mean()),
+        timeout_rate=float(flat[:, 3].mean()), trajectory=traj)

@@ -1,0 +1,51 @@
+"""``uavbridge sim``: run episodes of a mission with a built-in policy and report."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from uavbridge.errors import UserError
+from uavbridge.mission import load_mission
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser("sim", help="run episodes with the apf expert or a random policy")
+    p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
+    p.add_argument("--policy", default="apf", choices=["apf", "random"])
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--png", help="draw the last episode of env 0 to this PNG")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
+
+    if args.episodes < 1:
+        raise UserError(f"--episodes must be ≥ 1, got {args.episodes}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+    mission = load_mission(args.mission)
+    policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
+    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png))
+    if args.png:
+        from uavbridge.sim.render import draw_episode
+        try:
+            draw_episode(mission, res.trajectory, args.png)
+        except OSError as e:
+            raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
+    if args.json:
+        print(json.dumps({"mission": mission.name, "policy": args.policy, **res.summary()}))
+        return 0
+    lo, hi = res.success_ci95
+    cost = f"{res.avg_step_cost:.1f}" if res.avg_step_cost is not None else "n/a"
+    print(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}")
+    print(f"  success rate   {res.success_rate:.3f}  (95% CI {lo:.3f}–{hi:.3f})")
+    print(f"  avg step cost  {cost}  (successful episodes; all: {res.mean_steps:.1f})")
+    print(f"  collisions     {res.collision_rate:.3f}   out of bounds {res.out_of_bounds_rate:.3f}"
+          f"   timeouts {res.timeout_rate:.3f}")
+    if args.png:
+        print(f"  drew the last episode of env 0 to {args.png}")
+    return 0
