@@ -161,7 +161,9 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
 
 
 @jit
-def _move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
+def move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
+    """Advance one world's targets by one step along their motion model (waypoints drawn
+    from ``key``, the world's :func:`episode_key`)."""
     if P[P_TGT_MODEL] == MODEL_STATIC:
         return
     dt = P[P_DT]
@@ -293,7 +295,7 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
     for i in range(N):
         psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[i, S_PSI], ulim)
         step_one(uav[i], psi_c, v_c, P[P_UAV_ALT], ulim, dt)
-    _move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, tgt,
+    move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, tgt,
                   st.wp[e], st.wp_idx[e])
     st.steps[e] += 1
     _geometry(e, P, st, sc)
