@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -241,35 +242,39 @@ class Mission(_Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> Mission:
+        # Cross-field checks; each message starts with the field it is about, so the
+        # loader can point at that field's line.
         b = self.world.bounds
         if not self.uav.spawn.contains(b):
-            raise ValueError("uav.spawn lies outside world.bounds")
+            raise ValueError("uav.spawn: lies outside world.bounds")
         if not self.targets.spawn.contains(b):
-            raise ValueError("targets.spawn lies outside world.bounds")
+            raise ValueError("targets.spawn: lies outside world.bounds")
         m = self.targets.motion
         if m.region is not None and not m.region.contains(b):
-            raise ValueError("targets.motion.region lies outside world.bounds")
+            raise ValueError("targets.motion.region: lies outside world.bounds")
         for i, (x, y) in enumerate(m.waypoints):
             if not (b.x.min <= x <= b.x.max and b.y.min <= y <= b.y.max):
-                raise ValueError(f"targets.motion.waypoints[{i}] lies outside world.bounds")
+                raise ValueError(f"targets.motion.waypoints[{i}]: lies outside world.bounds")
         for i, c in enumerate(self.obstacles.fixed):
             if not (b.x.min <= c.x <= b.x.max and b.y.min <= c.y <= b.y.max):
-                raise ValueError(f"obstacles.fixed[{i}] lies outside world.bounds")
+                raise ValueError(f"obstacles.fixed[{i}]: lies outside world.bounds")
         r = self.obstacles.random
         if r is not None and not r.region.contains(b):
-            raise ValueError("obstacles.random.region lies outside world.bounds")
+            raise ValueError("obstacles.random.region: lies outside world.bounds")
         need = self.task.uavs_per_target * self.targets.count
         if self.task.kind == "encircle" and need != self.uav.count:
-            raise ValueError(
-                f"task.uavs_per_target × targets.count = {need} but uav.count = {self.uav.count}")
+            raise ValueError(f"task.uavs_per_target: × targets.count = {need} but uav.count = "
+                             f"{self.uav.count}")
         if self.task.kind == "reach" and need > self.uav.count:
-            raise ValueError(f"task needs {need} UAVs but uav.count = {self.uav.count}")
+            raise ValueError(f"task.uavs_per_target: the task needs {need} UAVs but uav.count = "
+                             f"{self.uav.count}")
         if m.model == "static" and self.targets.min_speed > 0:
-            raise ValueError("targets.min_speed must be 0 for motion model 'static'")
+            raise ValueError("targets.min_speed: must be 0 for motion model 'static'")
         if m.model != "static" and self.targets.max_speed <= 0:
-            raise ValueError(f"targets.max_speed must be > 0 for motion model '{m.model}'")
+            raise ValueError(f"targets.max_speed: must be > 0 for motion model '{m.model}'")
         if self.targets.max_speed >= self.uav.max_speed:
-            raise ValueError("targets.max_speed must be below uav.max_speed (or no UAV can catch up)")
+            raise ValueError("targets.max_speed: must be below uav.max_speed (or no UAV can "
+                             "catch up)")
         return self
 
     # -- derived quantities used by env, SITL and bridge alike -------------------------
@@ -335,6 +340,9 @@ def _line_of(root: yaml.Node | None, loc: tuple[Any, ...]) -> int | None:
     return line
 
 
+_FIELD_MSG = re.compile(r"^([a-z_]+(?:\.[a-z_]+|\[\d+\])*): (.*)$", re.S)
+
+
 def _fmt_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for p in loc:
@@ -371,9 +379,12 @@ def parse_mission(text: str, source: str = "<string>") -> Mission:
     except ValidationError as e:
         err = e.errors()[0]
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        msg = err["msg"].removeprefix("Value error, ")
+        if not loc and (m := _FIELD_MSG.match(msg)):  # a cross-field check names its field
+            loc = tuple(int(p) if p.isdigit() else p for p in re.findall(r"[^.\[\]]+", m[1]))
+            msg = m[2]
         line = _line_of(root, loc)
         where = f"{source}:{line}" if line else source
-        msg = err["msg"].removeprefix("Value error, ")
         more = f" (+{len(e.errors()) - 1} more)" if len(e.errors()) > 1 else ""
         raise MissionError(f"{where}: {_fmt_loc(loc)}: {msg}{more}") from None
 

@@ -1,0 +1,1 @@
+# expect: a mission must be a mapping of fields, got NoneType

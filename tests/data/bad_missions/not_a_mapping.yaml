@@ -1,0 +1,3 @@
+# expect: a mission must be a mapping of fields, got list
+- just
+- a list

@@ -1,0 +1,71 @@
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from uavbridge.errors import MissionError
+from uavbridge.mission import MISSIONS_DIR, load_mission, parse_mission, resolve_mission_path
+
+BAD = sorted((Path(__file__).parent / "data" / "bad_missions").glob("*.yaml"))
+
+
+def test_packaged_missions_are_the_papers_five():
+    assert sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml")) == ["s1", "s2", "s3", "s4", "s5"]
+
+
+def test_counts_match_the_paper():
+    counts = {m: (load_mission(m).uav.count, load_mission(m).targets.count)
+              for m in ("s3", "s4", "s5")}
+    assert counts == {"s3": (3, 1), "s4": (6, 2), "s5": (9, 3)}
+
+
+def test_name_resolves_anywhere(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert load_mission("s4").name == "s4"
+    assert resolve_mission_path("s4") == MISSIONS_DIR / "s4.yaml"
+    assert resolve_mission_path("x/s4.yaml") == Path("x/s4.yaml")
+
+
+def test_content_hash_ignores_formatting():
+    text = (MISSIONS_DIR / "s3.yaml").read_text()
+    a = parse_mission(text)
+    b = parse_mission("# a comment\n" + text.replace("dt: 0.5", "dt: 0.50"))
+    c = parse_mission(text.replace("dt: 0.5", "dt: 0.25"))
+    assert a.content_hash == b.content_hash != c.content_hash
+
+
+def test_corpus_is_large_enough():
+    assert len(BAD) >= 20
+
+
+@pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
+def test_bad_mission(path):
+    expect = path.read_text().splitlines()[0].removeprefix("# expect: ")
+    with pytest.raises(MissionError) as e:
+        load_mission(path)
+    msg = str(e.value)
+    assert expect in msg
+    assert msg.startswith(str(path))
+    assert "\n" not in msg
+
+
+def test_errors_name_the_line():
+    with pytest.raises(MissionError, match=r"bad\.yaml:\d+: uav\.max_speed"):
+        parse_mission((MISSIONS_DIR / "s3.yaml").read_text().replace("max_speed: 0.08",
+                                                                    "max_speed: -1"), "bad.yaml")
+
+
+def test_missing_file_lists_packaged_missions():
+    with pytest.raises(MissionError, match="no such mission file.*s1, s2, s3, s4, s5"):
+        load_mission("s9")
+
+
+@pytest.mark.parametrize("path", BAD[:3], ids=[p.stem for p in BAD[:3]])
+def test_cli_bad_mission_is_one_line_exit_2(path):
+    r = subprocess.run([sys.executable, "-m", "uavbridge.cli", "sim", "--mission", str(path),
+                        "--episodes", "1"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert str(path) in r.stderr
