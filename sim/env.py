@@ -33,13 +33,16 @@ from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
 
 
 class UavEnv:
-    """See the module docstring. ``seed`` defaults to the mission's."""
+    """See the module docstring. ``seed`` defaults to the mission's. ``with_force=False``
+    leaves ``force`` at zero and steps faster (for algorithms without Critic2)."""
 
-    def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None):
+    def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
+                 with_force: bool = True):
         if num_envs < 1:
             raise ValueError(f"num_envs must be ≥ 1, got {num_envs}")
         self.mission = load_mission(mission) if isinstance(mission, str) else mission
-        self.packed: Packed = pack(self.mission)
+        self.packed: Packed = pack(self.mission, with_force)
+        self.with_force = with_force
         self.num_envs = num_envs
         self.seed = int(self.mission.seed if seed is None else seed)
         if not 0 <= self.seed < 2**64:

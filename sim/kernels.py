@@ -20,7 +20,7 @@ from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.params import (
     MODEL_RANDOM, MODEL_ROUTE, MODEL_STATIC, P_DET_R, P_DT, P_HOLD, P_MAX_STEPS, P_ORND_CLEAR,
     P_ORND_N, P_ORND_RMAX, P_ORND_RMIN, P_ORND_X0, P_ORND_X1, P_ORND_Y0, P_ORND_Y1, P_R_COL,
-    P_R_DET, P_R_OOB, P_R_STEP, P_R_TASK, P_RING_OUT, P_SPAWN_HEADING, P_SPAWN_SEP, P_TGT_MODEL, P_TGT_RX0,
+    P_R_DET, P_R_OOB, P_R_STEP, P_R_TASK, P_RING_OUT, P_SPAWN_HEADING, P_SPAWN_SEP, P_TGT_MODEL, P_WITH_FORCE, P_TGT_RX0,
     P_TGT_RX1, P_TGT_RY0, P_TGT_RY1, P_TGT_SX0, P_TGT_SX1, P_TGT_SY0, P_TGT_SY1, P_UAV_ALT,
     P_UAV_R, P_UAV_SX0, P_UAV_SX1, P_UAV_SY0, P_UAV_SY1, P_VIEW_HALF, P_WP_R, P_XMAX, P_XMIN,
     P_YMAX, P_YMIN,
@@ -258,10 +258,13 @@ def _geometry(e, P, st, sc):
 
 @jit
 def _observe(e, P, st, sc, obs, force):
-    """Observation and force of env ``e``; :func:`_geometry` must be current."""
+    """Observation (and, if ``P[P_WITH_FORCE]``, force) of env ``e``; :func:`_geometry`
+    must be current."""
     build_obs(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], st.hold[e],
               P, sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.fill[e], sc.kin[e], sc.tv[e],
               sc.idx[e], sc.dist[e], obs[e])
+    if P[P_WITH_FORCE] == 0.0:
+        return
     apf_force(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
               sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.kin[e], sc.tv[e], sc.assign[e], sc.bear[e],
               sc.rank[e], sc.count[e], force[e])

@@ -73,7 +73,8 @@ P_ORND_Y0 = 54
 P_ORND_Y1 = 55
 P_ORND_CLEAR = 56
 P_SPAWN_SEP = 57
-P_DIM = 58
+P_WITH_FORCE = 58
+P_DIM = 59
 
 KIND_ENCIRCLE, KIND_REACH = 0, 1
 MODEL_STATIC, MODEL_ROUTE, MODEL_RANDOM = 0, 1, 2
@@ -95,8 +96,11 @@ class Packed:
     n_obstacles: int
 
 
-def pack(m: Mission) -> Packed:
+def pack(m: Mission, with_force: bool = True) -> Packed:
+    """``with_force=False`` skips the potential-field force (only MCDDPG and the apf
+    expert read it), which saves about a third of a step."""
     P = np.zeros(P_DIM)
+    P[P_WITH_FORCE] = float(with_force)
     b = m.world.bounds
     P[P_XMIN], P[P_XMAX], P[P_YMIN], P[P_YMAX] = b.x.min, b.x.max, b.y.min, b.y.max
     P[P_CX], P[P_CY] = 0.5 * (b.x.min + b.x.max), 0.5 * (b.y.min + b.y.max)

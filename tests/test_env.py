@@ -248,3 +248,14 @@ def test_random_policy_fails_apf_does_better():
     apf = evaluate(m, apf_policy, 64, seed=11)
     assert rnd.success_rate < 0.05
     assert apf.success_rate > 0.5 and apf.success_rate > rnd.success_rate + 0.4
+
+
+def test_without_force_same_episodes_zero_force():
+    rng = np.random.default_rng(1)
+    a, b = UavEnv("s4", num_envs=4, seed=9), UavEnv("s4", num_envs=4, seed=9, with_force=False)
+    for _ in range(40):
+        act = rand_actions(a, rng)
+        oa, ra, da, ia = a.step(act)
+        ob, rb, db, ib = b.step(act)
+        assert np.array_equal(oa, ob) and np.array_equal(ra, rb) and np.array_equal(da, db)
+    assert np.abs(a.force).sum() > 0 and not b.force.any()
