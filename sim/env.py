@@ -54,6 +54,9 @@ class UavEnv:
         self._st, self._sc, self._bufs = kernels.alloc(num_envs, pk.n_uavs, pk.n_targets,
                                                        pk.n_obstacles)
         self._cur = 0
+        big = num_envs >= kernels.PARALLEL_MIN_ENVS
+        self._reset_k = kernels.reset_parallel if big else kernels.reset_serial
+        self._step_k = kernels.step_parallel if big else kernels.step_serial
         self._args = (np.uint64(self.seed), pk.P, pk.uav_lim, pk.tgt_lim, pk.route,
                       pk.fixed_obstacles, self._st, self._sc)
         self.reset()
@@ -70,7 +73,7 @@ class UavEnv:
         prev, out = self._bufs[self._cur], self._next()
         np.copyto(out.obs, prev.obs)
         np.copyto(out.force, prev.force)
-        kernels.reset_kernel(mask, *self._args, out)
+        self._reset_k(mask, *self._args, out)
         return out.obs
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -81,7 +84,7 @@ class UavEnv:
         if not np.isfinite(a).all():
             raise ValueError("actions contain NaN or infinity")
         o = self._next()
-        kernels.step_kernel(a, *self._args, o)
+        self._step_k(a, *self._args, o)
         info = {"success": o.success, "collision": o.collision, "out_of_bounds": o.outside,
                 "truncated": o.truncated, "steps": o.ep_len, "force": o.force,
                 "final_obs": o.final_obs, "final_force": o.final_force}

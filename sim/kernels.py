@@ -283,9 +283,22 @@ def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
     _observe(e, P, st, sc, obs, force)
 
 
+# Each kernel comes twice: a parallel one for big batches and a serial one for small
+# ones, where waking the thread pool costs more than the work (and, on a busy machine,
+# waits for a core).
+PARALLEL_MIN_ENVS = 256
+
+
 @jit(parallel=True)
-def reset_kernel(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
+def reset_parallel(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
     for e in prange(st.uav.shape[0]):
+        if mask[e]:
+            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+
+
+@jit
+def reset_serial(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    for e in range(st.uav.shape[0]):
         if mask[e]:
             _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
 
@@ -346,8 +359,14 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
 
 
 @jit(parallel=True)
-def step_kernel(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+def step_parallel(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
     # The body lives in a function: numba's parfors lose writes made through
     # NamedTuple fields directly inside a prange loop.
     for e in prange(st.uav.shape[0]):
+        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+
+
+@jit
+def step_serial(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    for e in range(st.uav.shape[0]):
         _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
