@@ -8,7 +8,7 @@ uniform random actions (the hardest case for us: random flying crashes often, so
 one env in ten resets every step). Peers, when installed, run in this same process:
 VMAS ``simple_spread`` (6 agents, torch CPU), JaxMARL ``MPE_simple_facmac_6a_v1`` and
 ``MPE_simple_spread_v3`` (6 agents; jitted, vmapped ``step`` in a Python loop) and
-PettingZoo ``mpe2`` ``simple_spread_v3`` (6 agents, one env). Prints a table and the ratio
+PettingZoo ``mpe2`` ``simple_spread_v4`` (6 agents, one env). Prints a table and the ratio
 ours/peer at equal batch size.
 """
 
@@ -78,8 +78,8 @@ def jaxmarl_env(name: str, E: int, seconds: float, **kw) -> float:
 
 
 def mpe2_spread(seconds: float) -> float:
-    from mpe2 import simple_spread_v3
-    env = simple_spread_v3.parallel_env(N=6, continuous_actions=True, max_cycles=10**9)
+    from mpe2 import simple_spread_v4
+    env = simple_spread_v4.parallel_env(N=6, continuous_actions=True, max_cycles=10**9)
     env.reset(seed=0)
     spaces = {a: env.action_space(a) for a in env.possible_agents}
 
@@ -110,7 +110,7 @@ def main() -> None:
                 "MPE_simple_facmac_6a_v1", E, a.seconds),
             "JaxMARL MPE_simple_spread_v3 (6)": lambda E: jaxmarl_env(
                 "MPE_simple_spread_v3", E, a.seconds, num_agents=6, num_landmarks=6),
-            "PettingZoo mpe2 simple_spread (6)": lambda E: mpe2_spread(a.seconds) if E == 1 else None,
+            "PettingZoo mpe2 simple_spread_v4 (6)": lambda E: mpe2_spread(a.seconds) if E == 1 else None,
         }
         for name, fn in peers.items():
             try:
