@@ -33,9 +33,9 @@ from uavbridge.sim.jit import jit
 
 from uavbridge.sim.params import (
     P_APF_D0_B, P_APF_D0_OBS, P_APF_D0_UAV, P_APF_EPS, P_APF_ETA, P_APF_FMAX, P_APF_HORIZON, P_K,
-    P_RING_IN, P_RING_OUT, P_UAV_R, P_UAV_VMAX, P_UAV_VMIN, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
+    P_RING_IN, P_RING_OUT, P_UAV_R, P_UAV_VMAX, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
 )
-from uavbridge.sim.vehicle import S_X, S_Y, norm2, wrap_angle
+from uavbridge.sim.vehicle import S_X, S_Y, norm2
 
 _GAP_MIN = 0.005  # keeps 1/d² finite at contact
 
@@ -46,6 +46,26 @@ def _rep(gap: float, d0: float, eta: float) -> float:
         return 0.0
     g = max(gap, _GAP_MIN)
     return eta * (1.0 / g - 1.0 / d0) / (g * g)
+
+
+@jit(inline="always")
+def _pseudo_angle(x: float, y: float) -> float:
+    """A value in [0, 4) that orders directions like their angle does, without atan2."""
+    d = abs(x) + abs(y)
+    if d == 0.0:
+        return 0.0
+    if y >= 0.0:
+        return y / d if x >= 0.0 else 1.0 - x / d
+    return 2.0 - y / d if x < 0.0 else 3.0 + x / d
+
+
+@jit(inline="always")
+def _rot_pow(c1: float, s1: float, m: int) -> tuple:
+    """(cos mθ, sin mθ) from (cos θ, sin θ) by m complex products (m < 16)."""
+    c, s = 1.0, 0.0
+    for _ in range(m):
+        c, s = c * c1 - s * s1, c * s1 + s * c1
+    return c, s
 
 
 @jit(inline="always")
@@ -104,26 +124,31 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin,
         out[i, 1] = 0.0
     # Attraction: a Lyapunov guidance vector field onto the ring (fixed wings cannot
     # hover, so "being at the slot" means orbiting), speed set to keep the slots spaced.
-    vmin, vmax = P[P_UAV_VMIN], P[P_UAV_VMAX]
+    # Angles are handled as unit vectors (complex products): one atan2 per UAV.
     s_orbit = 0.5
+    ivmax = 1.0 / P[P_UAV_VMAX]
     for j in range(T):
         n = 0
         for i in range(N):
             if assign[i] == j:
-                bear[i] = math.atan2(uav[i, S_Y] - tgt[j, S_Y], uav[i, S_X] - tgt[j, S_X])
+                bear[i] = _pseudo_angle(uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y])
                 n += 1
         if n == 0:
             continue
         # Slots: the m-th UAV by bearing gets φ₀ + 2πm/n, φ₀ the circular mean offset.
-        sx, sy = 0.0, 0.0
+        c1, s1 = math.cos(2.0 * math.pi / n), math.sin(2.0 * math.pi / n)
+        fx, fy = 0.0, 0.0
         for i in range(N):
             if assign[i] == j:
                 rank[i] = _bearing_rank(assign, bear, i, j, N)
-                off = bear[i] - 2.0 * math.pi * rank[i] / n
-                sx += math.cos(off)
-                sy += math.sin(off)
-        phi0 = math.atan2(sy, sx)
-        tvx, tvy = tv[j, 0] / vmax, tv[j, 1] / vmax
+                px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+                ir = 1.0 / max(norm2(px, py), 1e-9)
+                c, sn = _rot_pow(c1, s1, rank[i])
+                fx += (px * c + py * sn) * ir      # e^{i(bearing − 2πm/n)}
+                fy += (py * c - px * sn) * ir
+        fn = norm2(fx, fy)
+        fx, fy = (fx / fn, fy / fn) if fn > 1e-9 else (1.0, 0.0)
+        tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
         for i in range(N):
             if assign[i] != j:
                 continue
@@ -134,8 +159,9 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin,
             g = 2.0 * r * r_mid / (r2 + R2)  # tangential, counter-clockwise
             dx = (-h * px - g * py) / r
             dy = (-h * py + g * px) / r
-            slot = phi0 + 2.0 * math.pi * rank[i] / n
-            err = wrap_angle(bear[i] - slot)  # > 0: ahead of the slot, slow down
+            c, sn = _rot_pow(c1, s1, rank[i])
+            sx, sy = fx * c - fy * sn, fx * sn + fy * c  # the slot's direction
+            err = math.atan2(sx * py - sy * px, sx * px + sy * py)  # > 0: ahead, slow down
             near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
             spd = near + (1.0 - near) * min(max(s_orbit - eps * err, 0.05), 1.0)
             out[i, 0] = spd * dx + tvx
