@@ -30,10 +30,23 @@ import math
 import numpy as np
 import torch
 from uavbridge.sim.jit import jit
-
 from uavbridge.sim.params import (
-    P_APF_D0_B, P_APF_D0_OBS, P_APF_D0_UAV, P_APF_EPS, P_APF_ETA, P_APF_FMAX, P_APF_HORIZON, P_K,
-    P_RING_IN, P_RING_OUT, P_UAV_R, P_UAV_VMAX, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
+    P_APF_D0_B,
+    P_APF_D0_OBS,
+    P_APF_D0_UAV,
+    P_APF_EPS,
+    P_APF_ETA,
+    P_APF_FMAX,
+    P_APF_HORIZON,
+    P_K,
+    P_RING_IN,
+    P_RING_OUT,
+    P_UAV_R,
+    P_UAV_VMAX,
+    P_XMAX,
+    P_XMIN,
+    P_YMAX,
+    P_YMIN,
 )
 from uavbridge.sim.vehicle import S_X, S_Y, norm2
 
@@ -71,8 +84,8 @@ def _rot_pow(c1: float, s1: float, m: int) -> tuple:
 @jit(inline="always")
 def _bearing_rank(assign, bear, i, j, N) -> int:
     m = 0
-    for l in range(N):
-        if assign[l] == j and (bear[l] < bear[i] or (bear[l] == bear[i] and l < i)):
+    for u in range(N):
+        if assign[u] == j and (bear[u] < bear[i] or (bear[u] == bear[i] and u < i)):
             m += 1
     return m
 
@@ -110,12 +123,12 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin,
     for _ in range(4):
         improved = False
         for i in range(N):
-            for l in range(i + 1, N):
-                a, b = assign[i], assign[l]
+            for u in range(i + 1, N):
+                a, b = assign[i], assign[u]
                 if a < 0 or b < 0 or a == b:
                     continue
-                if d_ut[i, b] + d_ut[l, a] < d_ut[i, a] + d_ut[l, b] - 1e-9:
-                    assign[i], assign[l] = b, a
+                if d_ut[i, b] + d_ut[u, a] < d_ut[i, a] + d_ut[u, b] - 1e-9:
+                    assign[i], assign[u] = b, a
                     improved = True
         if not improved:
             break
@@ -181,12 +194,12 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin,
                     fy += f * (y - obst[m, 1]) / d
         vxi, vyi = kin[i, 2], kin[i, 3]
         reach = 2.0 * P[P_UAV_VMAX] * P[P_APF_HORIZON]  # no closer than this within the horizon
-        for l in range(N):
-            if l != i and uav_ok[l] and d_uu[i, l] - two_r < P[P_APF_D0_UAV] + reach:
+        for u in range(N):
+            if u != i and uav_ok[u] and d_uu[i, u] - two_r < P[P_APF_D0_UAV] + reach:
                 # Distance at the closest approach within the horizon (straight flight):
                 # fixed wings cannot stop, so a neighbour is repelled before it is near.
-                rx, ry = x - uav[l, S_X], y - uav[l, S_Y]
-                wx, wy = vxi - kin[l, 2], vyi - kin[l, 3]
+                rx, ry = x - uav[u, S_X], y - uav[u, S_Y]
+                wx, wy = vxi - kin[u, 2], vyi - kin[u, 3]
                 w2 = wx * wx + wy * wy
                 t = 0.0 if w2 < 1e-12 else min(max(-(rx * wx + ry * wy) / w2, 0.0), P[P_APF_HORIZON])
                 cx, cy = rx + wx * t, ry + wy * t

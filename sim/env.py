@@ -24,12 +24,12 @@ first time a UAV sees a target (inside ``detection_radius`` and ``view_angle``),
 from __future__ import annotations
 
 import numpy as np
-
-from uavbridge.mission import Mission, load_mission
 from uavbridge.sim import kernels
 from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.params import P_CX, P_CY, P_HOLD, P_L, P_UAV_VMAX, Packed, pack
 from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
+
+from uavbridge.mission import Mission, load_mission
 
 
 class UavEnv:

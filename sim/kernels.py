@@ -12,22 +12,69 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import prange
-
-from uavbridge.sim.jit import jit
-
 from uavbridge.sim.apf import apf_force
+from uavbridge.sim.jit import jit
 from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.params import (
-    MODEL_RANDOM, MODEL_ROUTE, MODEL_STATIC, P_DET_R, P_DT, P_HOLD, P_MAX_STEPS, P_ORND_CLEAR,
-    P_ORND_N, P_ORND_RMAX, P_ORND_RMIN, P_ORND_X0, P_ORND_X1, P_ORND_Y0, P_ORND_Y1, P_R_COL,
-    P_R_DET, P_R_OOB, P_R_STEP, P_R_TASK, P_RING_OUT, P_SPAWN_HEADING, P_SPAWN_SEP, P_TGT_MODEL, P_WITH_FORCE, P_TGT_RX0,
-    P_TGT_RX1, P_TGT_RY0, P_TGT_RY1, P_TGT_SX0, P_TGT_SX1, P_TGT_SY0, P_TGT_SY1, P_UAV_ALT,
-    P_UAV_R, P_UAV_SX0, P_UAV_SX1, P_UAV_SY0, P_UAV_SY1, P_VIEW_HALF, P_WP_R, P_XMAX, P_XMIN,
-    P_YMAX, P_YMIN,
+    MODEL_ROUTE,
+    MODEL_STATIC,
+    P_DET_R,
+    P_DT,
+    P_HOLD,
+    P_MAX_STEPS,
+    P_ORND_CLEAR,
+    P_ORND_N,
+    P_ORND_RMAX,
+    P_ORND_RMIN,
+    P_ORND_X0,
+    P_ORND_X1,
+    P_ORND_Y0,
+    P_ORND_Y1,
+    P_R_COL,
+    P_R_DET,
+    P_R_OOB,
+    P_R_STEP,
+    P_R_TASK,
+    P_RING_OUT,
+    P_SPAWN_HEADING,
+    P_SPAWN_SEP,
+    P_TGT_MODEL,
+    P_TGT_RX0,
+    P_TGT_RX1,
+    P_TGT_RY0,
+    P_TGT_RY1,
+    P_TGT_SX0,
+    P_TGT_SX1,
+    P_TGT_SY0,
+    P_TGT_SY1,
+    P_UAV_ALT,
+    P_UAV_R,
+    P_UAV_SX0,
+    P_UAV_SX1,
+    P_UAV_SY0,
+    P_UAV_SY1,
+    P_VIEW_HALF,
+    P_WITH_FORCE,
+    P_WP_R,
+    P_XMAX,
+    P_XMIN,
+    P_YMAX,
+    P_YMIN,
 )
 from uavbridge.sim.vehicle import (
-    L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM, action_to_setpoint, norm2,
-    step_one, wrap_angle,
+    L_VMAX,
+    L_VMIN,
+    S_ALT,
+    S_PSI,
+    S_V,
+    S_W,
+    S_X,
+    S_Y,
+    STATE_DIM,
+    action_to_setpoint,
+    norm2,
+    step_one,
+    wrap_angle,
 )
 from uavbridge.sim.world import build_obs, formation_holds, geometry, hazards
 
@@ -143,8 +190,8 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
             y = uniform(key, c + 1, P[P_UAV_SY0], P[P_UAV_SY1])
             c += 2
             ok = True
-            for l in range(i):
-                if norm2(x - uav[l, S_X], y - uav[l, S_Y]) < max(4.0 * ru, P[P_SPAWN_SEP]):
+            for u in range(i):
+                if norm2(x - uav[u, S_X], y - uav[u, S_Y]) < max(4.0 * ru, P[P_SPAWN_SEP]):
                     ok = False
             for m in range(M):
                 if obst_ok[m] and norm2(x - obst[m, 0], y - obst[m, 1]) < obst[m, 2] + 3.0 * ru:

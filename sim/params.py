@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from uavbridge.sim.vehicle import pack_limits
 
 from uavbridge.mission import Mission
-from uavbridge.sim.vehicle import pack_limits
 
 # Indices into P (explicit, so compiled code and type checkers both see constants).
 P_XMIN = 0

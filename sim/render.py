@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from uavbridge.sim.rollout import Trajectory
 
 from uavbridge.mission import Mission
-from uavbridge.sim.rollout import Trajectory
 
 
 def draw_episode(mission: Mission, traj: Trajectory, path: str | Path, title: str = "") -> None:

@@ -17,10 +17,10 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-
-from uavbridge.mission import Mission
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.vehicle import S_X, S_Y
+
+from uavbridge.mission import Mission
 
 Policy = Callable[[np.ndarray, UavEnv], np.ndarray]
 """``policy(obs[E, N, O], env) -> actions[E, N, 2]``; may read ``env.force``."""

@@ -18,14 +18,36 @@ import math
 
 import numpy as np
 from uavbridge.sim.jit import jit
-
 from uavbridge.sim.obs_spec import (
-    K_OBSTACLES, K_TARGETS, K_UAVS, OBS_OFF, OBS_W, OWN_OFF, TASK_OFF, TGT_OFF, TGT_W, UAV_OFF,
+    K_OBSTACLES,
+    K_TARGETS,
+    K_UAVS,
+    OBS_OFF,
+    OBS_W,
+    OWN_OFF,
+    TASK_OFF,
+    TGT_OFF,
+    TGT_W,
+    UAV_OFF,
     UAV_W,
 )
 from uavbridge.sim.params import (
-    KIND_ENCIRCLE, P_CX, P_CY, P_HOLD, P_K, P_KIND, P_L, P_RING_IN, P_RING_OUT, P_TOL,
-    P_UAV_R, P_UAV_VMAX, P_XMAX, P_XMIN, P_YMAX, P_YMIN,
+    KIND_ENCIRCLE,
+    P_CX,
+    P_CY,
+    P_HOLD,
+    P_K,
+    P_KIND,
+    P_L,
+    P_RING_IN,
+    P_RING_OUT,
+    P_TOL,
+    P_UAV_R,
+    P_UAV_VMAX,
+    P_XMAX,
+    P_XMIN,
+    P_YMAX,
+    P_YMIN,
 )
 from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, norm2
 
@@ -48,10 +70,10 @@ def geometry(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near,
         kin[i, 0], kin[i, 1] = c, s
         kin[i, 2], kin[i, 3] = uav[i, S_V] * c, uav[i, S_V] * s
         xi, yi = uav[i, S_X], uav[i, S_Y]
-        for l in range(i + 1, N):
-            d = norm2(uav[l, S_X] - xi, uav[l, S_Y] - yi)
-            d_uu[i, l] = d
-            d_uu[l, i] = d
+        for u in range(i + 1, N):
+            d = norm2(uav[u, S_X] - xi, uav[u, S_Y] - yi)
+            d_uu[i, u] = d
+            d_uu[u, i] = d
         d_uu[i, i] = 0.0
         best, bj = np.inf, -1
         for j in range(T):
@@ -157,8 +179,8 @@ def build_obs(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, P, d_ut, d_uu, g_uo
             j = idx[s]
             b = TGT_OFF + s * TGT_W
             rank = 0
-            for l in range(N):
-                if l != i and uav_ok[l] and d_ut[l, j] < d_ut[i, j]:
+            for u in range(N):
+                if u != i and uav_ok[u] and d_ut[u, j] < d_ut[i, j]:
                     rank += 1
             o[b + 0] = 1.0
             o[b + 1] = (tgt[j, S_X] - x) * iL
@@ -196,8 +218,8 @@ def hazards(uav, uav_ok, obst_ok, P, d_uu, g_uo, collided, outside) -> None:
     for i in range(N):
         c = False
         if uav_ok[i]:
-            for l in range(N):
-                if l != i and uav_ok[l] and d_uu[i, l] < two_r:
+            for u in range(N):
+                if u != i and uav_ok[u] and d_uu[i, u] < two_r:
                     c = True
             for m in range(M):
                 if obst_ok[m] and g_uo[i, m] < 0.0:

@@ -2,11 +2,11 @@ import math
 
 import numpy as np
 import torch
-
-from uavbridge.mission import load_mission
 from uavbridge.sim import apf, world
 from uavbridge.sim.params import pack
 from uavbridge.sim.vehicle import S_PSI, S_V, STATE_DIM
+
+from uavbridge.mission import load_mission
 
 
 def test_q_f_values():

@@ -2,7 +2,6 @@ import math
 
 import numpy as np
 import pytest
-
 from uavbridge.sim import world
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM, OWN_OFF, TGT_OFF, UAV_OFF, field_names, spec_dict
@@ -53,9 +52,9 @@ def test_deterministic_and_batch_size_independent(mission):
     b = rollout(mission, 1, 5, 60)
     c = rollout(mission, 64, 5, 60)
     d = rollout(mission, 1, 6, 60)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b))
-    assert all(np.array_equal(x, y) for x, y in zip(a, c))
-    assert not all(np.array_equal(x, y) for x, y in zip(a, d))
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert all(np.array_equal(x, y) for x, y in zip(a, c, strict=True))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, d, strict=True))
 
 
 def test_partial_reset_touches_only_masked_envs(mission):
@@ -242,6 +241,7 @@ def test_kinematic_limits_hold_in_env(mission):
 
 def test_random_policy_fails_apf_does_better():
     from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
+
     from uavbridge.mission import load_mission
     m = load_mission("s3")
     rnd = evaluate(m, random_policy(0), 64, seed=11)

@@ -3,12 +3,25 @@ import math
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from uavbridge.sim.vehicle import (
+    L_AMAX,
+    L_VMAX,
+    L_VMIN,
+    S_ALT,
+    S_PSI,
+    S_V,
+    S_X,
+    S_Y,
+    STATE_DIM,
+    action_to_setpoint,
+    max_turn_rate,
+    pack_limits,
+    step_batch,
+    step_one,
+    wrap_angle,
+)
 
 from uavbridge.mission import load_mission
-from uavbridge.sim.vehicle import (
-    L_AMAX, L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, STATE_DIM, action_to_setpoint,
-    max_turn_rate, pack_limits, step_batch, step_one, wrap_angle,
-)
 
 M = load_mission("s4")
 LIM = pack_limits(M.uav, M.world.metres_per_unit)

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from uavbridge.errors import MissionError
 
+
 def _missions_dir() -> Path:
     try:  # installed: uavbridge.missions maps to the repository's missions/ folder
         import uavbridge.missions as pkg
