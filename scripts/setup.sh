@@ -20,4 +20,7 @@ if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
   fi
 fi
 pip install -q -e ".[test]"
+# Compile the env kernels once now (about 40 s of CPU), so the first run is quick; numba
+# caches them beside the sources.
+"$VENV/bin/python" -m uavbridge.sim.warmup
 echo "$want" > "$stamp"

@@ -27,9 +27,13 @@ from __future__ import annotations
 
 import math
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import torch
 from uavbridge.sim.jit import jit
+
+if TYPE_CHECKING:  # torch is imported by the learners, not by the env
+    import torch
 from uavbridge.sim.params import (
     P_APF_D0_B,
     P_APF_D0_OBS,
