@@ -79,12 +79,14 @@ def apf_policy(obs: np.ndarray, env: UavEnv) -> np.ndarray:
 
 def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
              max_envs: int = 1024, record: bool = False,
-             progress: Callable[[int], None] | None = None) -> EvalResult:
+             progress: Callable[[int], None] | None = None,
+             with_force: bool = True) -> EvalResult:
+    """``with_force=False`` for policies that never read ``env.force`` (faster)."""
     if episodes < 1:
         raise ValueError("episodes must be ≥ 1")
     E = min(episodes, max_envs)
     rounds = math.ceil(episodes / E)
-    env = UavEnv(mission, num_envs=E, seed=seed)
+    env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force)
     done_count = np.zeros(E, np.int64)
     # per (round, env): success, collision, out, truncated, steps
     res = np.zeros((rounds, E, 5), np.int64)

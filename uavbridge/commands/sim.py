@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--seed must be ≥ 0, got {args.seed}")
     mission = load_mission(args.mission)
     policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
-    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png))
+    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png),
+                   with_force=args.policy == "apf")
     if args.png:
         from uavbridge.sim.render import draw_episode
         try:
