@@ -95,33 +95,32 @@ def _bearing_rank(assign, bear, i, j, N) -> int:
 
 
 @jit
-def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin, tv, assign,
-              bear, rank, count, out):
-    """``out[N, 2]`` = the force on each UAV. ``assign``, ``bear``, ``rank`` [N] and
-    ``count`` [T]: scratch.
-    Call :func:`uavbridge.sim.world.geometry` first for the tables."""
-    N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
-    k = int(P[P_K])
-    for j in range(T):
-        count[j] = 0
-    eps, eta = P[P_APF_EPS], P[P_APF_ETA]
-    r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
-    two_r = 2.0 * P[P_UAV_R]
-    # Greedy allocation: the globally nearest free (UAV, target) pair first, k per target.
+def _greedy_2opt(uav_ok, tgt_ok, d_ut, k, assign, count, pair_d, pair_k) -> None:
+    N, T = d_ut.shape
+    n = 0
+    for i in range(N):  # all pairs, sorted by distance (insertion sort: N·T is small)
+        if not uav_ok[i]:
+            continue
+        for j in range(T):
+            if not tgt_ok[j]:
+                continue
+            d, p = d_ut[i, j], n
+            while p > 0 and pair_d[p - 1] > d:
+                pair_d[p] = pair_d[p - 1]
+                pair_k[p] = pair_k[p - 1]
+                p -= 1
+            pair_d[p] = d
+            pair_k[p] = i * T + j
+            n += 1
     for i in range(N):
         assign[i] = -1
-    for _ in range(N):
-        best, bi, bj = np.inf, -1, -1
-        for i in range(N):
-            if assign[i] >= 0 or not uav_ok[i]:
-                continue
-            for j in range(T):
-                if tgt_ok[j] and d_ut[i, j] < best and count[j] < k:
-                    best, bi, bj = d_ut[i, j], i, j
-        if bi < 0:
-            break
-        assign[bi] = bj
-        count[bj] += 1
+    for j in range(T):
+        count[j] = 0
+    for p in range(n):
+        i, j = pair_k[p] // T, pair_k[p] % T
+        if assign[i] < 0 and count[j] < k:
+            assign[i] = j
+            count[j] += 1
     # 2-opt: swap two UAVs' targets while that shortens the total distance. A min-sum
     # matching has no crossing paths, and crossing fixed wings collide.
     for _ in range(4):
@@ -136,6 +135,32 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, kin,
                     improved = True
         if not improved:
             break
+
+
+@jit
+def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near, kin, tv,
+              assign, bear, rank, count, pair_d, pair_k, out):
+    """``out[N, 2]`` = the force on each UAV. Scratch: ``assign``, ``bear``, ``rank`` [N],
+    ``count`` [T], ``pair_d``, ``pair_k`` [N·T].
+    Call :func:`uavbridge.sim.world.geometry` first for the tables."""
+    N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
+    k = int(P[P_K])
+    eps, eta = P[P_APF_EPS], P[P_APF_ETA]
+    r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
+    two_r = 2.0 * P[P_UAV_R]
+    # Allocation, k UAVs per target. When no target is the nearest of more than k UAVs,
+    # each UAV simply takes its nearest (what the greedy would give, and already
+    # min-sum). Otherwise: greedy over all (UAV, target) pairs nearest first, then 2-opt.
+    for j in range(T):
+        count[j] = 0
+    crowded = False
+    for i in range(N):
+        assign[i] = near[i] if uav_ok[i] else -1
+        if assign[i] >= 0:
+            count[assign[i]] += 1
+            crowded |= count[assign[i]] > k
+    if crowded:
+        _greedy_2opt(uav_ok, tgt_ok, d_ut, k, assign, count, pair_d, pair_k)
     for i in range(N):
         out[i, 0] = 0.0
         out[i, 1] = 0.0

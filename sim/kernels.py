@@ -257,6 +257,8 @@ class Scratch(NamedTuple):
     bear: np.ndarray
     rank: np.ndarray
     count: np.ndarray
+    pair_d: np.ndarray
+    pair_k: np.ndarray
     collided: np.ndarray
     outside: np.ndarray
 
@@ -286,7 +288,8 @@ def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Ou
     sc = Scratch(np.zeros((E, N, T)), np.zeros((E, N, N)), np.zeros((E, N, M)),
                  np.zeros((E, N), i), np.zeros((E, T), i), np.zeros((E, N, 4)),
                  np.zeros((E, T, 2)), np.zeros((E, 8), i), np.zeros((E, 8)), np.zeros((E, N), i),
-                 np.zeros((E, N), f), np.zeros((E, N), i), np.zeros((E, T), i), np.zeros((E, N), b),
+                 np.zeros((E, N), f), np.zeros((E, N), i), np.zeros((E, T), i),
+                 np.zeros((E, N * T)), np.zeros((E, N * T), i), np.zeros((E, N), b),
                  np.zeros((E, N), b))
 
     def out() -> Out:
@@ -313,8 +316,8 @@ def _observe(e, P, st, sc, obs, force):
     if P[P_WITH_FORCE] == 0.0:
         return
     apf_force(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
-              sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.kin[e], sc.tv[e], sc.assign[e], sc.bear[e],
-              sc.rank[e], sc.count[e], force[e])
+              sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.near[e], sc.kin[e], sc.tv[e], sc.assign[e],
+              sc.bear[e], sc.rank[e], sc.count[e], sc.pair_d[e], sc.pair_k[e], force[e])
 
 
 @jit

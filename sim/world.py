@@ -178,10 +178,9 @@ def build_obs(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, hold, P, d_ut, d_uu, g_uo
         for s in range(_nearest(d_ut, i, tgt_ok, -1, K_TARGETS, idx, dist)):
             j = idx[s]
             b = TGT_OFF + s * TGT_W
-            rank = 0
-            for u in range(N):
-                if u != i and uav_ok[u] and d_ut[u, j] < d_ut[i, j]:
-                    rank += 1
+            rank, dij = 0, d_ut[i, j]
+            for u in range(N):  # branch-free: the comparison is a coin flip
+                rank += uav_ok[u] & (d_ut[u, j] < dij)
             o[b + 0] = 1.0
             o[b + 1] = (tgt[j, S_X] - x) * iL
             o[b + 2] = (tgt[j, S_Y] - y) * iL

@@ -41,12 +41,13 @@ def _force(mission, uav_xy, tgt_xy, obst=(), heading=0.0):
     d_ut, d_uu, g_uo = np.zeros((N, T)), np.zeros((N, N)), np.zeros((N, len(ob)))
     kin, tv = np.zeros((N, 4)), np.zeros((T, 2))
     ok_u, ok_t, ok_o = np.ones(N, bool), np.ones(T, bool), np.ones(len(ob), bool)
-    world.geometry(uav, ok_u, tgt, ok_t, ob, ok_o, pk.P, d_ut, d_uu, g_uo,
-                   np.zeros(N, np.int64), np.zeros(T, np.int64), kin, tv)
+    near = np.zeros(N, np.int64)
+    world.geometry(uav, ok_u, tgt, ok_t, ob, ok_o, pk.P, d_ut, d_uu, g_uo, near,
+                   np.zeros(T, np.int64), kin, tv)
     out = np.zeros((N, 2))
-    apf.apf_force(uav, ok_u, tgt, ok_t, ob, ok_o, pk.P, d_ut, d_uu, g_uo, kin, tv,
+    apf.apf_force(uav, ok_u, tgt, ok_t, ob, ok_o, pk.P, d_ut, d_uu, g_uo, near, kin, tv,
                   np.zeros(N, np.int64), np.zeros(N), np.zeros(N, np.int64),
-                  np.zeros(T, np.int64), out)
+                  np.zeros(T, np.int64), np.zeros(N * T), np.zeros(N * T, np.int64), out)
     return out
 
 
