@@ -184,15 +184,28 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
                 obst_ok[m] = True
                 break
     ru = P[P_UAV_R]
+    sep = max(4.0 * ru, P[P_SPAWN_SEP])
+    # Launch line: one cell per UAV along the spawn box's long side, jittered so that
+    # neighbours stay `sep` apart (rejection sampling needs many tries when the box is
+    # tight); the short side is drawn freely.
+    sx0, sx1, sy0, sy1 = P[P_UAV_SX0], P[P_UAV_SX1], P[P_UAV_SY0], P[P_UAV_SY1]
+    along_x = sx1 - sx0 >= sy1 - sy0
+    lo, span = (sx0, sx1 - sx0) if along_x else (sy0, sy1 - sy0)
+    w = span / N
     for i in range(N):
         for _ in range(64):
-            x = uniform(key, c, P[P_UAV_SX0], P[P_UAV_SX1])
-            y = uniform(key, c + 1, P[P_UAV_SY0], P[P_UAV_SY1])
+            if w >= sep:
+                a = lo + (i + 0.5) * w + (w - sep) * (uniform(key, c, 0.0, 1.0) - 0.5)
+            else:
+                a = uniform(key, c, lo, lo + span)
+            b = uniform(key, c + 1, sy0, sy1) if along_x else uniform(key, c + 1, sx0, sx1)
+            x, y = (a, b) if along_x else (b, a)
             c += 2
             ok = True
-            for u in range(i):
-                if norm2(x - uav[u, S_X], y - uav[u, S_Y]) < max(4.0 * ru, P[P_SPAWN_SEP]):
-                    ok = False
+            if w < sep:
+                for u in range(i):
+                    if norm2(x - uav[u, S_X], y - uav[u, S_Y]) < sep:
+                        ok = False
             for m in range(M):
                 if obst_ok[m] and norm2(x - obst[m, 0], y - obst[m, 1]) < obst[m, 2] + 3.0 * ru:
                     ok = False
