@@ -1,0 +1,98 @@
+"""Flight modes and how each autopilot profile encodes them in HEARTBEAT.custom_mode.
+
+ArduPlane numbers its modes (MANUAL 0 … GUIDED 15). PX4 packs a main mode into byte 2
+and a sub mode into byte 3 of custom_mode (``px4_custom_mode.h``).
+"""
+
+from __future__ import annotations
+
+import enum
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+
+class Mode(enum.Enum):
+    MANUAL = "MANUAL"
+    TAKEOFF = "TAKEOFF"
+    AUTO = "AUTO"        # fly the uploaded mission
+    LOITER = "LOITER"    # circle a point
+    RTL = "RTL"          # fly home (or to the nearest rally point) and circle there
+    GUIDED = "GUIDED"    # ArduPlane guided: circle a commanded point, or hold heading/speed
+    OFFBOARD = "OFFBOARD"  # streamed SET_POSITION_TARGET_* setpoints
+
+
+# ArduPlane mode numbers (ArduPlane/mode.h).
+APM_MODES = {Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.LOITER: 12,
+             Mode.TAKEOFF: 13, Mode.GUIDED: 15}
+_APM_DECODE = {v: k for k, v in APM_MODES.items()}
+
+# PX4 main modes and AUTO sub modes (px4_custom_mode.h).
+PX4_MAIN_MANUAL, PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 1, 3, 4, 6
+PX4_SUB_TAKEOFF, PX4_SUB_LOITER, PX4_SUB_MISSION, PX4_SUB_RTL = 2, 3, 4, 5
+PX4_MODES = {
+    Mode.MANUAL: (PX4_MAIN_MANUAL, 0),
+    Mode.TAKEOFF: (PX4_MAIN_AUTO, PX4_SUB_TAKEOFF),
+    Mode.AUTO: (PX4_MAIN_AUTO, PX4_SUB_MISSION),
+    Mode.LOITER: (PX4_MAIN_AUTO, PX4_SUB_LOITER),
+    Mode.RTL: (PX4_MAIN_AUTO, PX4_SUB_RTL),
+    Mode.GUIDED: (PX4_MAIN_AUTO, PX4_SUB_LOITER),  # PX4 shows a reposition as HOLD
+    Mode.OFFBOARD: (PX4_MAIN_OFFBOARD, 0),
+}
+_PX4_DECODE = {(PX4_MAIN_MANUAL, 0): Mode.MANUAL, (PX4_MAIN_AUTO, PX4_SUB_TAKEOFF): Mode.TAKEOFF,
+               (PX4_MAIN_AUTO, PX4_SUB_MISSION): Mode.AUTO, (PX4_MAIN_AUTO, PX4_SUB_LOITER): Mode.LOITER,
+               (PX4_MAIN_AUTO, PX4_SUB_RTL): Mode.RTL, (PX4_MAIN_OFFBOARD, 0): Mode.OFFBOARD,
+               (PX4_MAIN_POSCTL, 0): Mode.LOITER}
+
+_F = mav
+_BASE_FLAGS = {
+    Mode.MANUAL: _F.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+    Mode.TAKEOFF: _F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    Mode.AUTO: _F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_GUIDED_ENABLED
+    | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    Mode.LOITER: _F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    Mode.RTL: _F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    Mode.GUIDED: _F.MAV_MODE_FLAG_GUIDED_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    Mode.OFFBOARD: _F.MAV_MODE_FLAG_GUIDED_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+}
+
+
+class Profile:
+    """What differs between ``--profile ardupilot`` and ``--profile px4`` on the wire."""
+
+    def __init__(self, name: str) -> None:
+        if name not in ("ardupilot", "px4"):
+            raise ValueError(name)
+        self.name = name
+        self.autopilot = (mav.MAV_AUTOPILOT_ARDUPILOTMEGA if name == "ardupilot"
+                          else mav.MAV_AUTOPILOT_PX4)
+        self.is_px4 = name == "px4"
+
+    def custom_mode(self, mode: Mode) -> int:
+        if self.is_px4:
+            main, sub = PX4_MODES[mode]
+            return (main << 16) | (sub << 24)
+        return APM_MODES.get(mode, APM_MODES[Mode.GUIDED])  # OFFBOARD shows as GUIDED
+
+    def base_mode(self, mode: Mode, armed: bool) -> int:
+        b = _F.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | _BASE_FLAGS[mode]
+        return b | (_F.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+
+    def decode(self, custom: int, sub: int | None = None) -> Mode | None:
+        """DO_SET_MODE param2 (and PX4 param3) or SET_MODE.custom_mode → Mode, None if unknown."""
+        if self.is_px4:
+            if sub is None:  # SET_MODE: the packed uint32
+                main, sub = (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+            else:
+                main = custom
+            if main == PX4_MAIN_AUTO and sub == 0:
+                sub = PX4_SUB_LOITER
+            if main in (PX4_MAIN_MANUAL, PX4_MAIN_OFFBOARD, PX4_MAIN_POSCTL):
+                sub = 0
+            return _PX4_DECODE.get((main, sub))
+        return _APM_DECODE.get(custom)
+
+    def mode_name(self, mode: Mode) -> str:
+        if self.is_px4:
+            return {Mode.AUTO: "MISSION", Mode.LOITER: "HOLD", Mode.GUIDED: "HOLD",
+                    Mode.RTL: "RETURN"}.get(mode, mode.value)
+        return "GUIDED" if mode is Mode.OFFBOARD else mode.value

@@ -1,0 +1,698 @@
+"""The SITL server: N autopilots, one selector loop, one fixed-step sim clock.
+
+Per tick (sim time ``1/tick_hz``): inbound frames received since the last tick are
+handled in arrival order, guidance produces every vehicle's setpoint, ``step_batch``
+advances all flying vehicles at once, targets move once per mission ``dt``, slow checks
+(failsafes, battery) run at 10 Hz, then due telemetry goes out. Inbound traffic only
+changes state at tick boundaries, so a command sequence keyed to sim time gives the same
+trajectory at any ``--speedup``.
+"""
+
+from __future__ import annotations
+
+import math
+import selectors
+import struct
+import sys
+import threading
+import time
+import traceback
+from collections import Counter, deque
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from uavbridge.errors import UserError
+from uavbridge.mission import load_mission
+from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, pack_limits, step_batch
+from uavbridge.sitl import commands, telemetry as tm
+from uavbridge.sitl.autopilot import Autopilot, MissionItem, Setpoint
+from uavbridge.sitl.clock import SimClock
+from uavbridge.sitl.fence import CIRC_EX, POLY_IN, fence_from_items
+from uavbridge.sitl.geo import Geo
+from uavbridge.sitl.mission_proto import T_FENCE, MissionProtocol
+from uavbridge.sitl.modes import Mode, Profile
+from uavbridge.sitl.options import SitlOptions
+from uavbridge.sitl.params import ParamTable
+from uavbridge.sitl.signing import Verifier, now_timestamp
+from uavbridge.sitl.transport import UdpEndpoint, split_frames
+from uavbridge.sitl.world import World
+
+M = mav
+RADIO_STATUS = 109
+MAV_COMP_ID_ADSB = 156
+PARAMS_PER_TICK = 8
+PEER_TTL_S = 30.0
+_SW_VERSION = {"ardupilot": (4 << 24) | (5 << 16) | (0 << 8) | 255,
+               "px4": (1 << 24) | (15 << 16) | (0 << 8) | 255}
+
+
+class OptionError(UserError):
+    pass
+
+
+def _check_options(o: SitlOptions) -> None:
+    if not 1 <= o.n <= 1000:
+        raise OptionError(f"--n must be in 1…1000, got {o.n}")
+    if not (o.speedup > 0 and math.isfinite(o.speedup)):
+        raise OptionError(f"--speedup must be > 0, got {o.speedup}")
+    if o.profile not in ("ardupilot", "px4"):
+        raise OptionError(f"--profile must be ardupilot or px4, got {o.profile!r}")
+    if o.start not in ("ground", "air"):
+        raise OptionError(f"--start must be ground or air, got {o.start!r}")
+    if o.seed is not None and o.seed < 0:
+        raise OptionError(f"--seed must be ≥ 0, got {o.seed}")
+    for name, base, span in (("--gcs-port", o.gcs_port, 1), ("--api-port-base", o.api_port_base, o.n),
+                             ("--port-base", o.local_port_base, o.n), ("--tracker-port", o.tracker_port, 1)):
+        if base and not 1 <= base <= 65536 - span:
+            raise OptionError(f"{name} {base}: ports {base}…{base + span - 1} must lie in 1…65535")
+    if not 1 <= o.tracker_sysid <= 255 or o.tracker_sysid <= o.n:
+        raise OptionError(f"--tracker-sysid {o.tracker_sysid} collides with vehicle sysids 1…{o.n}")
+    if o.n > 254:
+        raise OptionError(f"--n {o.n}: MAVLink system ids end at 255 (1…254 for vehicles)")
+
+
+class Sitl:
+    def __init__(self, opt: SitlOptions) -> None:
+        _check_options(opt)
+        self.opt = opt
+        self.mission = mission = load_mission(opt.mission)
+        seed = mission.seed if opt.seed is None else opt.seed
+        n = self.n = opt.n
+        w = mission.world
+        self.mpu = w.metres_per_unit
+        self.geo = Geo(w.origin.lat, w.origin.lon, w.origin.alt, self.mpu)
+        self.world = World(mission, n, seed)
+        self.lim = pack_limits(mission.uav, self.mpu)
+        self.profile = Profile(opt.profile)
+        self.clock = SimClock(opt.tick_hz, opt.speedup)
+        self.dt = self.clock.dt
+        self.states = self.world.uav0.copy()
+        self.setpoints = np.zeros((n, 3))
+        self.flying = np.zeros(n, dtype=np.bool_)
+        self.counters: Counter = Counter()
+        vmin, vmax = mission.uav.min_speed * self.mpu, mission.uav.max_speed * self.mpu
+        cruise = 0.5 * (vmin + vmax)
+        turn_r = cruise / math.radians(mission.uav.max_turn_rate_deg)
+        loiter_r = max(2.0 * turn_r, 40.0)
+        wp_r = max(1.5 * turn_r, 20.0)
+        fence_items = self._default_fence()
+        self.aps: list[Autopilot] = []
+        self.missions: list[MissionProtocol] = []
+        for i in range(n):
+            ap = Autopilot(idx=i, sysid=i + 1, profile=self.profile,
+                           params=ParamTable(opt.profile, i + 1, vmin, vmax, loiter_r, wp_r),
+                           lim=self.lim, mpu=self.mpu, alt0=w.origin.alt, tick_dt=self.dt, geo=self.geo)
+            ap.items[T_FENCE] = list(fence_items)
+            ap.fence = fence_from_items(fence_items, lambda it: self.geo.from_latlon_e7(it.x, it.y),
+                                        self.mpu)[0]
+            s = self.states[i]
+            if opt.start == "air":
+                ap.armed = ap.flying = True
+                ap.set_home(float(s[S_X]), float(s[S_Y]), 0.0)
+                ap.set_mode(Mode.LOITER, s)
+                ap.events.clear()
+            else:
+                s[S_ALT] = 0.0
+                s[S_V] = self.lim[L_VMIN]
+                ap.set_home(float(s[S_X]), float(s[S_Y]), 0.0)
+            self.flying[i] = ap.flying
+            self.aps.append(ap)
+            self.missions.append(MissionProtocol(ap, lambda msg, addr, i=i: self.reply(i, msg, addr),
+                                                 self.geo))
+        self.prev_alt = self.states[:, S_ALT].copy()
+        key = opt.signing_key
+        self.codecs = []
+        for i in range(n + 1):  # the last one is the tracker
+            sysid, comp = (i + 1, 1) if i < n else (opt.tracker_sysid, MAV_COMP_ID_ADSB)
+            c = mav.MAVLink(None, srcSystem=sysid, srcComponent=comp)
+            if key:
+                c.signing.secret_key = key
+                c.signing.sign_outgoing = True
+                c.signing.timestamp = now_timestamp()
+            self.codecs.append(c)
+        self.decoder = mav.MAVLink(None)  # stateless decode of validated frames
+        self.verifier = Verifier(key) if key else None
+        self.sched = tm.Scheduler(n, opt.tick_hz, tm.default_rates(opt.position_rate_hz))
+        self.derived = tm.Derived()
+        self.pending_oneshot: list[tuple[int, int, tuple]] = []
+        self.param_queue: deque = deque()
+        self.inbox: list[tuple[int, bytes, tuple]] = []
+        self.endpoints: list[UdpEndpoint] = []
+        self.tracker: UdpEndpoint | None = None
+        self._last_hb_state = [(ap.mode, ap.armed) for ap in self.aps]
+        self._next_target_t = w.dt
+        self._target_every = self.sched.ticks(opt.target_rate_hz)
+        self._wall_1hz = 0.0
+        self._errors_reported: set[str] = set()
+        self.unix0 = time.time()
+        self.started = threading.Event()
+        self._handlers = self._build_handlers()
+        self._log = None
+
+    # -- world → fence ------------------------------------------------------------------
+    def _default_fence(self) -> list[MissionItem]:
+        """World bounds as an inclusion polygon, obstacles as exclusion circles."""
+        b = self.mission.world.bounds
+        items = []
+        corners = [(b.x.min, b.y.min), (b.x.max, b.y.min), (b.x.max, b.y.max), (b.x.min, b.y.max)]
+        for x, y in corners:
+            lat, lon = self.geo.to_latlon(x, y)
+            items.append(MissionItem(len(items), M.MAV_FRAME_GLOBAL, POLY_IN, 0, 1, 4, 0, 0, 0,
+                                     int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, T_FENCE))
+        for x, y, r in self.world.obstacles():
+            lat, lon = self.geo.to_latlon(x, y)
+            items.append(MissionItem(len(items), M.MAV_FRAME_GLOBAL, CIRC_EX, 0, 1, r * self.mpu, 0, 0, 0,
+                                     int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, T_FENCE))
+        return items
+
+    # -- sockets ---------------------------------------------------------------------------
+    def open(self) -> None:
+        o = self.opt
+        self.sel = selectors.DefaultSelector()
+        try:
+            for i in range(self.n):
+                port = o.local_port_base + i if o.local_port_base else 0
+                ep = UdpEndpoint(f"vehicle {i + 1}", o.bind, port, self.counters)
+                self.endpoints.append(ep)
+                if o.gcs_port:
+                    ep.dests.append((o.bind if o.bind != "0.0.0.0" else "127.0.0.1", o.gcs_port))
+                if o.api_port_base:
+                    ep.dests.append((o.bind if o.bind != "0.0.0.0" else "127.0.0.1", o.api_port_base + i))
+                self.sel.register(ep.sock, selectors.EVENT_READ, i)
+            self.tracker = UdpEndpoint("tracker", o.bind, o.tracker_port, self.counters)
+            self.tracker.dests = sorted({d for ep in self.endpoints for d in ep.dests})
+            self.sel.register(self.tracker.sock, selectors.EVENT_READ, -1)
+        except Exception:
+            self.close()
+            raise
+        if o.log:
+            from uavbridge.sitl.log import StateLog
+            self._log = StateLog(o.log, self)
+
+    def close(self) -> None:
+        for ep in self.endpoints + ([self.tracker] if self.tracker else []):
+            ep.close()
+        self.endpoints, self.tracker = [], None
+        if getattr(self, "sel", None) is not None:
+            self.sel.close()
+            self.sel = None
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+    def table(self) -> str:
+        o = self.opt
+        rows = [f"uavbridge sitl · mission {self.mission.name} · profile {o.profile} · {self.n} vehicles"
+                f" · speedup {o.speedup:g} · signing {'on' if o.signing_key else 'off'}",
+                f"{'vehicle':>7}  {'sysid':>5}  {'listens on':<21}  streams to"]
+        for i, ep in enumerate(self.endpoints):
+            dests = ", ".join(f"{a}:{p}" for a, p in ep.dests) or "(learned peers only)"
+            rows.append(f"{i:>7}  {i + 1:>5}  {ep.addr[0]}:{ep.addr[1]:<11}  {dests}")
+        if self.tracker:
+            rows.append(f"targets: {self.world.tgt.shape[0]} as ADSB_VEHICLE from sysid "
+                        f"{o.tracker_sysid} (listens {self.tracker.addr[0]}:{self.tracker.addr[1]})")
+        rows.append(f"obstacles: {len(self.world.obstacles())} fence exclusion circles (MISSION_TYPE_FENCE)")
+        return "\n".join(rows)
+
+    # -- main loop --------------------------------------------------------------------------
+    def run(self, stop: threading.Event | None = None, max_sim_s: float | None = None) -> None:
+        """Serve until ``stop`` is set (or ``max_sim_s`` of sim time); sockets must be open."""
+        stop = stop or threading.Event()
+        clock = self.clock
+        clock.t0 = time.monotonic()
+        self.started.set()
+        sel = self.sel
+        while not stop.is_set():
+            if max_sim_s is not None and clock.sim_time >= max_sim_s:
+                break
+            wait = clock.wait_s(time.monotonic())
+            if wait > 0:
+                for key, _ in sel.select(min(wait, 0.05)):
+                    self._recv(key.data)
+                continue
+            for key, _ in sel.select(0):
+                self._recv(key.data)
+            self.step()
+
+    def _recv(self, idx: int) -> None:
+        ep = self.tracker if idx < 0 else self.endpoints[idx]
+        for data, addr in ep.recv_all():
+            self.inbox.append((idx, data, addr))
+
+    def step(self) -> None:
+        """One tick of sim time."""
+        wall = time.monotonic()
+        if self.inbox:
+            inbox, self.inbox = self.inbox, []
+            for idx, data, addr in inbox:
+                self._ingest(idx, data, addr, wall)
+        st, sp, t = self.states, self.setpoints, self.clock.sim_time
+        for i, ap in enumerate(self.aps):
+            s = st[i]
+            if not ap.flying:
+                if ap.armed and (ap.mode is Mode.TAKEOFF or (ap.mode is Mode.AUTO and ap.has_nav)):
+                    ap.flying = True
+                    ap.say(M.MAV_SEVERITY_INFO, "Takeoff started")
+                else:
+                    self.flying[i] = False
+                    continue
+            self.flying[i] = True
+            psi, v, alt = ap.guidance(s, t, self.geo)
+            sp[i, 0], sp[i, 1], sp[i, 2] = psi, v, alt
+        self.prev_alt[:] = st[:, S_ALT]
+        grounded = ~self.flying
+        if grounded.any():
+            keep = st[grounded].copy()
+            step_batch(st, sp, self.lim, self.dt)
+            st[grounded] = keep
+        else:
+            step_batch(st, sp, self.lim, self.dt)
+        self.clock.tick += 1
+        tick = self.clock.tick
+        if self.clock.sim_time >= self._next_target_t - 1e-9:
+            self.world.move_targets()
+            self._next_target_t += self.mission.world.dt
+        # 10 Hz slow checks, staggered by vehicle index
+        phase = tick % 5
+        for i in range(phase, self.n, 5):
+            self.aps[i].slow_update(st[i], 5 * self.dt, wall)
+            self.missions[i].tick(wall)
+        self._announce()
+        self._telemetry(tick)
+        if self.param_queue:
+            self._send_params()
+        if self._target_every and tick % self._target_every == 0:
+            self._send_targets(tick)
+        if wall - self._wall_1hz >= 1.0:
+            self._wall_1hz = wall
+            ts = now_timestamp()
+            for c in self.codecs:
+                if c.signing.secret_key:
+                    c.signing.timestamp = max(c.signing.timestamp, ts)
+            for ep in self.endpoints:
+                ep.expire(wall, PEER_TTL_S)
+        if self._log is not None:
+            self._log.tick(tick)
+
+    # -- inbound ----------------------------------------------------------------------------
+    def _ingest(self, idx: int, data: bytes, addr: tuple, wall: float) -> None:
+        cnt = self.counters
+        for msgid, sysid, compid, signed, frame in split_frames(data, cnt):
+            if self.verifier is not None:
+                if signed:
+                    why = self.verifier.check(frame, sysid, compid)
+                    if why:
+                        cnt[f"rx_{why}"] += 1
+                        continue
+                elif msgid != RADIO_STATUS:
+                    cnt["rx_unsigned_rejected"] += 1
+                    continue
+            try:
+                msg = self.decoder.decode(bytearray(frame))
+            except Exception:  # a frame that passed CRC but does not decode: counted
+                cnt["rx_decode_error"] += 1
+                continue
+            cnt["rx_frames"] += 1
+            if idx < 0:
+                continue  # the tracker only talks
+            ep = self.endpoints[idx]
+            if addr not in ep.dests:
+                ep.learn(addr, wall)
+            try:
+                self._dispatch(idx, msg, addr, wall)
+            except Exception as e:  # a bug must not take N vehicles down; loud and counted
+                cnt["handler_error"] += 1
+                name = msg.get_type()
+                if name not in self._errors_reported:
+                    self._errors_reported.add(name)
+                    print(f"sitl: vehicle {idx + 1}: error handling {name}: {e!r}", file=sys.stderr)
+                    traceback.print_exc()
+
+    def _dispatch(self, i: int, msg, addr, wall: float) -> None:
+        ts = getattr(msg, "target_system", None)
+        if ts is not None and ts != 0 and ts != i + 1:
+            self.counters["rx_not_for_us"] += 1
+            return
+        tc = getattr(msg, "target_component", None)
+        if tc is not None and tc not in (0, 1) and msg.id != M.MAVLINK_MSG_ID_COMMAND_ACK:
+            self.counters["rx_not_for_us"] += 1
+            return
+        h = self._handlers.get(msg.id)
+        if h is None:
+            self.counters["rx_ignored"] += 1
+            return
+        h(i, msg, addr, wall)
+
+    def _build_handlers(self):
+        mp = self.missions
+        return {
+            M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
+            M.MAVLINK_MSG_ID_COMMAND_LONG: lambda i, m, a, w: self._on_command(i, m, a, False),
+            M.MAVLINK_MSG_ID_COMMAND_INT: lambda i, m, a, w: self._on_command(i, m, a, True),
+            M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode,
+            M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: lambda i, m, a, w: self.param_queue.append([i, 0, a]),
+            M.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_read,
+            M.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
+            M.MAVLINK_MSG_ID_MISSION_COUNT: lambda i, m, a, w: mp[i].on_count(m, a, w),
+            M.MAVLINK_MSG_ID_MISSION_ITEM_INT: lambda i, m, a, w: mp[i].on_item(m, a, w, True),
+            M.MAVLINK_MSG_ID_MISSION_ITEM: lambda i, m, a, w: mp[i].on_item(m, a, w, False),
+            M.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: lambda i, m, a, w: mp[i].on_request_list(m, a),
+            M.MAVLINK_MSG_ID_MISSION_REQUEST_INT: lambda i, m, a, w: mp[i].on_request(m, a, True),
+            M.MAVLINK_MSG_ID_MISSION_REQUEST: lambda i, m, a, w: mp[i].on_request(m, a, False),
+            M.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: lambda i, m, a, w: mp[i].on_clear_all(m, a),
+            M.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self._on_set_current,
+            M.MAVLINK_MSG_ID_MISSION_ACK: lambda i, m, a, w: None,
+            M.MAVLINK_MSG_ID_REQUEST_DATA_STREAM: self._on_data_stream,
+            M.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self._on_target_local,
+            M.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_target_global,
+            M.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
+            M.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
+        }
+
+    def _on_heartbeat(self, i, m, addr, wall) -> None:
+        if m.type == M.MAV_TYPE_GCS:
+            self.aps[i].gcs_last_wall = wall
+
+    def _on_command(self, i, m, addr, is_int: bool) -> None:
+        c = commands.Cmd(m, is_int, self)
+        result = commands.handle(self, i, c, addr)
+        if result != commands.ACCEPTED and result != commands.UNSUPPORTED:
+            self.counters["cmd_refused"] += 1
+        self.reply(i, M.MAVLink_command_ack_message(m.command, result, 0, 0, m.get_srcSystem(),
+                                                    m.get_srcComponent()), addr)
+
+    def _on_set_mode(self, i, m, addr, wall) -> None:
+        ok = m.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        result = self.request_mode(i, self.profile.decode(m.custom_mode)) if ok else commands.DENIED
+        self.reply(i, M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
+                                                    m.get_srcSystem(), m.get_srcComponent()), addr)
+
+    def request_mode(self, i: int, mode: Mode | None) -> int:
+        ap, s = self.aps[i], self.states[i]
+        if mode is None:
+            return commands.DENIED
+        if mode is Mode.OFFBOARD and not self._setpoints_streaming(ap):
+            ap.say(M.MAV_SEVERITY_WARNING, "Offboard refused: no setpoint stream > 2 Hz")
+            return commands.DENIED
+        ap.set_mode(mode, s)
+        return commands.ACCEPTED
+
+    @staticmethod
+    def _setpoints_streaming(ap: Autopilot) -> bool:
+        t = ap.sp_wall
+        return (ap.sp is not None and len(t) >= 2 and time.monotonic() - t[-1] < 0.5
+                and t[-1] - t[-2] < 0.5)
+
+    def _on_param_read(self, i, m, addr, wall) -> None:
+        pt = self.aps[i].params
+        if m.param_index >= 0:
+            if m.param_index >= len(pt):
+                self.counters["param_unknown"] += 1
+                return
+            k = m.param_index
+        else:
+            p = pt.lookup(m.param_id)
+            if p is None:
+                self.counters["param_unknown"] += 1
+                return
+            k = pt.index[p.name]
+        self.reply(i, self._param_msg(i, k), addr)
+
+    def _on_param_set(self, i, m, addr, wall) -> None:
+        pt = self.aps[i].params
+        p = pt.set(m.param_id, m.param_value, m.param_type)
+        if p is None:
+            self.counters["param_unknown"] += 1
+            return
+        self.broadcast(i, self._param_msg(i, pt.index[p.name]))
+
+    def _param_msg(self, i: int, k: int):
+        pt = self.aps[i].params
+        p = pt.params[k]
+        return M.MAVLink_param_value_message(p.name.encode(), pt.encode(p), p.type, len(pt), k)
+
+    def _send_params(self) -> None:
+        """Answer PARAM_REQUEST_LIST a few per tick so a GCS socket is not flooded."""
+        budget = PARAMS_PER_TICK * 4
+        while self.param_queue and budget > 0:
+            job = self.param_queue[0]
+            i, k, addr = job
+            pt = self.aps[i].params
+            for _ in range(PARAMS_PER_TICK):
+                if k >= len(pt):
+                    break
+                self.reply(i, self._param_msg(i, k), addr)
+                k += 1
+                budget -= 1
+            job[1] = k
+            if k >= len(pt):
+                self.param_queue.popleft()
+            else:
+                self.param_queue.rotate(-1)
+
+    def _on_set_current(self, i, m, addr, wall) -> None:
+        if self.missions[i].set_current(m.seq):
+            self._send_mission_current(i)
+        else:
+            self.aps[i].say(M.MAV_SEVERITY_WARNING, f"Mission: no item {m.seq}")
+
+    def _on_data_stream(self, i, m, addr, wall) -> None:
+        ids = tm.DATA_STREAMS.get(m.req_stream_id)
+        if ids is None:
+            return
+        us = 1e6 / m.req_message_rate if (m.start_stop and m.req_message_rate > 0) else -1
+        for msgid in ids:
+            self.sched.set_interval_us(i, msgid, us, self.clock.tick)
+
+    # -- streamed setpoints ------------------------------------------------------------------
+    def _setpoint(self, i: int, sp: Setpoint, wall: float) -> None:
+        ap = self.aps[i]
+        ap.sp_wall = (ap.sp_wall + [wall])[-2:]
+        if ap.mode is Mode.GUIDED and not self.profile.is_px4:
+            ap.heading_hold = None
+        ap.sp = sp
+
+    def _on_target_local(self, i, m, addr, wall) -> None:
+        mask, f = m.type_mask, m.coordinate_frame
+        if f not in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED, M.MAV_FRAME_BODY_NED,
+                     M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
+            self.counters["setpoint_bad_frame"] += 1
+            return
+        s = self.states[i]
+        vel = pos = None
+        if not mask & 0b111000:
+            vn, ve = m.vx, m.vy
+            if f in (M.MAV_FRAME_BODY_NED, M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
+                yaw = 0.5 * math.pi - s[S_PSI]  # body x forward, y right → NED
+                vn, ve = (m.vx * math.cos(yaw) - m.vy * math.sin(yaw),
+                          m.vx * math.sin(yaw) + m.vy * math.cos(yaw))
+            vel = (vn, ve, m.vz if not mask & 0b100000 else 0.0)
+        if not mask & 0b011:
+            if f == M.MAV_FRAME_LOCAL_NED:
+                x, y = m.y / self.mpu, m.x / self.mpu
+            else:
+                x, y = s[S_X] + m.y / self.mpu, s[S_Y] + m.x / self.mpu
+            alt = None if mask & 0b100 else (-m.z if f == M.MAV_FRAME_LOCAL_NED else s[S_ALT] - m.z)
+            pos = (float(x), float(y), alt)
+        if vel is None and pos is None:
+            self.counters["setpoint_ignored"] += 1
+            return
+        self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
+
+    def _on_target_global(self, i, m, addr, wall) -> None:
+        mask, f = m.type_mask, m.coordinate_frame
+        vel = pos = None
+        if not mask & 0b111000:
+            vel = (m.vx, m.vy, m.vz if not mask & 0b100000 else 0.0)
+        if not mask & 0b011:
+            x, y = self.geo.from_latlon_e7(m.lat_int, m.lon_int)
+            amsl = f in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
+            alt = None if mask & 0b100 else (m.alt - self.geo.alt0 if amsl else m.alt)
+            pos = (x, y, alt)
+        if vel is None and pos is None:
+            self.counters["setpoint_ignored"] += 1
+            return
+        self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
+
+    def _on_ftp(self, i, m, addr, wall) -> None:
+        """NAK every MAVFTP request (no file system): MAVProxy then falls back to PARAM_*."""
+        p = bytes(m.payload)
+        seq = int.from_bytes(p[0:2], "little")
+        payload = bytearray(251)
+        payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
+        payload[2] = p[2]       # session
+        payload[3] = 129        # NAK
+        payload[4] = 1          # size
+        payload[5] = p[3]       # req_opcode
+        payload[12] = 1         # error: Fail
+        self.reply(i, M.MAVLink_file_transfer_protocol_message(0, m.get_srcSystem(), m.get_srcComponent(),
+                                                              list(payload)), addr)
+
+    def _on_timesync(self, i, m, addr, wall) -> None:
+        if m.tc1 == 0:
+            now_ns = int(self.clock.sim_time * 1e9)
+            self.reply(i, M.MAVLink_timesync_message(now_ns, m.ts1), addr)
+
+    # -- outbound ----------------------------------------------------------------------------
+    def reply(self, i: int, msg, addr) -> None:
+        self.endpoints[i].send(msg.pack(self.codecs[i]), addr)
+
+    def broadcast(self, i: int, msg) -> None:
+        self.endpoints[i].broadcast(msg.pack(self.codecs[i]))
+
+    def _announce(self) -> None:
+        """STATUSTEXT for events; extra HEARTBEAT on mode/arm changes; mission progress; home."""
+        for i, ap in enumerate(self.aps):
+            if ap.events:
+                for sev, text in ap.events:
+                    self.broadcast(i, M.MAVLink_statustext_message(sev, text.encode(), 0, 0))
+                ap.events.clear()
+            state = (ap.mode, ap.armed)
+            if state != self._last_hb_state[i]:
+                self._last_hb_state[i] = state
+                self.broadcast(i, self.build(tm.HEARTBEAT, i))
+            if ap.mission_changed:
+                ap.mission_changed = False
+                if ap.reached >= 0:
+                    self.broadcast(i, M.MAVLink_mission_item_reached_message(ap.reached))
+                    ap.reached = -1
+                self._send_mission_current(i)
+            if ap.home_changed:
+                ap.home_changed = False
+                self.broadcast(i, self.build(tm.HOME_POSITION, i))
+
+    def _send_mission_current(self, i: int) -> None:
+        self.broadcast(i, self.build(tm.MISSION_CURRENT, i))
+
+    def _telemetry(self, tick: int) -> None:
+        ii, kk = self.sched.pop_due(tick)
+        streams = tm.STREAMS
+        for i, k in zip(ii.tolist(), kk.tolist()):
+            msgid = streams[k]
+            if msgid == tm.HOME_POSITION and not self.aps[i].home_set:
+                continue
+            self.broadcast(i, self.build(msgid, i))
+        if self.pending_oneshot:
+            jobs, self.pending_oneshot = self.pending_oneshot, []
+            for i, msgid, addr in jobs:
+                self.reply(i, self.build(msgid, i), addr)
+
+    def _d(self):
+        d = self.derived
+        if d.tick != self.clock.tick:
+            tm.compute_derived(d, self.clock.tick, self.states, self.prev_alt, self.dt, self.geo, self.mpu)
+        return d
+
+    def build(self, msgid: int, i: int):
+        """The message ``msgid`` of vehicle ``i`` now."""
+        ap = self.aps[i]
+        tb = self.clock.time_boot_ms
+        if msgid == tm.GLOBAL_POSITION_INT:
+            d = self._d()
+            return M.MAVLink_global_position_int_message(
+                tb, int(d.lat_e7[i]), int(d.lon_e7[i]), int((self.geo.alt0 + d.alt[i]) * 1000),
+                int(d.alt[i] * 1000), int(d.vn[i] * 100), int(d.ve[i] * 100), int(-d.climb[i] * 100),
+                int(d.hdg_cd[i]))
+        if msgid == tm.ATTITUDE:
+            d = self._d()
+            return M.MAVLink_attitude_message(tb, float(d.roll[i]), float(d.pitch[i]), float(d.yaw[i]),
+                                              0.0, 0.0, float(d.yawspeed[i]))
+        if msgid == tm.HEARTBEAT:
+            fs = ap.gcs_fs or ap.fence_fs or ap.batt_fs
+            status = (M.MAV_STATE_CRITICAL if fs and ap.armed else
+                      M.MAV_STATE_ACTIVE if ap.armed else M.MAV_STATE_STANDBY)
+            return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, self.profile.autopilot,
+                                               self.profile.base_mode(ap.mode, ap.armed),
+                                               self.profile.custom_mode(ap.mode), status, 3)
+        if msgid == tm.SYS_STATUS:
+            health = tm.SENSORS
+            if not ap.healthy:
+                health &= ~(M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_PREARM_CHECK)
+            if ap.fence_fs:
+                health &= ~M.MAV_SYS_STATUS_GEOFENCE
+            frac = ap.battery_frac()
+            return M.MAVLink_sys_status_message(
+                tm.SENSORS, tm.SENSORS, health, 150, int(self._volts(frac) * 1000),
+                int(self._amps(ap) * 100), int(frac * 100), 0, 0, 0, 0, 0, 0)
+        if msgid == tm.GPS_RAW_INT:
+            d = self._d()
+            fix = 0 if not ap.healthy else 3
+            return M.MAVLink_gps_raw_int_message(
+                int(self.clock.sim_time * 1e6), fix, int(d.lat_e7[i]), int(d.lon_e7[i]),
+                int((self.geo.alt0 + d.alt[i]) * 1000), 121, 200, int(d.v[i] * 100),
+                int(d.hdg_cd[i]), 12 if fix else 0)
+        if msgid == tm.LOCAL_POSITION_NED:
+            d = self._d()
+            return M.MAVLink_local_position_ned_message(tb, float(d.x_n[i]), float(d.y_e[i]), float(-d.alt[i]),
+                                                        float(d.vn[i]), float(d.ve[i]), float(-d.climb[i]))
+        if msgid == tm.VFR_HUD:
+            d = self._d()
+            thr = 0 if not ap.flying else int(40 + 50 * (d.v[i] - ap.params.get("airspeed_min")) /
+                                               max(ap.params.get("airspeed_max") - ap.params.get("airspeed_min"), 1e-3))
+            return M.MAVLink_vfr_hud_message(float(d.v[i]), float(d.v[i]), int(d.hdg_cd[i] // 100),
+                                             max(0, min(100, thr)), float(self.geo.alt0 + d.alt[i]),
+                                             float(d.climb[i]))
+        if msgid == tm.SYSTEM_TIME:
+            return M.MAVLink_system_time_message(int((self.unix0 + self.clock.sim_time) * 1e6), tb)
+        if msgid == tm.MISSION_CURRENT:
+            total = len(self.missions[i].stored(0))
+            state = (M.MISSION_STATE_NO_MISSION if not ap.has_nav else
+                     M.MISSION_STATE_ACTIVE if ap.mode is Mode.AUTO else M.MISSION_STATE_PAUSED)
+            return M.MAVLink_mission_current_message(ap.current, total, state, 0)
+        if msgid == tm.BATTERY_STATUS:
+            frac = ap.battery_frac()
+            volts = [int(self._volts(frac) * 1000)] + [65535] * 9
+            return M.MAVLink_battery_status_message(0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO,
+                                                    32767, volts, int(self._amps(ap) * 100),
+                                                    int(ap.consumed_mah), -1, int(frac * 100), 0,
+                                                    M.MAV_BATTERY_CHARGE_STATE_OK if frac > 0.2 else
+                                                    M.MAV_BATTERY_CHARGE_STATE_LOW, [0] * 4, 0, 0)
+        if msgid == tm.EXTENDED_SYS_STATE:
+            landed = (M.MAV_LANDED_STATE_ON_GROUND if not ap.flying else
+                      M.MAV_LANDED_STATE_TAKEOFF if ap.mode is Mode.TAKEOFF else M.MAV_LANDED_STATE_IN_AIR)
+            return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, landed)
+        if msgid == tm.HOME_POSITION:
+            x, y, alt = ap.home
+            lat, lon = self.geo.to_latlon(x, y)
+            return M.MAVLink_home_position_message(
+                int(round(lat * 1e7)), int(round(lon * 1e7)), int((self.geo.alt0 + alt) * 1000),
+                y * self.mpu, x * self.mpu, -alt, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+                int(self.clock.sim_time * 1e6))
+        if msgid == tm.AUTOPILOT_VERSION:
+            cap = tm.CAPABILITIES | (M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE if self.profile.is_px4
+                                     else M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+            return M.MAVLink_autopilot_version_message(cap, _SW_VERSION[self.profile.name], 0, 0, 0,
+                                                       [0] * 8, [0] * 8, [0] * 8, 0, 0, 0x5500 + i + 1,
+                                                       [0] * 18)
+        if msgid == tm.PROTOCOL_VERSION:
+            return M.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
+        raise KeyError(msgid)
+
+    def _amps(self, ap: Autopilot) -> float:
+        return 0.0 if not ap.armed else (ap.params.get("sim_batt_amps") if ap.flying else 0.5)
+
+    @staticmethod
+    def _volts(frac: float) -> float:
+        return 10.5 + 2.1 * frac  # 3S LiPo, empty → full
+
+    def _send_targets(self, tick: int) -> None:
+        """Targets as a tracker feed: ADSB_VEHICLE from the tracker system, plus its heartbeat."""
+        tr, codec = self.tracker, self.codecs[-1]
+        if tr is None:
+            return
+        if tick % self.sched.ticks(1.0) < self._target_every:
+            tr.broadcast(M.MAVLink_heartbeat_message(M.MAV_TYPE_ADSB, M.MAV_AUTOPILOT_INVALID, 0, 0,
+                                                     M.MAV_STATE_ACTIVE, 3).pack(codec))
+        tgt = self.world.tgt
+        lat, lon = self.geo.to_latlon(tgt[:, S_X], tgt[:, S_Y])
+        flags = (M.ADSB_FLAGS_VALID_COORDS | M.ADSB_FLAGS_VALID_ALTITUDE | M.ADSB_FLAGS_VALID_HEADING
+                 | M.ADSB_FLAGS_VALID_VELOCITY | M.ADSB_FLAGS_VALID_CALLSIGN)
+        for j in range(tgt.shape[0]):
+            yaw = (0.5 * math.pi - tgt[j, S_PSI]) % (2 * math.pi)
+            msg = M.MAVLink_adsb_vehicle_message(
+                0xAB0000 + j, int(round(lat[j] * 1e7)), int(round(lon[j] * 1e7)),
+                M.ADSB_ALTITUDE_TYPE_GEOMETRIC, int(self.geo.alt0 * 1000),
+                int(round(math.degrees(yaw) * 100)) % 36000, int(tgt[j, S_V] * self.mpu * 100), 0,
+                f"TGT{j}".encode(), M.ADSB_EMITTER_TYPE_SERVICE_SURFACE, 0, flags, 0)
+            tr.broadcast(msg.pack(codec))

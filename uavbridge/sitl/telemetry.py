@@ -1,0 +1,135 @@
+"""Telemetry streams: what each vehicle sends, how often, built from the fleet arrays.
+
+Rates live in two integer arrays ``interval[N, S]`` and ``due[N, S]`` (ticks), so finding
+the due messages of all vehicles is one numpy comparison per tick; only due messages
+touch Python. Phases are staggered by vehicle index so N vehicles don't burst together.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+M = mav
+HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT = 0, 1, 2, 24
+ATTITUDE, LOCAL_POSITION_NED, GLOBAL_POSITION_INT, MISSION_CURRENT = 30, 32, 33, 42
+VFR_HUD, BATTERY_STATUS, HOME_POSITION, EXTENDED_SYS_STATE = 74, 147, 242, 245
+AUTOPILOT_VERSION, PROTOCOL_VERSION = 148, 300
+
+STREAMS = [HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT, ATTITUDE, LOCAL_POSITION_NED,
+           GLOBAL_POSITION_INT, MISSION_CURRENT, VFR_HUD, BATTERY_STATUS, HOME_POSITION,
+           EXTENDED_SYS_STATE]
+COL = {m: k for k, m in enumerate(STREAMS)}
+ONE_SHOT = {AUTOPILOT_VERSION, PROTOCOL_VERSION}  # REQUEST_MESSAGE only
+
+
+def default_rates(position_hz: float) -> dict[int, float]:
+    return {HEARTBEAT: 1.0, SYS_STATUS: 1.0, SYSTEM_TIME: 1.0, GPS_RAW_INT: 2.0,
+            ATTITUDE: position_hz, GLOBAL_POSITION_INT: position_hz, LOCAL_POSITION_NED: 2.0,
+            MISSION_CURRENT: 1.0, VFR_HUD: 2.0, BATTERY_STATUS: 1.0, HOME_POSITION: 0.5,
+            EXTENDED_SYS_STATE: 1.0}
+
+
+# REQUEST_DATA_STREAM groups, as ArduPilot maps them.
+DATA_STREAMS = {
+    M.MAV_DATA_STREAM_EXTENDED_STATUS: [SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT],
+    M.MAV_DATA_STREAM_POSITION: [GLOBAL_POSITION_INT, LOCAL_POSITION_NED],
+    M.MAV_DATA_STREAM_EXTRA1: [ATTITUDE],
+    M.MAV_DATA_STREAM_EXTRA2: [VFR_HUD],
+    M.MAV_DATA_STREAM_EXTRA3: [BATTERY_STATUS, SYSTEM_TIME, EXTENDED_SYS_STATE],
+}
+DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = sorted({m for v in DATA_STREAMS.values() for m in v})
+
+_S = M
+SENSORS = (_S.MAV_SYS_STATUS_SENSOR_3D_GYRO | _S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | _S.MAV_SYS_STATUS_SENSOR_3D_MAG | _S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+           | _S.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE | _S.MAV_SYS_STATUS_SENSOR_GPS
+           | _S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | _S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+           | _S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | _S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+           | _S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | _S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+           | _S.MAV_SYS_STATUS_AHRS | _S.MAV_SYS_STATUS_SENSOR_BATTERY | _S.MAV_SYS_STATUS_GEOFENCE
+           | _S.MAV_SYS_STATUS_PREARM_CHECK)
+
+CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+                | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+
+
+class Scheduler:
+    def __init__(self, n: int, tick_hz: float, rates: dict[int, float]) -> None:
+        self.tick_hz = tick_hz
+        self.default = {m: self.ticks(r) for m, r in rates.items()}
+        self.interval = np.zeros((n, len(STREAMS)), dtype=np.int64)
+        for m, k in COL.items():
+            self.interval[:, k] = self.default.get(m, 0)
+        self.due = np.where(self.interval > 0, np.arange(n)[:, None] % np.maximum(self.interval, 1), 0)
+
+    def ticks(self, rate_hz: float) -> int:
+        """Hz → interval in ticks; 0 = off; faster than the tick rate runs every tick."""
+        if rate_hz <= 0:
+            return 0
+        return max(1, int(round(self.tick_hz / rate_hz)))
+
+    def set_interval_us(self, i: int, msgid: int, us: float, tick: int) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, else µs."""
+        if msgid not in COL:
+            return False
+        k = COL[msgid]
+        if us < 0:
+            t = 0
+        elif us == 0:
+            t = self.default.get(msgid, 0)
+        else:
+            t = max(1, int(round(us * 1e-6 * self.tick_hz)))
+        self.interval[i, k] = t
+        self.due[i, k] = tick + (t if t else 0)
+        return True
+
+    def interval_us(self, i: int, msgid: int) -> int:
+        t = int(self.interval[i, COL[msgid]])
+        return -1 if t == 0 else int(t * 1e6 / self.tick_hz)
+
+    def pop_due(self, tick: int) -> tuple[np.ndarray, np.ndarray]:
+        hit = (self.interval > 0) & (self.due <= tick)
+        ii, kk = np.nonzero(hit)
+        if len(ii):
+            self.due[ii, kk] = tick + self.interval[ii, kk]
+        return ii, kk
+
+
+class Derived:
+    """Telemetry quantities of all vehicles for one tick (numpy over N)."""
+
+    def __init__(self) -> None:
+        self.tick = -1
+
+
+def compute_derived(d: Derived, tick: int, st: np.ndarray, prev_alt: np.ndarray, dt: float,
+                    geo, mpu: float) -> None:
+    from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, G
+    d.tick = tick
+    d.lat, d.lon = geo.to_latlon(st[:, S_X], st[:, S_Y])
+    d.lat_e7 = np.round(d.lat * 1e7).astype(np.int64)
+    d.lon_e7 = np.round(d.lon * 1e7).astype(np.int64)
+    d.alt = st[:, S_ALT].copy()
+    yaw = np.mod(0.5 * np.pi - st[:, S_PSI], 2 * np.pi)
+    d.yaw = np.where(yaw > np.pi, yaw - 2 * np.pi, yaw)
+    d.hdg_cd = np.round(np.degrees(yaw) * 100).astype(np.int64) % 36000
+    d.v = st[:, S_V] * mpu
+    d.vn = d.v * np.sin(st[:, S_PSI])
+    d.ve = d.v * np.cos(st[:, S_PSI])
+    d.climb = (st[:, S_ALT] - prev_alt) / dt
+    d.roll = -np.arctan2(d.v * st[:, S_W], G)  # a right (clockwise) turn banks right: +roll
+    d.pitch = np.arctan2(d.climb, np.maximum(d.v, 1e-3))
+    d.yawspeed = -st[:, S_W]
+    d.x_n = st[:, S_Y] * mpu
+    d.y_e = st[:, S_X] * mpu
+
+
+def heading_deg(yaw_rad: float) -> int:
+    return int(round(math.degrees(yaw_rad))) % 360
