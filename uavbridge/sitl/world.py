@@ -18,7 +18,7 @@ class World:
     def __init__(self, mission: Mission, n_uavs: int, seed: int) -> None:
         self.mission = mission
         self.pk = pack(mission)
-        self.key = episode_key(seed, 0, 0)
+        self.key = np.uint64(episode_key(np.uint64(seed), np.uint64(0), np.uint64(0)))
         T, M = self.pk.n_targets, self.pk.n_obstacles
         self.uav0 = np.zeros((n_uavs, STATE_DIM))
         self.tgt = np.zeros((T, STATE_DIM))
