@@ -23,7 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--port-base", type=int, default=18570,
                    help="vehicle i listens on this + i (0: ephemeral ports)")
     p.add_argument("--tracker-port", type=int, default=18569, help="target tracker's port (0: ephemeral)")
-    p.add_argument("--tracker-sysid", type=int, default=200)
+    p.add_argument("--tracker-sysid", type=int, default=None, help="default 200 (N+1 when N ≥ 200)")
     p.add_argument("--start", default="ground", choices=["ground", "air"],
                    help="ground: disarmed at the spawn points; air: armed and loitering at cruise")
     p.add_argument("--signing-key-file", help="MAVLink 2 signing key (64 hex digits or a passphrase)")

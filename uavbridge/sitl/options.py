@@ -17,7 +17,7 @@ class SitlOptions:
     api_port_base: int = 14540        # vehicle i also streams to api_port_base + i; 0 = off
     local_port_base: int = 18570      # vehicle i listens on local_port_base + i; 0 = ephemeral
     tracker_port: int = 18569         # the target tracker's own socket; 0 = ephemeral
-    tracker_sysid: int = 200
+    tracker_sysid: int | None = None  # None: 200, or N+1 when N ≥ 200
     target_rate_hz: float = 2.0       # ADSB_VEHICLE per target
     signing_key: bytes | None = None
     start: str = "ground"             # "ground": disarmed on the ground; "air": armed, loitering

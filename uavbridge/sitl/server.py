@@ -26,6 +26,7 @@ from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
 from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, pack_limits, step_batch
 from uavbridge.sitl import commands, telemetry as tm
+from uavbridge.sitl.codec import FastFrame, pack
 from uavbridge.sitl.autopilot import Autopilot, MissionItem, Setpoint
 from uavbridge.sitl.clock import SimClock
 from uavbridge.sitl.fence import CIRC_EX, POLY_IN, fence_from_items
@@ -52,8 +53,8 @@ class OptionError(UserError):
 
 
 def _check_options(o: SitlOptions) -> None:
-    if not 1 <= o.n <= 1000:
-        raise OptionError(f"--n must be in 1…1000, got {o.n}")
+    if o.n < 1:
+        raise OptionError(f"--n must be ≥ 1, got {o.n}")
     if not (o.speedup > 0 and math.isfinite(o.speedup)):
         raise OptionError(f"--speedup must be > 0, got {o.speedup}")
     if o.profile not in ("ardupilot", "px4"):
@@ -66,10 +67,13 @@ def _check_options(o: SitlOptions) -> None:
                              ("--port-base", o.local_port_base, o.n), ("--tracker-port", o.tracker_port, 1)):
         if base and not 1 <= base <= 65536 - span:
             raise OptionError(f"{name} {base}: ports {base}…{base + span - 1} must lie in 1…65535")
-    if not 1 <= o.tracker_sysid <= 255 or o.tracker_sysid <= o.n:
+    if o.n > 253:
+        raise OptionError(f"--n {o.n}: MAVLink system ids end at 255; at most 253 vehicles "
+                          f"(+ the target tracker, + a GCS at 255)")
+    if o.tracker_sysid is None:
+        o.tracker_sysid = 200 if o.n < 200 else o.n + 1
+    if not 1 <= o.tracker_sysid <= 254 or o.tracker_sysid <= o.n:
         raise OptionError(f"--tracker-sysid {o.tracker_sysid} collides with vehicle sysids 1…{o.n}")
-    if o.n > 254:
-        raise OptionError(f"--n {o.n}: MAVLink system ids end at 255 (1…254 for vehicles)")
 
 
 class Sitl:
@@ -134,7 +138,10 @@ class Sitl:
         self.decoder = mav.MAVLink(None)  # stateless decode of validated frames
         self.verifier = Verifier(key) if key else None
         self.sched = tm.Scheduler(n, opt.tick_hz, tm.default_rates(opt.position_rate_hz))
-        self.derived = tm.Derived()
+        self.D = np.zeros((n, tm.D_DIM))
+        self._dtick = -1
+        self._fast = None if key else {tm.GLOBAL_POSITION_INT: FastFrame(M.MAVLink_global_position_int_message),
+                                       tm.ATTITUDE: FastFrame(M.MAVLink_attitude_message)}
         self.pending_oneshot: list[tuple[int, int, tuple]] = []
         self.param_queue: deque = deque()
         self.inbox: list[tuple[int, bytes, tuple]] = []
@@ -220,14 +227,14 @@ class Sitl:
         """Serve until ``stop`` is set (or ``max_sim_s`` of sim time); sockets must be open."""
         stop = stop or threading.Event()
         clock = self.clock
-        clock.t0 = time.monotonic()
+        clock.t0 = time.monotonic() - clock.tick * clock.dt / clock.speedup  # resume, no jump
         self.started.set()
         sel = self.sel
         while not stop.is_set():
             if max_sim_s is not None and clock.sim_time >= max_sim_s:
                 break
             wait = clock.wait_s(time.monotonic())
-            if wait > 0:
+            if wait > 1e-3:  # epoll sleeps in whole ms: a tick up to 1 ms early never drifts
                 for key, _ in sel.select(min(wait, 0.05)):
                     self._recv(key.data)
                 continue
@@ -536,10 +543,10 @@ class Sitl:
 
     # -- outbound ----------------------------------------------------------------------------
     def reply(self, i: int, msg, addr) -> None:
-        self.endpoints[i].send(msg.pack(self.codecs[i]), addr)
+        self.endpoints[i].send(pack(self.codecs[i], msg), addr)
 
     def broadcast(self, i: int, msg) -> None:
-        self.endpoints[i].broadcast(msg.pack(self.codecs[i]))
+        self.endpoints[i].broadcast(pack(self.codecs[i], msg))
 
     def _announce(self) -> None:
         """STATUSTEXT for events; extra HEARTBEAT on mode/arm changes; mission progress; home."""
@@ -567,10 +574,13 @@ class Sitl:
 
     def _telemetry(self, tick: int) -> None:
         ii, kk = self.sched.pop_due(tick)
-        streams = tm.STREAMS
+        streams, fast = tm.STREAMS, self._fast
         for i, k in zip(ii.tolist(), kk.tolist()):
             msgid = streams[k]
             if msgid == tm.HOME_POSITION and not self.aps[i].home_set:
+                continue
+            if fast is not None and msgid in fast:
+                self.endpoints[i].broadcast(self._fast_frame(fast[msgid], msgid, i))
                 continue
             self.broadcast(i, self.build(msgid, i))
         if self.pending_oneshot:
@@ -578,26 +588,45 @@ class Sitl:
             for i, msgid, addr in jobs:
                 self.reply(i, self.build(msgid, i), addr)
 
-    def _d(self):
-        d = self.derived
-        if d.tick != self.clock.tick:
-            tm.compute_derived(d, self.clock.tick, self.states, self.prev_alt, self.dt, self.geo, self.mpu)
-        return d
+    def _d(self) -> np.ndarray:
+        """Derived telemetry of all vehicles, computed once per tick on first use."""
+        if self._dtick != self.clock.tick:
+            self._dtick = self.clock.tick
+            g = self.geo
+            tm.compute_derived(self.states, self.prev_alt, self.dt, g.lat0, g.lon0, g._m_per_deg_lat,
+                               g._m_per_deg_lon, self.mpu, self.D)
+        return self.D
+
+    def _row(self, i: int) -> dict:
+        r = self._d()[i].tolist()
+        return r
+
+    def _fast_frame(self, ff: FastFrame, msgid: int, i: int) -> bytes:
+        r = self._d()[i].tolist()
+        c = self.codecs[i]
+        tb = self.clock.time_boot_ms
+        if msgid == tm.GLOBAL_POSITION_INT:
+            return ff.frame(c, tb, int(round(r[tm.D_LAT] * 1e7)), int(round(r[tm.D_LON] * 1e7)),
+                            int((self.geo.alt0 + r[tm.D_ALT]) * 1000), int(r[tm.D_ALT] * 1000),
+                            int(r[tm.D_VN] * 100), int(r[tm.D_VE] * 100), int(-r[tm.D_CLIMB] * 100),
+                            int(round(math.degrees(r[tm.D_HDG]) * 100)) % 36000)
+        return ff.frame(c, tb, r[tm.D_ROLL], r[tm.D_PITCH], r[tm.D_YAW], 0.0, 0.0, r[tm.D_YAWRATE])
 
     def build(self, msgid: int, i: int):
         """The message ``msgid`` of vehicle ``i`` now."""
         ap = self.aps[i]
         tb = self.clock.time_boot_ms
+        D = tm
         if msgid == tm.GLOBAL_POSITION_INT:
-            d = self._d()
+            r = self._row(i)
             return M.MAVLink_global_position_int_message(
-                tb, int(d.lat_e7[i]), int(d.lon_e7[i]), int((self.geo.alt0 + d.alt[i]) * 1000),
-                int(d.alt[i] * 1000), int(d.vn[i] * 100), int(d.ve[i] * 100), int(-d.climb[i] * 100),
-                int(d.hdg_cd[i]))
+                tb, int(round(r[D.D_LAT] * 1e7)), int(round(r[D.D_LON] * 1e7)), int((self.geo.alt0 + r[D.D_ALT]) * 1000),
+                int(r[D.D_ALT] * 1000), int(r[D.D_VN] * 100), int(r[D.D_VE] * 100), int(-r[D.D_CLIMB] * 100),
+                int((round(math.degrees(r[D.D_HDG]) * 100) % 36000)))
         if msgid == tm.ATTITUDE:
-            d = self._d()
-            return M.MAVLink_attitude_message(tb, float(d.roll[i]), float(d.pitch[i]), float(d.yaw[i]),
-                                              0.0, 0.0, float(d.yawspeed[i]))
+            r = self._row(i)
+            return M.MAVLink_attitude_message(tb, float(r[D.D_ROLL]), float(r[D.D_PITCH]), float(r[D.D_YAW]),
+                                              0.0, 0.0, float(r[D.D_YAWRATE]))
         if msgid == tm.HEARTBEAT:
             fs = ap.gcs_fs or ap.fence_fs or ap.batt_fs
             status = (M.MAV_STATE_CRITICAL if fs and ap.armed else
@@ -616,23 +645,23 @@ class Sitl:
                 tm.SENSORS, tm.SENSORS, health, 150, int(self._volts(frac) * 1000),
                 int(self._amps(ap) * 100), int(frac * 100), 0, 0, 0, 0, 0, 0)
         if msgid == tm.GPS_RAW_INT:
-            d = self._d()
+            r = self._row(i)
             fix = 0 if not ap.healthy else 3
             return M.MAVLink_gps_raw_int_message(
-                int(self.clock.sim_time * 1e6), fix, int(d.lat_e7[i]), int(d.lon_e7[i]),
-                int((self.geo.alt0 + d.alt[i]) * 1000), 121, 200, int(d.v[i] * 100),
-                int(d.hdg_cd[i]), 12 if fix else 0)
+                int(self.clock.sim_time * 1e6), fix, int(round(r[D.D_LAT] * 1e7)), int(round(r[D.D_LON] * 1e7)),
+                int((self.geo.alt0 + r[D.D_ALT]) * 1000), 121, 200, int(r[D.D_V] * 100),
+                int((round(math.degrees(r[D.D_HDG]) * 100) % 36000)), 12 if fix else 0)
         if msgid == tm.LOCAL_POSITION_NED:
-            d = self._d()
-            return M.MAVLink_local_position_ned_message(tb, float(d.x_n[i]), float(d.y_e[i]), float(-d.alt[i]),
-                                                        float(d.vn[i]), float(d.ve[i]), float(-d.climb[i]))
+            r = self._row(i)
+            return M.MAVLink_local_position_ned_message(tb, float(r[D.D_XN]), float(r[D.D_YE]), float(-r[D.D_ALT]),
+                                                        float(r[D.D_VN]), float(r[D.D_VE]), float(-r[D.D_CLIMB]))
         if msgid == tm.VFR_HUD:
-            d = self._d()
-            thr = 0 if not ap.flying else int(40 + 50 * (d.v[i] - ap.params.get("airspeed_min")) /
+            r = self._row(i)
+            thr = 0 if not ap.flying else int(40 + 50 * (r[D.D_V] - ap.params.get("airspeed_min")) /
                                                max(ap.params.get("airspeed_max") - ap.params.get("airspeed_min"), 1e-3))
-            return M.MAVLink_vfr_hud_message(float(d.v[i]), float(d.v[i]), int(d.hdg_cd[i] // 100),
-                                             max(0, min(100, thr)), float(self.geo.alt0 + d.alt[i]),
-                                             float(d.climb[i]))
+            return M.MAVLink_vfr_hud_message(float(r[D.D_V]), float(r[D.D_V]), int((round(math.degrees(r[D.D_HDG]) * 100) % 36000) // 100),
+                                             max(0, min(100, thr)), float(self.geo.alt0 + r[D.D_ALT]),
+                                             float(r[D.D_CLIMB]))
         if msgid == tm.SYSTEM_TIME:
             return M.MAVLink_system_time_message(int((self.unix0 + self.clock.sim_time) * 1e6), tb)
         if msgid == tm.MISSION_CURRENT:
@@ -684,6 +713,7 @@ class Sitl:
         if tick % self.sched.ticks(1.0) < self._target_every:
             tr.broadcast(M.MAVLink_heartbeat_message(M.MAV_TYPE_ADSB, M.MAV_AUTOPILOT_INVALID, 0, 0,
                                                      M.MAV_STATE_ACTIVE, 3).pack(codec))
+            codec.seq = (codec.seq + 1) & 0xFF
         tgt = self.world.tgt
         lat, lon = self.geo.to_latlon(tgt[:, S_X], tgt[:, S_Y])
         flags = (M.ADSB_FLAGS_VALID_COORDS | M.ADSB_FLAGS_VALID_ALTITUDE | M.ADSB_FLAGS_VALID_HEADING
@@ -695,4 +725,4 @@ class Sitl:
                 M.ADSB_ALTITUDE_TYPE_GEOMETRIC, int(self.geo.alt0 * 1000),
                 int(round(math.degrees(yaw) * 100)) % 36000, int(tgt[j, S_V] * self.mpu * 100), 0,
                 f"TGT{j}".encode(), M.ADSB_EMITTER_TYPE_SERVICE_SURFACE, 0, flags, 0)
-            tr.broadcast(msg.pack(codec))
+            tr.broadcast(pack(codec, msg))

@@ -12,6 +12,9 @@ import math
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from uavbridge.sim.jit import jit
+from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, S_X, S_Y
+
 M = mav
 HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT = 0, 1, 2, 24
 ATTITUDE, LOCAL_POSITION_NED, GLOBAL_POSITION_INT, MISSION_CURRENT = 30, 32, 33, 42
@@ -102,33 +105,33 @@ class Scheduler:
         return ii, kk
 
 
-class Derived:
-    """Telemetry quantities of all vehicles for one tick (numpy over N)."""
-
-    def __init__(self) -> None:
-        self.tick = -1
+# Columns of the derived-telemetry array (one row per vehicle, filled by one compiled call).
+D_LAT, D_LON, D_ALT, D_YAW, D_HDG, D_V, D_VN, D_VE, D_CLIMB, D_ROLL, D_PITCH, D_YAWRATE, D_XN, D_YE = range(14)
+D_DIM = 14
 
 
-def compute_derived(d: Derived, tick: int, st: np.ndarray, prev_alt: np.ndarray, dt: float,
-                    geo, mpu: float) -> None:
-    from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, G
-    d.tick = tick
-    d.lat, d.lon = geo.to_latlon(st[:, S_X], st[:, S_Y])
-    d.lat_e7 = np.round(d.lat * 1e7).astype(np.int64)
-    d.lon_e7 = np.round(d.lon * 1e7).astype(np.int64)
-    d.alt = st[:, S_ALT].copy()
-    yaw = np.mod(0.5 * np.pi - st[:, S_PSI], 2 * np.pi)
-    d.yaw = np.where(yaw > np.pi, yaw - 2 * np.pi, yaw)
-    d.hdg_cd = np.round(np.degrees(yaw) * 100).astype(np.int64) % 36000
-    d.v = st[:, S_V] * mpu
-    d.vn = d.v * np.sin(st[:, S_PSI])
-    d.ve = d.v * np.cos(st[:, S_PSI])
-    d.climb = (st[:, S_ALT] - prev_alt) / dt
-    d.roll = -np.arctan2(d.v * st[:, S_W], G)  # a right (clockwise) turn banks right: +roll
-    d.pitch = np.arctan2(d.climb, np.maximum(d.v, 1e-3))
-    d.yawspeed = -st[:, S_W]
-    d.x_n = st[:, S_Y] * mpu
-    d.y_e = st[:, S_X] * mpu
+@jit
+def compute_derived(st, prev_alt, dt, lat0, lon0, m_lat, m_lon, mpu, out):
+    """Telemetry quantities of all vehicles for one tick (degrees, metres, radians)."""
+    for i in range(st.shape[0]):
+        psi = st[i, S_PSI]
+        v = st[i, S_V] * mpu
+        out[i, D_LAT] = lat0 + st[i, S_Y] * mpu / m_lat
+        out[i, D_LON] = lon0 + st[i, S_X] * mpu / m_lon
+        out[i, D_ALT] = st[i, S_ALT]
+        yaw = (0.5 * math.pi - psi) % (2.0 * math.pi)
+        out[i, D_HDG] = yaw
+        out[i, D_YAW] = yaw - 2.0 * math.pi if yaw > math.pi else yaw
+        out[i, D_V] = v
+        out[i, D_VN] = v * math.sin(psi)
+        out[i, D_VE] = v * math.cos(psi)
+        climb = (st[i, S_ALT] - prev_alt[i]) / dt
+        out[i, D_CLIMB] = climb
+        out[i, D_ROLL] = -math.atan2(v * st[i, S_W], G)  # a right (clockwise) turn banks right
+        out[i, D_PITCH] = math.atan2(climb, max(v, 1e-3))
+        out[i, D_YAWRATE] = -st[i, S_W]
+        out[i, D_XN] = st[i, S_Y] * mpu
+        out[i, D_YE] = st[i, S_X] * mpu
 
 
 def heading_deg(yaw_rad: float) -> int:
