@@ -400,16 +400,17 @@ class Sitl:
         if mode is None:
             return commands.DENIED
         if mode is Mode.OFFBOARD and not self._setpoints_streaming(ap):
-            ap.say(M.MAV_SEVERITY_WARNING, "Offboard refused: no setpoint stream > 2 Hz")
+            ap.say(M.MAV_SEVERITY_WARNING, "Offboard refused: no setpoint in the last 0.5 s")
             return commands.DENIED
         ap.set_mode(mode, s)
         return commands.ACCEPTED
 
     @staticmethod
     def _setpoints_streaming(ap: Autopilot) -> bool:
+        # As PX4: a setpoint within the last 0.5 s (the > 2 Hz rule); the stream must then
+        # keep up or the setpoint timeout drops it to HOLD.
         t = ap.sp_wall
-        return (ap.sp is not None and len(t) >= 2 and time.monotonic() - t[-1] < 0.5
-                and t[-1] - t[-2] < 0.5)
+        return ap.sp is not None and bool(t) and time.monotonic() - t[-1] < 0.5
 
     def _on_param_read(self, i, m, addr, wall) -> None:
         pt = self.aps[i].params
