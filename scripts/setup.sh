@@ -20,4 +20,10 @@ if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
   fi
 fi
 pip install -q -e ".[test]"
+# SITL test clients (tests/sitl/test_clients.py). MAVProxy without --no-deps would pull its
+# GUI stack (wxPython, opencv, matplotlib pins); headless it needs only pyserial besides
+# pymavlink. MAVSDK 4.x ships libcmavsdk (ctypes), no mavsdk_server.
+"$VENV/bin/python" -c "import MAVProxy" 2>/dev/null || pip install -q --no-deps "mavproxy==1.8.75"
+"$VENV/bin/python" -c "import serial" 2>/dev/null || pip install -q "pyserial>=3.5"
+"$VENV/bin/python" -c "import mavsdk" 2>/dev/null || pip install -q "mavsdk>=4.1,<5"
 echo "$want" > "$stamp"

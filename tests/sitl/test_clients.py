@@ -1,0 +1,109 @@
+"""Real clients: MAVProxy (headless, scripted over stdin) and MAVSDK 4.x (subprocess)."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import queue
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from uavbridge.sitl.options import SitlOptions
+from uavbridge.sitl.server import Sitl
+
+HERE = Path(__file__).parent
+BIN = Path(sys.executable).parent
+
+
+def _free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+@contextlib.contextmanager
+def running_sitl(**kw):
+    port = _free_udp_port()
+    sitl = Sitl(SitlOptions(**{"gcs_port": port, "api_port_base": 0, "local_port_base": 0,
+                               "tracker_port": 0, **kw}))
+    sitl.open()
+    stop = threading.Event()
+    th = threading.Thread(target=sitl.run, args=(stop,), daemon=True)
+    th.start()
+    try:
+        yield sitl, port
+    finally:
+        stop.set()
+        th.join(5)
+        sitl.close()
+        assert not th.is_alive()
+
+
+@pytest.mark.skipif(not (BIN / "mavproxy.py").exists(), reason="MAVProxy not installed (scripts/setup.sh)")
+def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path):
+    with running_sitl(n=3) as (sitl, port):
+        p = subprocess.Popen([str(BIN / "mavproxy.py"), f"--master=udpin:127.0.0.1:{port}",
+                              "--state-basedir", str(tmp_path), "--nowait"], cwd=tmp_path,
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                             text=True)
+        lines: queue.Queue = queue.Queue()
+        seen: list[str] = []
+        threading.Thread(target=lambda: [lines.put(x) for x in p.stdout], daemon=True).start()
+
+        def expect(needle: str, timeout: float = 15.0) -> None:
+            end = time.monotonic() + timeout
+            while needle not in "".join(seen):
+                try:
+                    seen.append(lines.get(timeout=max(0.01, end - time.monotonic())))
+                except queue.Empty:
+                    raise AssertionError(f"MAVProxy never printed {needle!r}:\n{''.join(seen)[-3000:]}")
+
+        def send(cmd: str) -> None:
+            p.stdin.write(cmd + "\n")
+            p.stdin.flush()
+
+        try:
+            for sysid in (1, 2, 3):
+                expect(f"Detected vehicle {sysid}:1")
+            expect("Received 25 parameters")       # fetched on connect (MAVFTP NAKed → PARAM_*)
+            send("param show AIRSPEED_MAX")
+            expect("AIRSPEED_MAX     20.0")
+            send("arm throttle")
+            expect("COMPONENT_ARM_DISARM: ACCEPTED")
+            expect("ARMED")
+            send("mode GUIDED")
+            expect("DO_SET_MODE: ACCEPTED")
+            expect("GUIDED> ")
+            assert sitl.aps[0].armed and sitl.aps[0].mode.value == "GUIDED"
+        finally:
+            p.kill()
+            p.wait(5)
+
+
+def _mavsdk_available() -> bool:
+    try:
+        import mavsdk  # noqa: F401
+        return True
+    except Exception:
+        return False
+
+
+@pytest.mark.skipif(not _mavsdk_available(), reason="mavsdk not installed (scripts/setup.sh)")
+def test_mavsdk_discovery_health_arm_takeoff_mission_param_offboard():
+    with running_sitl(n=1, profile="px4") as (sitl, port):
+        sitl.aps[0].params.set_key("fence_action", 0)  # the offboard leg may leave the world
+        lat, lon = sitl.geo.to_latlon(0.0, -0.5)
+        r = subprocess.run([sys.executable, str(HERE / "mavsdk_client.py"), str(port), str(lat), str(lon)],
+                           capture_output=True, text=True, timeout=120, env={**os.environ})
+        oks = [ln for ln in r.stdout.splitlines() if ln.startswith("OK ")]
+        assert r.returncode == 0 and "DONE" in r.stdout, r.stdout + r.stderr[-3000:]
+        assert [o.split()[1] for o in oks] == ["discovery", "health_all_ok", "param", "mission", "arm",
+                                               "takeoff", "offboard"]
