@@ -233,3 +233,24 @@ def test_targets_as_adsb_from_the_env_world(sitl_factory):
     later = gcs.wait("ADSB_VEHICLE", 200, lambda m: m.callsign == "TGT0" and
                      (m.lat, m.lon) != (first["TGT0"].lat, first["TGT0"].lon), timeout=5)
     assert later.flags & A.ADSB_FLAGS_VALID_COORDS
+
+
+def test_messages_for_another_fleet_vehicle_are_routed(sitl_factory):
+    sitl, gcs = sitl_factory(n=2)
+    gcs.send(0, A.MAVLink_command_long_message(2, 1, A.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    ack = gcs.wait("COMMAND_ACK", 2, lambda m: m.command == A.MAV_CMD_COMPONENT_ARM_DISARM)
+    assert ack.result == A.MAV_RESULT_ACCEPTED and sitl.aps[1].armed and not sitl.aps[0].armed
+    assert sitl.counters["rx_routed"] == 1
+
+
+def test_fast_frames_decode_like_pymavlink():
+    from uavbridge.sitl.codec import FastFrame, pack
+    enc = A.MAVLink(None, srcSystem=7, srcComponent=1)
+    dec = A.MAVLink(None)
+    f = FastFrame(A.MAVLink_global_position_int_message)
+    fields = (1234, 473977420, 85455940, 548000, 60000, -120, 340, 5, 27000)
+    m = dec.parse_buffer(f.frame(enc, *fields))[0]
+    assert [getattr(m, k) for k in m.fieldnames] == list(fields) and m.get_srcSystem() == 7
+    assert m.get_seq() == 0
+    ref = pack(enc, A.MAVLink_global_position_int_message(*fields))
+    assert dec.parse_buffer(ref)[0].get_seq() == 1  # one sequence counter for both paths

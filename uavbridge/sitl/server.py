@@ -339,8 +339,13 @@ class Sitl:
     def _dispatch(self, i: int, msg, addr, wall: float) -> None:
         ts = getattr(msg, "target_system", None)
         if ts is not None and ts != 0 and ts != i + 1:
-            self.counters["rx_not_for_us"] += 1
-            return
+            if not 1 <= ts <= self.n:
+                self.counters["rx_not_for_us"] += 1
+                return
+            # A GCS on one UDP link (MAVProxy/QGC udpin) answers whichever vehicle spoke
+            # last: route to the addressee, as a MAVLink router on a shared link would.
+            self.counters["rx_routed"] += 1
+            i = ts - 1
         tc = getattr(msg, "target_component", None)
         if tc is not None and tc not in (0, 1) and msg.id != M.MAVLINK_MSG_ID_COMMAND_ACK:
             self.counters["rx_not_for_us"] += 1
