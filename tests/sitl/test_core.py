@@ -254,3 +254,32 @@ def test_fast_frames_decode_like_pymavlink():
     assert m.get_seq() == 0
     ref = pack(enc, A.MAVLink_global_position_int_message(*fields))
     assert dec.parse_buffer(ref)[0].get_seq() == 1  # one sequence counter for both paths
+
+
+def test_start_air_is_the_env_initial_state(sitl_factory):
+    sitl, gcs = sitl_factory(n=3, start="air")
+    for sysid in (1, 2, 3):
+        hb = gcs.wait("HEARTBEAT", sysid, lambda m: m.base_mode & A.MAV_MODE_FLAG_SAFETY_ARMED)
+        assert hb.custom_mode == 12  # LOITER
+    g = gcs.wait("GLOBAL_POSITION_INT", 2)
+    assert abs(g.relative_alt - sitl.mission.world.altitude * 1000) < 2000
+    x, y = sitl.geo.from_latlon(g.lat * 1e-7, g.lon * 1e-7)
+    assert abs(x - sitl.world.uav0[1, 0]) < 0.2 and abs(y - sitl.world.uav0[1, 1]) < 0.2
+
+
+def test_state_log_mcap(tmp_path):
+    from mcap.reader import make_reader
+
+    from uavbridge.sitl.options import SitlOptions
+    from uavbridge.sitl.server import Sitl
+    path = tmp_path / "s.mcap"
+    sitl = Sitl(SitlOptions(n=2, speedup=50, gcs_port=0, api_port_base=0, local_port_base=0,
+                            tracker_port=0, log=str(path)))
+    sitl.open()
+    try:
+        sitl.run(max_sim_s=1.0)
+    finally:
+        sitl.close()
+    with open(path, "rb") as f:
+        msgs = [m for _, _, m in make_reader(f).iter_messages()]
+    assert len(msgs) == 10 and msgs[-1].log_time == 1_000_000_000

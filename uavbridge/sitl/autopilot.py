@@ -184,7 +184,6 @@ class Autopilot:
         self.armed = True
         if not self.home_set or not self.flying:
             self.set_home(float(s[S_X]), float(s[S_Y]), float(s[S_ALT]))
-        self.consumed_mah = self.consumed_mah
         self.say(SEV_INFO, "Arming motors")
         return True, ""
 

@@ -383,8 +383,14 @@ class Sitl:
         }
 
     def _on_heartbeat(self, i, m, addr, wall) -> None:
-        if m.type == M.MAV_TYPE_GCS:
-            self.aps[i].gcs_last_wall = wall
+        """A GCS heartbeat counts for every vehicle that talks to that GCS address: a GCS
+        on one UDP port sends it to whichever vehicle spoke last, not to all of them."""
+        if m.type != M.MAV_TYPE_GCS:
+            return
+        self.aps[i].gcs_last_wall = wall
+        for ep, ap in zip(self.endpoints, self.aps):
+            if addr in ep.peers or addr in ep.dests:
+                ap.gcs_last_wall = wall
 
     def _on_command(self, i, m, addr, is_int: bool) -> None:
         c = commands.Cmd(m, is_int, self)
