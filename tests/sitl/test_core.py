@@ -283,3 +283,30 @@ def test_state_log_mcap(tmp_path):
     with open(path, "rb") as f:
         msgs = [m for _, _, m in make_reader(f).iter_messages()]
     assert len(msgs) == 10 and msgs[-1].log_time == 1_000_000_000
+
+
+def test_ardupilot_guided_position_target_global_int(sitl_factory):
+    sitl, gcs = sitl_factory(n=1, speedup=20.0)
+    gcs.set_param(0, "FENCE_ENABLE", 0, A.MAV_PARAM_TYPE_INT8)
+    gcs.set_param(0, "GUID_TIMEOUT", 30.0)
+    arm_and_takeoff(gcs, 0, 30)
+    assert gcs.command(0, A.MAV_CMD_DO_SET_MODE, 1, 15) == A.MAV_RESULT_ACCEPTED
+    lat, lon = sitl.geo.to_latlon(-0.4, -0.3)
+    mask = 0b110111111000  # position only
+    gcs.send(0, A.MAVLink_set_position_target_global_int_message(
+        0, 1, 1, A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, int(lat * 1e7), int(lon * 1e7), 45,
+        0, 0, 0, 0, 0, 0, 0, 0))
+    gcs.wait("GLOBAL_POSITION_INT", 1, lambda m: _dist_m(sitl, m, lat, lon) < 150 and
+             abs(m.relative_alt - 45000) < 2000, timeout=20)
+
+
+def test_px4_reposition_holds_at_the_point(sitl_factory):
+    sitl, gcs = sitl_factory(n=1, profile="px4", speedup=20.0)
+    gcs.set_param(0, "GF_ACTION", 0, A.MAV_PARAM_TYPE_INT32)
+    arm_and_takeoff(gcs, 0, 30)
+    lat, lon = sitl.geo.to_latlon(0.2, -0.6)
+    amsl = sitl.geo.alt0 + 50  # PX4 reads COMMAND_LONG altitude as AMSL
+    assert gcs.command(0, A.MAV_CMD_DO_REPOSITION, -1, 1, 0, 0, lat, lon, amsl) == A.MAV_RESULT_ACCEPTED
+    gcs.wait("HEARTBEAT", 1, lambda m: m.custom_mode == (4 << 16) | (3 << 24))
+    gcs.wait("GLOBAL_POSITION_INT", 1, lambda m: _dist_m(sitl, m, lat, lon) < 150 and
+             abs(m.relative_alt - 50000) < 2000, timeout=20)

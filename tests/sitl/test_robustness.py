@@ -108,29 +108,33 @@ def test_fuzzed_datagrams_leave_it_alive_and_serving(sitl_factory):
     gcs.wait("PARAM_VALUE", 1, lambda m: m.param_id == "WP_RADIUS")
 
 
-def _trajectory(sitl_factory, speedup: float, sim_s: float = 6.0):
-    """Positions (keyed by ms since arming) of an AUTO flight with a fixed command sequence."""
-    sitl, gcs = sitl_factory(n=1, speedup=speedup, seed=7)
-    assert gcs.command(0, A.MAV_CMD_SET_MESSAGE_INTERVAL, 33, 20_000) == 0  # every tick
-    la, lo = sitl.geo.to_latlon(0.0, -0.5)
-    gcs.send(0, A.MAVLink_mission_count_message(1, 1, 2, 0))
-    for seq in (0, 1):
-        gcs.wait("MISSION_REQUEST_INT", 1, lambda m, s=seq: m.seq == s)
-        gcs.send(0, A.MAVLink_mission_item_int_message(1, 1, seq, 6, 16, 0, 1, 0, 0, 0, 0,
-                                                       int(la * 1e7), int(lo * 1e7), 40, 0))
-    gcs.wait("MISSION_ACK", 1)
-    gcs.send(0, A.MAVLink_param_set_message(1, 1, b"FENCE_ENABLE", 0, A.MAV_PARAM_TYPE_INT8))
-    assert gcs.command(0, A.MAV_CMD_DO_SET_MODE, 1, 10) == 0
-    assert gcs.command(0, ARM, 1) == 0
-    home = gcs.wait("HOME_POSITION", 1)
-    t_arm = home.time_usec // 1000
+def _trajectory(sitl_factory, speedup: float, sim_s: float = 6.0, n: int = 3):
+    """Positions of n vehicles, keyed by (sysid, ms since that vehicle armed), for a fixed
+    command sequence: upload a one-waypoint mission, AUTO, arm."""
+    sitl, gcs = sitl_factory(n=n, speedup=speedup, seed=7)
+    t_arm = {}
+    for i in range(n):
+        assert gcs.command(i, A.MAV_CMD_SET_MESSAGE_INTERVAL, 33, 20_000) == 0  # every tick
+        la, lo = sitl.geo.to_latlon(0.2 * i - 0.2, -0.5)
+        gcs.send(i, A.MAVLink_mission_count_message(i + 1, 1, 2, 0))
+        for seq in (0, 1):
+            gcs.wait("MISSION_REQUEST_INT", i + 1, lambda m, s=seq: m.seq == s)
+            gcs.send(i, A.MAVLink_mission_item_int_message(i + 1, 1, seq, 6, 16, 0, 1, 0, 0, 0, 0,
+                                                           int(la * 1e7), int(lo * 1e7), 40, 0))
+        gcs.wait("MISSION_ACK", i + 1)
+        gcs.send(i, A.MAVLink_param_set_message(i + 1, 1, b"FENCE_ENABLE", 0, A.MAV_PARAM_TYPE_INT8))
+        assert gcs.command(i, A.MAV_CMD_DO_SET_MODE, 1, 10) == 0
+        assert gcs.command(i, ARM, 1) == 0
+        t_arm[i + 1] = gcs.wait("HOME_POSITION", i + 1).time_usec // 1000
     traj = {}
-    end = time.monotonic() + sim_s / speedup + 5
+    end = time.monotonic() + sim_s / speedup + 10
     while time.monotonic() < end:
         for m in gcs.recv():
-            if m.get_type() == "GLOBAL_POSITION_INT" and m.time_boot_ms >= t_arm:
-                traj[m.time_boot_ms - t_arm] = (m.lat, m.lon, m.relative_alt, m.hdg)
-        if traj and max(traj) >= sim_s * 1000:
+            k = m.get_srcSystem()
+            if m.get_type() == "GLOBAL_POSITION_INT" and k in t_arm and m.time_boot_ms >= t_arm[k]:
+                traj[(k, m.time_boot_ms - t_arm[k])] = (m.lat, m.lon, m.relative_alt, m.hdg)
+        if traj and all(max(t for (kk, t) in traj if kk == k) >= sim_s * 1000 for k in t_arm
+                        if any(kk == k for kk, _ in traj)) and len({kk for kk, _ in traj}) == n:
             break
     return traj
 
@@ -139,9 +143,9 @@ def test_same_commands_same_trajectory_at_any_speedup(sitl_factory):
     slow = _trajectory(sitl_factory, 3.0)
     fast = _trajectory(sitl_factory, 60.0)
     common = sorted(set(slow) & set(fast))
-    assert len(common) > 200  # > 4 s of 50 Hz samples
+    assert len(common) > 3 * 200  # > 4 s of 50 Hz samples per vehicle
     assert [slow[t] for t in common] == [fast[t] for t in common]
-    assert slow[common[-1]][2] > 10_000  # it really took off and flew
+    assert max(slow[t][2] for t in common) > 10_000  # they really took off and flew
 
 
 def _cli(*args, timeout=60):
