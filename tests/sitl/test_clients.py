@@ -76,6 +76,8 @@ def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path)
             expect("Received 25 parameters")       # fetched on connect (MAVFTP NAKed → PARAM_*)
             send("param show AIRSPEED_MAX")
             expect("AIRSPEED_MAX     20.0")
+            send("fence list")
+            expect(f"Saved {4 + len(sitl.world.obstacles())} fence items")  # bounds + obstacles
             send("arm throttle")
             expect("COMPONENT_ARM_DISARM: ACCEPTED")
             expect("ARMED")
