@@ -5,7 +5,6 @@ then: discovery, health_all_ok, param get/set, arm, takeoff, mission upload/down
 offboard velocity segment. Prints one ``OK <step>`` line per step; exits non-zero on failure.
 """
 
-import math
 import sys
 import time
 

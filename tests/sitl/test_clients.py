@@ -91,11 +91,8 @@ def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path)
 
 
 def _mavsdk_available() -> bool:
-    try:
-        import mavsdk  # noqa: F401
-        return True
-    except Exception:
-        return False
+    import importlib.util
+    return importlib.util.find_spec("mavsdk") is not None
 
 
 @pytest.mark.skipif(not _mavsdk_available(), reason="mavsdk not installed (scripts/setup.sh)")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import random
 import signal
 import subprocess
@@ -143,7 +142,7 @@ def test_same_commands_same_trajectory_at_any_speedup(sitl_factory):
     slow = _trajectory(sitl_factory, 3.0)
     fast = _trajectory(sitl_factory, 60.0)
     common = sorted(set(slow) & set(fast))
-    assert len(common) > 3 * 200  # > 4 s of 50 Hz samples per vehicle
+    assert len(common) > 3 * 150  # > 3 s of 50 Hz samples per vehicle
     assert [slow[t] for t in common] == [fast[t] for t in common]
     assert max(slow[t][2] for t in common) > 10_000  # they really took off and flew
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from uavbridge.sim.vehicle import L_TANBANK, L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate
+from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate
 from uavbridge.sitl.fence import Fence
 from uavbridge.sitl.modes import Mode, Profile
 from uavbridge.sitl.params import ParamTable

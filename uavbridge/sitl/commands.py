@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from uavbridge.sim.vehicle import S_ALT, S_PSI, S_X, S_Y
+from uavbridge.sim.vehicle import S_ALT, S_X, S_Y
 from uavbridge.sitl.geo import yaw_to_psi
 from uavbridge.sitl.modes import Mode
 from uavbridge.sitl.telemetry import COL, HOME_POSITION, ONE_SHOT

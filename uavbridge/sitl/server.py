@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import selectors
-import struct
 import sys
 import threading
 import time
@@ -27,6 +26,7 @@ from uavbridge.mission import load_mission
 from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, pack_limits, step_batch
 from uavbridge.sitl import commands, telemetry as tm
 from uavbridge.sitl.codec import FastFrame, pack
+from uavbridge.sitl.messages import Messages
 from uavbridge.sitl.autopilot import Autopilot, MissionItem, Setpoint
 from uavbridge.sitl.clock import SimClock
 from uavbridge.sitl.fence import CIRC_EX, POLY_IN, fence_from_items
@@ -44,8 +44,6 @@ RADIO_STATUS = 109
 MAV_COMP_ID_ADSB = 156
 PARAMS_PER_TICK = 8
 PEER_TTL_S = 30.0
-_SW_VERSION = {"ardupilot": (4 << 24) | (5 << 16) | (0 << 8) | 255,
-               "px4": (1 << 24) | (15 << 16) | (0 << 8) | 255}
 
 
 class OptionError(UserError):
@@ -155,6 +153,7 @@ class Sitl:
         self.unix0 = time.time()
         self.started = threading.Event()
         self._handlers = self._build_handlers()
+        self.msgs = Messages(self)
         self._log = None
 
     # -- world → fence ------------------------------------------------------------------
@@ -290,7 +289,7 @@ class Sitl:
         if self.param_queue:
             self._send_params()
         if self._target_every and tick % self._target_every == 0:
-            self._send_targets(tick)
+            self.msgs.send_targets(tick)
         if wall - self._wall_1hz >= 1.0:
             self._wall_1hz = wall
             ts = now_timestamp()
@@ -570,7 +569,7 @@ class Sitl:
             state = (ap.mode, ap.armed)
             if state != self._last_hb_state[i]:
                 self._last_hb_state[i] = state
-                self.broadcast(i, self.build(tm.HEARTBEAT, i))
+                self.broadcast(i, self.msgs.build(tm.HEARTBEAT, i))
             if ap.mission_changed:
                 ap.mission_changed = False
                 if ap.reached >= 0:
@@ -579,10 +578,10 @@ class Sitl:
                 self._send_mission_current(i)
             if ap.home_changed:
                 ap.home_changed = False
-                self.broadcast(i, self.build(tm.HOME_POSITION, i))
+                self.broadcast(i, self.msgs.build(tm.HOME_POSITION, i))
 
     def _send_mission_current(self, i: int) -> None:
-        self.broadcast(i, self.build(tm.MISSION_CURRENT, i))
+        self.broadcast(i, self.msgs.build(tm.MISSION_CURRENT, i))
 
     def _telemetry(self, tick: int) -> None:
         ii, kk = self.sched.pop_due(tick)
@@ -592,149 +591,10 @@ class Sitl:
             if msgid == tm.HOME_POSITION and not self.aps[i].home_set:
                 continue
             if fast is not None and msgid in fast:
-                self.endpoints[i].broadcast(self._fast_frame(fast[msgid], msgid, i))
+                self.endpoints[i].broadcast(self.msgs.fast_frame(fast[msgid], msgid, i))
                 continue
-            self.broadcast(i, self.build(msgid, i))
+            self.broadcast(i, self.msgs.build(msgid, i))
         if self.pending_oneshot:
             jobs, self.pending_oneshot = self.pending_oneshot, []
             for i, msgid, addr in jobs:
-                self.reply(i, self.build(msgid, i), addr)
-
-    def _d(self) -> np.ndarray:
-        """Derived telemetry of all vehicles, computed once per tick on first use."""
-        if self._dtick != self.clock.tick:
-            self._dtick = self.clock.tick
-            g = self.geo
-            tm.compute_derived(self.states, self.prev_alt, self.dt, g.lat0, g.lon0, g._m_per_deg_lat,
-                               g._m_per_deg_lon, self.mpu, self.D)
-        return self.D
-
-    def _row(self, i: int) -> dict:
-        r = self._d()[i].tolist()
-        return r
-
-    def _fast_frame(self, ff: FastFrame, msgid: int, i: int) -> bytes:
-        r = self._d()[i].tolist()
-        c = self.codecs[i]
-        tb = self.clock.time_boot_ms
-        if msgid == tm.GLOBAL_POSITION_INT:
-            return ff.frame(c, tb, int(round(r[tm.D_LAT] * 1e7)), int(round(r[tm.D_LON] * 1e7)),
-                            int((self.geo.alt0 + r[tm.D_ALT]) * 1000), int(r[tm.D_ALT] * 1000),
-                            int(r[tm.D_VN] * 100), int(r[tm.D_VE] * 100), int(-r[tm.D_CLIMB] * 100),
-                            int(round(math.degrees(r[tm.D_HDG]) * 100)) % 36000)
-        return ff.frame(c, tb, r[tm.D_ROLL], r[tm.D_PITCH], r[tm.D_YAW], 0.0, 0.0, r[tm.D_YAWRATE])
-
-    def build(self, msgid: int, i: int):
-        """The message ``msgid`` of vehicle ``i`` now."""
-        ap = self.aps[i]
-        tb = self.clock.time_boot_ms
-        D = tm
-        if msgid == tm.GLOBAL_POSITION_INT:
-            r = self._row(i)
-            return M.MAVLink_global_position_int_message(
-                tb, int(round(r[D.D_LAT] * 1e7)), int(round(r[D.D_LON] * 1e7)), int((self.geo.alt0 + r[D.D_ALT]) * 1000),
-                int(r[D.D_ALT] * 1000), int(r[D.D_VN] * 100), int(r[D.D_VE] * 100), int(-r[D.D_CLIMB] * 100),
-                int((round(math.degrees(r[D.D_HDG]) * 100) % 36000)))
-        if msgid == tm.ATTITUDE:
-            r = self._row(i)
-            return M.MAVLink_attitude_message(tb, float(r[D.D_ROLL]), float(r[D.D_PITCH]), float(r[D.D_YAW]),
-                                              0.0, 0.0, float(r[D.D_YAWRATE]))
-        if msgid == tm.HEARTBEAT:
-            fs = ap.gcs_fs or ap.fence_fs or ap.batt_fs
-            status = (M.MAV_STATE_CRITICAL if fs and ap.armed else
-                      M.MAV_STATE_ACTIVE if ap.armed else M.MAV_STATE_STANDBY)
-            return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, self.profile.autopilot,
-                                               self.profile.base_mode(ap.mode, ap.armed),
-                                               self.profile.custom_mode(ap.mode), status, 3)
-        if msgid == tm.SYS_STATUS:
-            health = tm.SENSORS
-            if not ap.healthy:
-                health &= ~(M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_PREARM_CHECK)
-            if ap.fence_fs:
-                health &= ~M.MAV_SYS_STATUS_GEOFENCE
-            frac = ap.battery_frac()
-            return M.MAVLink_sys_status_message(
-                tm.SENSORS, tm.SENSORS, health, 150, int(self._volts(frac) * 1000),
-                int(self._amps(ap) * 100), int(frac * 100), 0, 0, 0, 0, 0, 0)
-        if msgid == tm.GPS_RAW_INT:
-            r = self._row(i)
-            fix = 0 if not ap.healthy else 3
-            return M.MAVLink_gps_raw_int_message(
-                int(self.clock.sim_time * 1e6), fix, int(round(r[D.D_LAT] * 1e7)), int(round(r[D.D_LON] * 1e7)),
-                int((self.geo.alt0 + r[D.D_ALT]) * 1000), 121, 200, int(r[D.D_V] * 100),
-                int((round(math.degrees(r[D.D_HDG]) * 100) % 36000)), 12 if fix else 0)
-        if msgid == tm.LOCAL_POSITION_NED:
-            r = self._row(i)
-            return M.MAVLink_local_position_ned_message(tb, float(r[D.D_XN]), float(r[D.D_YE]), float(-r[D.D_ALT]),
-                                                        float(r[D.D_VN]), float(r[D.D_VE]), float(-r[D.D_CLIMB]))
-        if msgid == tm.VFR_HUD:
-            r = self._row(i)
-            thr = 0 if not ap.flying else int(40 + 50 * (r[D.D_V] - ap.params.get("airspeed_min")) /
-                                               max(ap.params.get("airspeed_max") - ap.params.get("airspeed_min"), 1e-3))
-            return M.MAVLink_vfr_hud_message(float(r[D.D_V]), float(r[D.D_V]), int((round(math.degrees(r[D.D_HDG]) * 100) % 36000) // 100),
-                                             max(0, min(100, thr)), float(self.geo.alt0 + r[D.D_ALT]),
-                                             float(r[D.D_CLIMB]))
-        if msgid == tm.SYSTEM_TIME:
-            return M.MAVLink_system_time_message(int((self.unix0 + self.clock.sim_time) * 1e6), tb)
-        if msgid == tm.MISSION_CURRENT:
-            total = len(self.missions[i].stored(0))
-            state = (M.MISSION_STATE_NO_MISSION if not ap.has_nav else
-                     M.MISSION_STATE_ACTIVE if ap.mode is Mode.AUTO else M.MISSION_STATE_PAUSED)
-            return M.MAVLink_mission_current_message(ap.current, total, state, 0)
-        if msgid == tm.BATTERY_STATUS:
-            frac = ap.battery_frac()
-            volts = [int(self._volts(frac) * 1000)] + [65535] * 9
-            return M.MAVLink_battery_status_message(0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO,
-                                                    32767, volts, int(self._amps(ap) * 100),
-                                                    int(ap.consumed_mah), -1, int(frac * 100), 0,
-                                                    M.MAV_BATTERY_CHARGE_STATE_OK if frac > 0.2 else
-                                                    M.MAV_BATTERY_CHARGE_STATE_LOW, [0] * 4, 0, 0)
-        if msgid == tm.EXTENDED_SYS_STATE:
-            landed = (M.MAV_LANDED_STATE_ON_GROUND if not ap.flying else
-                      M.MAV_LANDED_STATE_TAKEOFF if ap.mode is Mode.TAKEOFF else M.MAV_LANDED_STATE_IN_AIR)
-            return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, landed)
-        if msgid == tm.HOME_POSITION:
-            x, y, alt = ap.home
-            lat, lon = self.geo.to_latlon(x, y)
-            return M.MAVLink_home_position_message(
-                int(round(lat * 1e7)), int(round(lon * 1e7)), int((self.geo.alt0 + alt) * 1000),
-                y * self.mpu, x * self.mpu, -alt, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
-                int(self.clock.sim_time * 1e6))
-        if msgid == tm.AUTOPILOT_VERSION:
-            cap = tm.CAPABILITIES | (M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE if self.profile.is_px4
-                                     else M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
-            return M.MAVLink_autopilot_version_message(cap, _SW_VERSION[self.profile.name], 0, 0, 0,
-                                                       [0] * 8, [0] * 8, [0] * 8, 0, 0, 0x5500 + i + 1,
-                                                       [0] * 18)
-        if msgid == tm.PROTOCOL_VERSION:
-            return M.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
-        raise KeyError(msgid)
-
-    def _amps(self, ap: Autopilot) -> float:
-        return 0.0 if not ap.armed else (ap.params.get("sim_batt_amps") if ap.flying else 0.5)
-
-    @staticmethod
-    def _volts(frac: float) -> float:
-        return 10.5 + 2.1 * frac  # 3S LiPo, empty → full
-
-    def _send_targets(self, tick: int) -> None:
-        """Targets as a tracker feed: ADSB_VEHICLE from the tracker system, plus its heartbeat."""
-        tr, codec = self.tracker, self.codecs[-1]
-        if tr is None:
-            return
-        if tick % self.sched.ticks(1.0) < self._target_every:
-            tr.broadcast(M.MAVLink_heartbeat_message(M.MAV_TYPE_ADSB, M.MAV_AUTOPILOT_INVALID, 0, 0,
-                                                     M.MAV_STATE_ACTIVE, 3).pack(codec))
-            codec.seq = (codec.seq + 1) & 0xFF
-        tgt = self.world.tgt
-        lat, lon = self.geo.to_latlon(tgt[:, S_X], tgt[:, S_Y])
-        flags = (M.ADSB_FLAGS_VALID_COORDS | M.ADSB_FLAGS_VALID_ALTITUDE | M.ADSB_FLAGS_VALID_HEADING
-                 | M.ADSB_FLAGS_VALID_VELOCITY | M.ADSB_FLAGS_VALID_CALLSIGN)
-        for j in range(tgt.shape[0]):
-            yaw = (0.5 * math.pi - tgt[j, S_PSI]) % (2 * math.pi)
-            msg = M.MAVLink_adsb_vehicle_message(
-                0xAB0000 + j, int(round(lat[j] * 1e7)), int(round(lon[j] * 1e7)),
-                M.ADSB_ALTITUDE_TYPE_GEOMETRIC, int(self.geo.alt0 * 1000),
-                int(round(math.degrees(yaw) * 100)) % 36000, int(tgt[j, S_V] * self.mpu * 100), 0,
-                f"TGT{j}".encode(), M.ADSB_EMITTER_TYPE_SERVICE_SURFACE, 0, flags, 0)
-            tr.broadcast(pack(codec, msg))
+                self.reply(i, self.msgs.build(msgid, i), addr)
