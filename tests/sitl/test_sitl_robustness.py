@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from conftest import Gcs
+from sitl_client import Gcs
 
 A = mav
 KEY = bytes(range(32))

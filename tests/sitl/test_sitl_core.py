@@ -9,7 +9,7 @@ import time
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from conftest import arm_and_takeoff
+from sitl_client import arm_and_takeoff
 
 A = mav
 

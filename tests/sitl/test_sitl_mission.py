@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from conftest import arm_and_takeoff
+from sitl_client import arm_and_takeoff
 
 A = mav
 REL = A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT

@@ -58,13 +58,20 @@ def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path)
         seen: list[str] = []
         threading.Thread(target=lambda: [lines.put(x) for x in p.stdout], daemon=True).start()
 
-        def expect(needle: str, timeout: float = 15.0) -> None:
+        mark = [0]  # each expectation searches only output after the previous match
+
+        def expect(needle: str, timeout: float = 30.0) -> None:
             end = time.monotonic() + timeout
-            while needle not in "".join(seen):
+            while True:
+                text = "".join(seen)
+                k = text.find(needle, mark[0])
+                if k >= 0:
+                    mark[0] = k + len(needle)
+                    return
                 try:
                     seen.append(lines.get(timeout=max(0.01, end - time.monotonic())))
                 except queue.Empty:
-                    raise AssertionError(f"MAVProxy never printed {needle!r}:\n{''.join(seen)[-3000:]}")
+                    raise AssertionError(f"MAVProxy never printed {needle!r}:\n{text[-3000:]}")
 
         def send(cmd: str) -> None:
             p.stdin.write(cmd + "\n")
@@ -72,7 +79,9 @@ def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path)
 
         try:
             for sysid in (1, 2, 3):
+                mark[0] = 0
                 expect(f"Detected vehicle {sysid}:1")
+            mark[0] = 0
             expect("Received 25 parameters")       # fetched on connect (MAVFTP NAKed → PARAM_*)
             send("param show AIRSPEED_MAX")
             expect("AIRSPEED_MAX     20.0")
@@ -80,7 +89,7 @@ def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path)
             expect(f"Saved {4 + len(sitl.world.obstacles())} fence items")  # bounds + obstacles
             send("arm throttle")
             expect("COMPONENT_ARM_DISARM: ACCEPTED")
-            expect("ARMED")
+            expect("\nARMED")
             send("mode GUIDED")
             expect("DO_SET_MODE: ACCEPTED")
             expect("GUIDED> ")

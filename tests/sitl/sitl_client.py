@@ -1,0 +1,87 @@
+"""A minimal GCS on pymavlink's codec for the SITL tests (own name: no clash with other
+conftest modules when the whole suite runs)."""
+
+from __future__ import annotations
+
+import socket
+import time
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from uavbridge.sitl.server import Sitl
+
+
+class Gcs:
+    """A minimal GCS on the pymavlink codec: one UDP socket, bounded waits."""
+
+    def __init__(self, sysid: int = 255, key: bytes | None = None) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)  # fast runs burst
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.05)
+        self.port = self.sock.getsockname()[1]
+        self.mav = mav.MAVLink(None, srcSystem=sysid, srcComponent=190)
+        self.rx = mav.MAVLink(None)
+        self.rx.robust_parsing = True
+        if key:
+            self.mav.signing.secret_key = key
+            self.mav.signing.sign_outgoing = True
+            from uavbridge.sitl.signing import now_timestamp
+            self.mav.signing.timestamp = now_timestamp()
+        self.sitl: Sitl | None = None
+        self.raw: list[bytes] = []
+
+    def send(self, i: int, msg) -> bytes:
+        buf = msg.pack(self.mav)
+        self.sock.sendto(buf, self.sitl.endpoints[i].addr)
+        return buf
+
+    def send_raw(self, i: int, buf: bytes) -> None:
+        self.sock.sendto(buf, self.sitl.endpoints[i].addr)
+
+    def recv(self):
+        try:
+            data, _ = self.sock.recvfrom(65535)
+        except (socket.timeout, BlockingIOError):
+            return []
+        self.raw.append(data) if len(self.raw) < 200 else None
+        return [m for m in (self.rx.parse_buffer(data) or []) if m.get_type() != "BAD_DATA"]
+
+    def wait(self, mtype: str, sysid: int | None = None, cond=None, timeout: float = 5.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for m in self.recv():
+                if m.get_type() == mtype and (sysid is None or m.get_srcSystem() == sysid) \
+                        and (cond is None or cond(m)):
+                    return m
+        raise TimeoutError(f"no {mtype} from sysid {sysid} within {timeout}s")
+
+    def collect(self, seconds: float):
+        end, out = time.monotonic() + seconds, []
+        while time.monotonic() < end:
+            out += self.recv()
+        return out
+
+    def command(self, i: int, cmd: int, *params, timeout: float = 5.0, use_int: bool = False,
+                frame: int = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+        p = list(params) + [0.0] * (7 - len(params))
+        if use_int:
+            msg = mav.MAVLink_command_int_message(i + 1, 1, frame, cmd, 0, 0, p[0], p[1], p[2], p[3],
+                                                  int(p[4]), int(p[5]), p[6])
+        else:
+            msg = mav.MAVLink_command_long_message(i + 1, 1, cmd, 0, *p)
+        self.send(i, msg)
+        return self.wait("COMMAND_ACK", i + 1, lambda m: m.command == cmd, timeout).result
+
+    def set_param(self, i: int, name: str, value: float, ptype=mav.MAV_PARAM_TYPE_REAL32):
+        self.send(i, mav.MAVLink_param_set_message(i + 1, 1, name.encode(), value, ptype))
+        return self.wait("PARAM_VALUE", i + 1, lambda m: m.param_id == name)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def arm_and_takeoff(gcs: Gcs, i: int = 0, alt: float = 30.0) -> None:
+    assert gcs.command(i, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
+    assert gcs.command(i, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt) == mav.MAV_RESULT_ACCEPTED
+    gcs.wait("GLOBAL_POSITION_INT", i + 1, lambda m: m.relative_alt > (alt - 1) * 1000, timeout=20)
