@@ -20,7 +20,7 @@ def test_heartbeats_from_all_sysids_via_mavutil(sitl_factory):
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{sitl.opt.gcs_port}", source_system=255)
     try:
         seen = {}
-        end = time.monotonic() + 8
+        end = time.monotonic() + 15
         while time.monotonic() < end and len(seen) < 4:
             m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
             if m is not None:

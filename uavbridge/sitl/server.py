@@ -154,6 +154,10 @@ class Sitl:
         self.started = threading.Event()
         self._handlers = self._build_handlers()
         self.msgs = Messages(self)
+        # Compile (or load from numba's cache) the kernels now, not on the first tick a
+        # client is already waiting on.
+        step_batch(self.states[:0], self.setpoints[:0], self.lim, self.dt)
+        self.msgs._d()
         self._log = None
 
     # -- world → fence ------------------------------------------------------------------
