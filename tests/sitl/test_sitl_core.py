@@ -23,7 +23,7 @@ def test_heartbeats_from_all_sysids_via_mavutil(sitl_factory):
         end = time.monotonic() + 15
         while time.monotonic() < end and len(seen) < 4:
             m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
-            if m is not None:
+            if m is not None and m.get_srcSystem() <= 4:  # 200 is the target tracker
                 seen[m.get_srcSystem()] = m
         assert sorted(seen) == [1, 2, 3, 4]
         for m in seen.values():
