@@ -11,7 +11,7 @@ import importlib
 import sys
 
 # Each module exposes ``add_parser(subparsers)`` and ``run(args) -> int``.
-COMMANDS = ["sim"]
+COMMANDS = ["sim", "train", "eval"]
 
 
 def build_parser() -> argparse.ArgumentParser:

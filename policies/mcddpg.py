@@ -1,0 +1,568 @@
+"""MCDDPG: multi-critic DDPG with Dynamic Difficulty Priority weights (paper Sec. III,
+Eq. 7–33, Algorithm 1). One file, CleanRL style: the arguments, the two pieces with their
+own unit tests (:class:`DDP`, :func:`actor_action_grad`) and a flat training loop.
+
+* **Actor** μθ: an MLP on one UAV's local observation, shared by all UAVs, tanh output.
+* **Critic1** Q_C1: a centralized per-agent MLP ``Q(o_i, s, a_i, a_{i+1}, …, a_{i−1})`` —
+  own observation, the env's global state, own action first, then the other UAVs'
+  actions in cyclic index order. One network (shared weights) evaluates every UAV, trained
+  on that UAV's own reward. Its input is ``81 + state_dim + 2N`` wide: 116 for s3
+  (3 UAVs), 177 for s5 (9 UAVs) — the critic is mission-specific (only the actor ships).
+  Target networks for actor and critic, soft updates with ``tau``.
+* **Critic2** Q_F: ``q_f(F(s), a)`` of ``sim/apf.py`` (Eq. 15), no parameters; we use its
+  one-step form (Eq. 16 with ``step = 1``), since F is given per state.
+* **Actor update** (Eq. 31/33): the action gradient ``g = β₁ ∇ₐQ_C1/n₁ + β₂ ∇ₐQ_F/n₂``
+  back-propagated through μθ, with ``n_k`` a running mean of the per-sample norm of
+  ``∇ₐQ_k`` so both critics speak on the same scale (see docs/mcddpg.md).
+* **β** (Eq. 32) by :class:`DDP`, or fixed with ``--beta 0.7``; ``--beta 0`` = no Critic1
+  (pure potential-field guidance), ``--beta 1`` = no Critic2 (plain MADDPG-style DDPG).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from uavbridge.errors import CheckpointError, UserError
+from uavbridge.mission import Mission, load_mission
+from uavbridge.policies.common import (
+    EVAL_SEED_OFFSET, ReplayBuffer, actor_net, checkpoint_meta, env_restore, env_snapshot,
+    eval_figures, mlp, save_checkpoint, soft_update, torch_policy,
+)
+from uavbridge.sim.apf import q_f
+from uavbridge.sim.env import UavEnv
+from uavbridge.sim.obs_spec import OBS_DIM
+
+
+@dataclass
+class Args:
+    mission: str = "s3"
+    """packaged mission name (s1…s5) or a YAML path"""
+    seed: int = 0
+    """training seed: torch init, noise, replay sampling and the training envs' seed"""
+    envs: int = 256
+    """parallel training envs"""
+    minutes: float | None = None
+    """wall-clock budget (total over resumes); training stops at whichever budget ends first"""
+    env_steps: int | None = None
+    """env-step budget (total over resumes); one env-step = one env advanced one step"""
+    beta: str = "ddp"
+    """Critic1 weight β₁ (β₂ = 1 − β₁): 'ddp' (Eq. 32) or a fixed number in [0, 1]"""
+    device: str = "cpu"
+    """torch device for the networks (cpu, cuda)"""
+    threads: int = 2
+    """torch CPU threads"""
+    actor_hidden: list[int] = field(default_factory=lambda: [256, 256])
+    """actor MLP hidden sizes"""
+    critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
+    """Critic1 MLP hidden sizes"""
+    lr_actor: float = 1e-3
+    """actor Adam learning rate (paper Table III)"""
+    lr_critic: float = 1e-3
+    """Critic1 Adam learning rate (paper Table III)"""
+    gamma: float = 0.99
+    """discount γ₁ (paper Table III)"""
+    tau: float = 0.005
+    """soft target update rate (paper 0.001; faster here, far fewer updates than the paper)"""
+    buffer_size: int = 300_000
+    """replay capacity in UAV-transitions (paper Table III); env-transitions = this / N"""
+    batch_size: int = 1024
+    """UAV-samples per update (paper Table III): batch_size // N env-transitions"""
+    updates_per_step: float = 1.0
+    """gradient updates per vectorized env step (of `envs` env-steps)"""
+    learning_starts: int = 20_000
+    """env-steps collected before the first update"""
+    noise_std: float = 0.3
+    """Gaussian exploration noise on each action component at the start"""
+    noise_final: float = 0.1
+    """noise std after noise_decay_steps env-steps (linear decay)"""
+    noise_decay_steps: int = 5_000_000
+    """env-steps over which the noise decays"""
+    beta_min: float = 0.05
+    """DDP clips β₁ to [beta_min, 1 − beta_min]"""
+    ddp_fast: float = 0.05
+    """DDP: EMA rate of the fast average of each loss-gradient norm"""
+    ddp_slow: float = 0.005
+    """DDP: EMA rate of the slow average of each loss-gradient norm"""
+    ddp_smooth: float = 0.01
+    """DDP: EMA rate applied to β itself"""
+    scale_ema: float = 0.01
+    """EMA rate of the per-critic action-gradient norms n₁, n₂ that equalize their scale"""
+    max_grad_norm: float = 10.0
+    """gradient clipping of critic and actor parameter gradients"""
+    eval_every_s: float = 60.0
+    """seconds of training between deterministic evaluations"""
+    eval_episodes: int = 200
+    """episodes per evaluation (env seed 10_000 + seed: never used in training)"""
+    checkpoint_every_s: float = 300.0
+    """seconds between resume checkpoints (runs/<name>/resume.pt); also written at the end"""
+    log_every_s: float = 10.0
+    """seconds between CSV rows"""
+    out: str = "policies/s3.pt"
+    """where to write the policy checkpoint (the best evaluation's actor)"""
+    run_dir: str | None = None
+    """log/resume folder; default runs/<mission>-mcddpg-<beta>-s<seed>-<UTC time>"""
+    resume: str | None = None
+    """a run folder to continue from (its resume.pt): same args, exact continuation"""
+    progress: bool = True
+    """show a tqdm progress bar"""
+
+    def beta_value(self) -> float | None:
+        """β₁ fixed, or None for DDP."""
+        if self.beta == "ddp":
+            return None
+        try:
+            b = float(self.beta)
+        except ValueError:
+            raise UserError(f"--beta must be 'ddp' or a number in [0, 1], got '{self.beta}'"
+                            ) from None
+        if not 0.0 <= b <= 1.0:
+            raise UserError(f"--beta must be in [0, 1], got {b}")
+        return b
+
+
+# -- the Dynamic Difficulty Priority weights (Eq. 32) -----------------------------------
+class DDP:
+    """β_i ∝ how much critic i's loss gradient is *changing*, Eq. 32.
+
+    Each update supplies the gradient norm of each critic's error function: Critic1's
+    ``G₁ = ‖∇_w L₁‖`` (TD loss w.r.t. its weights), Critic2's ``G₂ = E‖∇ₐ L₂‖`` with
+    ``L₂ = −Q_F`` (its only free variable is the action). Two EMAs of each — fast ``f_i``
+    and slow ``s_i`` — give its relative change ``c_i = |f_i − s_i| / s_i`` (dimensionless,
+    so the two critics are comparable although their losses are not). Then
+
+        β₁* = c₁ / (c₁ + c₂),  clipped to [β_min, 1 − β_min],   β₁ ← β₁ + κ (β₁* − β₁)
+
+    and β₂ = 1 − β₁ (Eq. 8). Before any change is measurable β₁ stays at 0.5.
+    """
+
+    def __init__(self, fast: float = 0.05, slow: float = 0.005, smooth: float = 0.01,
+                 beta_min: float = 0.05, eps: float = 1e-12):
+        self.fast, self.slow, self.smooth, self.beta_min, self.eps = fast, slow, smooth, \
+            beta_min, eps
+        self.f = [0.0, 0.0]
+        self.s = [0.0, 0.0]
+        self.c = [0.0, 0.0]
+        self.beta1 = 0.5
+        self.n = 0
+
+    def update(self, g1: float, g2: float) -> float:
+        g = (float(g1), float(g2))
+        if not all(math.isfinite(x) for x in g):
+            return self.beta1
+        if self.n == 0:
+            self.f, self.s = list(g), list(g)
+        else:
+            for i in range(2):
+                self.f[i] += self.fast * (g[i] - self.f[i])
+                self.s[i] += self.slow * (g[i] - self.s[i])
+        self.n += 1
+        self.c = [abs(self.f[i] - self.s[i]) / (abs(self.s[i]) + self.eps) for i in range(2)]
+        tot = self.c[0] + self.c[1]
+        target = 0.5 if tot <= self.eps else self.c[0] / tot
+        target = min(max(target, self.beta_min), 1.0 - self.beta_min)
+        self.beta1 += self.smooth * (target - self.beta1)
+        return self.beta1
+
+    def state_dict(self) -> dict:
+        return {"f": list(self.f), "s": list(self.s), "c": list(self.c), "beta1": self.beta1,
+                "n": self.n}
+
+    def load_state_dict(self, d: dict) -> None:
+        self.f, self.s, self.c = list(d["f"]), list(d["s"]), list(d["c"])
+        self.beta1, self.n = float(d["beta1"]), int(d["n"])
+
+
+# -- critic input and the combined action gradient -------------------------------------
+def cyclic_perm(n: int) -> torch.Tensor:
+    """``perm[i] = [i, i+1, …, i−1] mod n``: agent i's own action first."""
+    return (torch.arange(n)[:, None] + torch.arange(n)[None, :]) % n
+
+
+def critic_input(obs: torch.Tensor, state: torch.Tensor, act: torch.Tensor,
+                 perm: torch.Tensor, own_act: torch.Tensor | None = None) -> torch.Tensor:
+    """[B, N, O + S + 2N]: per agent own obs, global state, own action, others' actions.
+    ``own_act`` (if given) replaces the own-action slot, so gradients flow only there."""
+    B, N, _ = obs.shape
+    rolled = act[:, perm]                       # [B, N, N, 2], own first
+    if own_act is not None:
+        rolled = torch.cat([own_act[:, :, None], rolled[:, :, 1:]], dim=2)
+    return torch.cat([obs, state[:, None].expand(B, N, state.shape[-1]),
+                      rolled.reshape(B, N, 2 * N)], dim=-1)
+
+
+def actor_action_grad(g1: torch.Tensor | None, g2: torch.Tensor | None, beta1: float,
+                      n1: float, n2: float) -> torch.Tensor:
+    """Eq. 33's bracket: ``β₁ ∇ₐQ_C1 / n₁ + β₂ ∇ₐQ_F / n₂`` (a missing critic counts 0)."""
+    parts = []
+    if g1 is not None and beta1 > 0:
+        parts.append(beta1 * g1 / max(n1, 1e-8))
+    if g2 is not None and beta1 < 1:
+        parts.append((1.0 - beta1) * g2 / max(n2, 1e-8))
+    return sum(parts)
+
+
+def _ema(old: float | None, new: float, rate: float) -> float:
+    return new if old is None else old + rate * (new - old)
+
+
+# -- training ------------------------------------------------------------------------------
+def _rng_state(rng: np.random.Generator) -> dict:
+    st = rng.bit_generator.state
+    return {"bit_generator": st["bit_generator"],
+            "state": str(st["state"]["state"]), "inc": str(st["state"]["inc"]),
+            "has_uint32": int(st["has_uint32"]), "uinteger": int(st["uinteger"])}
+
+
+def _set_rng_state(rng: np.random.Generator, d: dict) -> None:
+    rng.bit_generator.state = {"bit_generator": d["bit_generator"],
+                               "state": {"state": int(d["state"]), "inc": int(d["inc"])},
+                               "has_uint32": d["has_uint32"], "uinteger": d["uinteger"]}
+
+
+def train(args: Args, log=print) -> dict:
+    """Train per ``args``; returns a summary dict (also what the CLI prints)."""
+    beta_fixed = args.beta_value()
+    if args.minutes is None and args.env_steps is None:
+        raise UserError("give a budget: --minutes or --env-steps")
+    torch.set_num_threads(max(1, args.threads))
+    torch.set_flush_denormal(True)  # denormals make CPU matmuls crawl
+    try:  # the env's compiled kernels use numba threads: the same count, no oversubscription
+        import numba
+        numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
+    except (ImportError, ValueError):
+        pass
+    dev = torch.device(args.device)
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise UserError("--device cuda: no CUDA device available")
+    mission: Mission = load_mission(args.mission)
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed)
+    E, N, S = env.num_envs, env.num_uavs, env.state_dim
+    perm = cyclic_perm(N).to(dev)
+    use_c1 = beta_fixed is None or beta_fixed > 0
+    use_c2 = beta_fixed is None or beta_fixed < 1
+
+    actor = actor_net(args.actor_hidden).to(dev)
+    actor_t = actor_net(args.actor_hidden).to(dev)
+    actor_t.load_state_dict(actor.state_dict())
+    c_in = OBS_DIM + S + 2 * N
+    critic = mlp([c_in, *args.critic_hidden, 1]).to(dev)
+    critic_t = mlp([c_in, *args.critic_hidden, 1]).to(dev)
+    critic_t.load_state_dict(critic.state_dict())
+    opt_a = torch.optim.Adam(actor.parameters(), lr=args.lr_actor)
+    opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic)
+    ddp = DDP(args.ddp_fast, args.ddp_slow, args.ddp_smooth, args.beta_min)
+    buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S)
+    batch_env = max(1, args.batch_size // N)
+
+    # counters and running statistics (all part of the resume state)
+    c = {"env_steps": 0, "updates": 0, "episodes": 0, "wall": 0.0, "upd_acc": 0.0,
+         "n1": None, "n2": None, "best_score": -math.inf, "best_eval": None,
+         "last_eval_wall": 0.0, "last_ckpt_wall": 0.0, "last_log_wall": 0.0}
+    win = {"succ": 0, "eps": 0, "ret": 0.0, "len": 0.0}    # episodes since the last CSV row
+    ep_ret = np.zeros(E, np.float64)
+    last = {"loss_c": float("nan"), "q": float("nan"), "g1": float("nan"),
+            "g2": float("nan")}
+
+    if args.resume:
+        run_dir = Path(args.resume)
+        rp = run_dir / "resume.pt"
+        if not rp.is_file():
+            raise CheckpointError(f"{rp}: no resume checkpoint in that run folder")
+        try:
+            R = torch.load(rp, map_location="cpu", weights_only=True)
+        except Exception as e:
+            raise CheckpointError(f"{rp}: not a readable resume checkpoint "
+                                  f"({str(e).strip().splitlines()[0][:120] if str(e).strip() else type(e).__name__})"
+                                  ) from None
+        saved = R["args"]
+        for k in ("mission", "seed", "envs", "beta", "actor_hidden", "critic_hidden",
+                  "buffer_size", "batch_size"):
+            if saved[k] != getattr(args, k):
+                raise CheckpointError(f"{rp}: --{k.replace('_', '-')} {getattr(args, k)!r} "
+                                      f"differs from the run's {saved[k]!r}")
+        if R["mission_hash"] != mission.content_hash:
+            raise CheckpointError(f"{rp}: mission '{mission.name}' changed since the run began")
+        actor.load_state_dict(R["actor"]); actor_t.load_state_dict(R["actor_t"])
+        critic.load_state_dict(R["critic"]); critic_t.load_state_dict(R["critic_t"])
+        opt_a.load_state_dict(R["opt_a"]); opt_c.load_state_dict(R["opt_c"])
+        ddp.load_state_dict(R["ddp"])
+        buf.load_state_dict(R["buffer"])
+        env_restore(env, R["env"])
+        _set_rng_state(rng, R["rng"])
+        torch.set_rng_state(R["torch_rng"])
+        c.update(R["counters"]); win.update(R["win"])
+        ep_ret = R["ep_ret"].numpy().astype(np.float64)
+        best_actor = R["best_actor"]
+        obs, state, force = (R["obs"].numpy().copy(), R["state"].numpy().copy(),
+                             R["force"].numpy().copy())
+    else:
+        stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+        run_dir = Path(args.run_dir or f"runs/{mission.name}-mcddpg-{args.beta}-s{args.seed}-{stamp}")
+        run_dir.mkdir(parents=True, exist_ok=True)
+        for name in ("progress.csv", "eval.csv"):
+            (run_dir / name).unlink(missing_ok=True)
+        best_actor = None
+        obs = env.reset().copy()
+        state, force = env.state(), env.force.copy()
+
+    prog_cols = ["env_steps", "wall_s", "env_steps_per_s", "updates", "episodes",
+                 "success_rate", "return", "ep_len", "beta1", "critic_loss", "q_mean",
+                 "grad_c1", "grad_c2", "noise"]
+    eval_cols = ["env_steps", "wall_s", "episodes", "success_rate", "ci_low", "ci_high",
+                 "avg_step_cost", "mean_steps", "collision_rate", "out_of_bounds_rate",
+                 "timeout_rate", "beta1"]
+
+    def csv_row(name: str, cols: list[str], row: dict) -> None:
+        p = run_dir / name
+        new = not p.exists()
+        with p.open("a", newline="") as fh:
+            w = csv.writer(fh)
+            if new:
+                w.writerow(cols)
+            w.writerow([row.get(k, "") for k in cols])
+
+    def cur_beta() -> float:
+        return ddp.beta1 if beta_fixed is None else beta_fixed
+
+    def noise_std() -> float:
+        fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)
+        return args.noise_std + fr * (args.noise_final - args.noise_std)
+
+    def evaluate_now() -> dict:
+        from uavbridge.sim.rollout import evaluate
+        actor.eval()
+        res = evaluate(mission, torch_policy(actor, dev), args.eval_episodes,
+                       EVAL_SEED_OFFSET + args.seed, max_envs=min(args.eval_episodes, 1024))
+        actor.train()
+        return eval_figures(res)
+
+    def write_policy(actor_state: dict, figures: dict | None) -> None:
+        tmp = actor_net(args.actor_hidden)
+        tmp.load_state_dict(actor_state)
+        meta = checkpoint_meta(mission, "mcddpg", asdict(args),
+                               [OBS_DIM, *args.actor_hidden, 2], c["env_steps"], c["wall"],
+                               figures)
+        save_checkpoint(args.out, tmp, meta)
+
+    def write_resume() -> None:
+        R = {"args": asdict(args), "mission_hash": mission.content_hash,
+             "actor": actor.state_dict(), "actor_t": actor_t.state_dict(),
+             "critic": critic.state_dict(), "critic_t": critic_t.state_dict(),
+             "opt_a": opt_a.state_dict(), "opt_c": opt_c.state_dict(),
+             "ddp": ddp.state_dict(), "buffer": buf.state_dict(), "env": env_snapshot(env),
+             "rng": _rng_state(rng), "torch_rng": torch.get_rng_state(),
+             "counters": dict(c), "win": dict(win), "ep_ret": torch.from_numpy(ep_ret.copy()),
+             "best_actor": best_actor, "obs": torch.from_numpy(obs.copy()),
+             "state": torch.from_numpy(state.copy()), "force": torch.from_numpy(force.copy())}
+        tmp = run_dir / "resume.pt.tmp"
+        torch.save(R, tmp)
+        tmp.replace(run_dir / "resume.pt")
+
+    def update() -> None:
+        b = buf.sample(batch_env, rng, dev)
+        o, s, a, r = b["obs"], b["state"], b["act"], b["rew"]
+        if use_c1:
+            with torch.no_grad():
+                a2 = actor_t(b["next_obs"])
+                qt = critic_t(critic_input(b["next_obs"], b["next_state"], a2, perm)).squeeze(-1)
+                y = r + args.gamma * (1.0 - b["term"])[:, None] * qt
+            q = critic(critic_input(o, s, a, perm)).squeeze(-1)
+            loss_c = ((q - y) ** 2).mean()
+            opt_c.zero_grad(set_to_none=True)
+            loss_c.backward()
+            g_c = float(nn.utils.clip_grad_norm_(critic.parameters(), args.max_grad_norm))
+            opt_c.step()
+            last["loss_c"], last["q"], last["g1"] = float(loss_c.detach()), float(q.detach().mean()), g_c
+        # actor: per-sample action gradients of both critics, combined per Eq. 33
+        a_pi = actor(o)
+        a_leaf = a_pi.detach().requires_grad_(True)
+        g1 = g2 = None
+        if use_c1:
+            q1 = critic(critic_input(o, s, a_pi.detach(), perm, own_act=a_leaf)).squeeze(-1)
+            (g1,) = torch.autograd.grad(q1.sum(), a_leaf)
+            c["n1"] = _ema(c["n1"], float(g1.norm(dim=-1).mean()), args.scale_ema)
+        if use_c2:
+            qf = q_f(b["force"], a_leaf)
+            (g2,) = torch.autograd.grad(qf.sum(), a_leaf)
+            n2_now = float(g2.norm(dim=-1).mean())
+            c["n2"] = _ema(c["n2"], n2_now, args.scale_ema)
+            last["g2"] = n2_now
+        if beta_fixed is None:
+            ddp.update(last["g1"], last["g2"])
+        g = actor_action_grad(g1, g2, cur_beta(), c["n1"] or 1.0, c["n2"] or 1.0)
+        loss_a = -(a_pi * g.detach()).sum(-1).mean()
+        opt_a.zero_grad(set_to_none=True)
+        loss_a.backward()
+        nn.utils.clip_grad_norm_(actor.parameters(), args.max_grad_norm)
+        opt_a.step()
+        soft_update(actor_t, actor, args.tau)
+        if use_c1:
+            soft_update(critic_t, critic, args.tau)
+        c["updates"] += 1
+
+    budget_steps = args.env_steps if args.env_steps is not None else math.inf
+    budget_wall = args.minutes * 60.0 if args.minutes is not None else math.inf
+    bar = None
+    if args.progress:
+        from tqdm import tqdm
+        total = args.env_steps if args.env_steps is not None else None
+        bar = tqdm(total=total, initial=c["env_steps"], unit="step", unit_scale=True,
+                   dynamic_ncols=True, desc=f"mcddpg {mission.name}")
+    t0 = time.perf_counter() - c["wall"]
+    sps_mark = (c["env_steps"], c["wall"])
+    recent = {"succ": math.nan, "ret": math.nan}
+    actor.train()
+    while c["env_steps"] < budget_steps and c["wall"] < budget_wall:
+        with torch.no_grad():
+            act = actor(torch.from_numpy(obs).to(dev)).cpu().numpy()
+        act = np.clip(act + rng.normal(0.0, noise_std(), act.shape), -1.0, 1.0).astype(np.float32)
+        nobs, rew, done, info = env.step(act)
+        nstate = env.state()
+        next_obs = nobs.copy()
+        next_state = nstate.copy()
+        if done.any():
+            next_obs[done] = info["final_obs"][done]
+            # the env exposes no final global state; for the done envs the pre-step state
+            # stands in (it only matters when bootstrapping through a truncation)
+            next_state[done] = state[done]
+        term = (done & ~info["truncated"]).astype(np.float32)
+        buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs,
+                next_state=next_state, force=force, term=term)
+        ep_ret += rew.mean(axis=1)
+        if done.any():
+            d = np.flatnonzero(done)
+            win["eps"] += len(d)
+            win["succ"] += int(info["success"][d].sum())
+            win["ret"] += float(ep_ret[d].sum())
+            win["len"] += float(info["steps"][d].sum())
+            ep_ret[d] = 0.0
+            c["episodes"] += len(d)
+        obs, state, force = nobs.copy(), nstate, info["force"].copy()
+        c["env_steps"] += E
+        if bar is not None:
+            bar.update(E)
+
+        if c["env_steps"] >= args.learning_starts:
+            c["upd_acc"] += args.updates_per_step
+            while c["upd_acc"] >= 1.0:
+                update()
+                c["upd_acc"] -= 1.0
+        c["wall"] = time.perf_counter() - t0
+
+        if c["wall"] - c["last_log_wall"] >= args.log_every_s:
+            sps = (c["env_steps"] - sps_mark[0]) / max(c["wall"] - sps_mark[1], 1e-9)
+            sps_mark = (c["env_steps"], c["wall"])
+            if win["eps"]:
+                recent = {"succ": win["succ"] / win["eps"], "ret": win["ret"] / win["eps"]}
+            row = {"env_steps": c["env_steps"], "wall_s": round(c["wall"], 2),
+                   "env_steps_per_s": round(sps, 1), "updates": c["updates"],
+                   "episodes": c["episodes"], "success_rate": recent["succ"],
+                   "return": recent["ret"],
+                   "ep_len": win["len"] / win["eps"] if win["eps"] else math.nan,
+                   "beta1": round(cur_beta(), 5), "critic_loss": last["loss_c"],
+                   "q_mean": last["q"], "grad_c1": last["g1"], "grad_c2": last["g2"],
+                   "noise": round(noise_std(), 4)}
+            csv_row("progress.csv", prog_cols, row)
+            win.update(succ=0, eps=0, ret=0.0, len=0.0)
+            c["last_log_wall"] = c["wall"]
+            if bar is not None:
+                bar.set_postfix_str(f"{sps:,.0f} st/s eps {c['episodes']} succ "
+                                    f"{recent['succ']:.2f} ret {recent['ret']:.2f} "
+                                    f"β₁ {cur_beta():.2f}")
+
+        last_chunk = not (c["env_steps"] < budget_steps and c["wall"] < budget_wall)
+        if c["env_steps"] >= args.learning_starts and (
+                c["wall"] - c["last_eval_wall"] >= args.eval_every_s or last_chunk):
+            figs = evaluate_now()
+            c["last_eval_wall"] = c["wall"]
+            csv_row("eval.csv", eval_cols, {
+                "env_steps": c["env_steps"], "wall_s": round(c["wall"], 2),
+                "episodes": figs["episodes"], "success_rate": figs["success_rate"],
+                "ci_low": figs["success_ci95"][0], "ci_high": figs["success_ci95"][1],
+                "avg_step_cost": figs["avg_step_cost"], "mean_steps": figs["mean_steps"],
+                "collision_rate": figs["collision_rate"],
+                "out_of_bounds_rate": figs["out_of_bounds_rate"],
+                "timeout_rate": figs["timeout_rate"], "beta1": cur_beta()})
+            cost = figs["avg_step_cost"] if figs["avg_step_cost"] is not None else 200.0
+            score = figs["success_rate"] - 0.001 * cost
+            if score > c["best_score"]:
+                c["best_score"] = score
+                c["best_eval"] = {**figs, "env_steps": c["env_steps"],
+                                  "wall_time_s": c["wall"],
+                                  "eval_seed": EVAL_SEED_OFFSET + args.seed}
+                best_actor = {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()}
+                write_policy(best_actor, c["best_eval"])
+            if bar is not None:
+                bar.write(f"eval @ {c['env_steps']:,} env-steps ({c['wall'] / 60:.1f} min): "
+                          f"success {figs['success_rate']:.3f} step cost "
+                          f"{figs['avg_step_cost'] if figs['avg_step_cost'] is None else round(figs['avg_step_cost'], 1)}"
+                          f" β₁ {cur_beta():.2f}")
+        if c["wall"] - c["last_ckpt_wall"] >= args.checkpoint_every_s and not last_chunk:
+            write_resume()
+            c["last_ckpt_wall"] = c["wall"]
+    if bar is not None:
+        bar.close()
+    write_resume()
+    if best_actor is None:  # budget ended before learning started: ship what we have
+        best_actor = {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()}
+        write_policy(best_actor, None)
+    torch.save({k: v.detach().cpu() for k, v in actor.state_dict().items()},
+               run_dir / "final_actor.pt")
+    try:
+        plot_curves(run_dir)
+    except Exception as e:  # a plot must never lose a finished run
+        log(f"learning curve not drawn: {e}")
+    return {"run_dir": str(run_dir), "out": args.out, "env_steps": c["env_steps"],
+            "updates": c["updates"], "episodes": c["episodes"], "wall_s": c["wall"],
+            "best_eval": c["best_eval"], "beta1": cur_beta()}
+
+
+def plot_curves(run_dir: Path) -> Path:
+    """runs/<name>/learning_curve.png from progress.csv and eval.csv."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def read(name):
+        p = run_dir / name
+        if not p.exists():
+            return {}
+        with p.open() as fh:
+            rows = list(csv.DictReader(fh))
+        return {k: np.array([float(r[k]) if r[k] not in ("", "None") else np.nan for r in rows])
+                for k in (rows[0].keys() if rows else [])}
+
+    pr, ev = read("progress.csv"), read("eval.csv")
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
+    if pr:
+        ax[0].plot(pr["env_steps"], pr["success_rate"], label="train (noisy)", alpha=0.5)
+        ax[2].plot(pr["env_steps"], pr["beta1"], label="β₁ (Critic1)")
+    if ev:
+        ax[0].plot(ev["env_steps"], ev["success_rate"], "o-", label="eval (deterministic)")
+        ax[1].plot(ev["env_steps"], ev["avg_step_cost"], "o-", label="eval step cost")
+    ax[0].set(xlabel="env-steps", ylabel="success rate", ylim=(0, 1))
+    ax[1].set(xlabel="env-steps", ylabel="avg step cost (successful)")
+    ax[2].set(xlabel="env-steps", ylabel="β₁", ylim=(0, 1))
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend()
+    fig.suptitle(run_dir.name)
+    fig.tight_layout()
+    out = run_dir / "learning_curve.png"
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+    return out
+
+
+ARG_FIELDS = [f.name for f in fields(Args)]

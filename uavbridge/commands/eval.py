@@ -1,0 +1,65 @@
+"""``uavbridge eval``: measure a policy checkpoint (or the apf / random references)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from uavbridge.errors import UserError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser("eval", help="evaluate a policy checkpoint, or apf / random")
+    p.add_argument("--policy", required=True, help="a .pt checkpoint (a bare name resolves in "
+                   "the packaged policies/ folder), 'apf' or 'random'")
+    p.add_argument("--mission", help="mission to fly (default: the checkpoint's; required "
+                   "for apf / random)")
+    p.add_argument("--episodes", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=7, help="env seed of the episode set")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from uavbridge.mission import load_mission
+    from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
+
+    if args.episodes < 1:
+        raise UserError(f"--episodes must be ≥ 1, got {args.episodes}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+    meta = None
+    if args.policy in ("apf", "random"):
+        mission = load_mission(args.mission or "s4")
+        policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
+    else:
+        import torch
+
+        from uavbridge.policies.common import (
+            load_policy, read_checkpoint, resolve_policy_path, torch_policy,
+        )
+        torch.set_num_threads(2)
+        path = resolve_policy_path(args.policy)
+        if args.mission is None:
+            mission = load_mission(read_checkpoint(path)["meta"]["mission"])
+        else:
+            mission = load_mission(args.mission)
+        actor, meta = load_policy(path, mission, device=args.device)
+        policy = torch_policy(actor, args.device)
+    res = evaluate(mission, policy, args.episodes, args.seed)
+    if args.json:
+        out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
+               **res.summary()}
+        if meta is not None:
+            out["trained_env_steps"] = meta.get("env_steps")
+        print(json.dumps(out))
+        return 0
+    lo, hi = res.success_ci95
+    cost = f"{res.avg_step_cost:.1f}" if res.avg_step_cost is not None else "n/a"
+    print(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}")
+    print(f"  success rate   {res.success_rate:.3f}  (95% CI {lo:.3f}–{hi:.3f})")
+    print(f"  avg step cost  {cost}  (successful episodes; all: {res.mean_steps:.1f})")
+    print(f"  collisions     {res.collision_rate:.3f}   out of bounds {res.out_of_bounds_rate:.3f}"
+          f"   timeouts {res.timeout_rate:.3f}")
+    return 0

@@ -1,0 +1,91 @@
+"""``uavbridge train``: train a policy (MCDDPG) and write a checkpoint."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from uavbridge.errors import UserError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    from uavbridge.policies.mcddpg import Args
+    d = Args()
+    p = sub.add_parser("train", help="train a policy (MCDDPG) and write a .pt checkpoint")
+    p.add_argument("--mission", default=d.mission, help="packaged name (s1…s5) or a YAML path")
+    p.add_argument("--algo", default="mcddpg", choices=["mcddpg"])
+    p.add_argument("--out", default=None, help="policy checkpoint to write "
+                   "(default policies/<mission>.pt)")
+    b = p.add_mutually_exclusive_group()
+    b.add_argument("--minutes", type=float, help="wall-clock budget (total over resumes)")
+    b.add_argument("--env-steps", type=int, help="env-step budget (total over resumes)")
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--envs", type=int, default=d.envs, help="parallel training envs")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in this folder exactly")
+    p.add_argument("--run-dir", help="log folder (default runs/<mission>-mcddpg-…)")
+    p.add_argument("--beta", default=d.beta, help="'ddp' (default) or a fixed Critic1 weight "
+                   "in [0, 1]: 0 = no Critic1, 1 = no Critic2")
+    p.add_argument("--device", default=d.device, help="torch device: cpu or cuda")
+    p.add_argument("--threads", type=int, default=d.threads, help="torch CPU threads")
+    p.add_argument("--eval-every", type=float, default=d.eval_every_s, dest="eval_every_s",
+                   help="seconds between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override any field of policies/mcddpg.py:Args (repeatable)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    return p
+
+
+def _coerce(cur, text: str):
+    if isinstance(cur, bool):
+        return text.lower() in ("1", "true", "yes")
+    if isinstance(cur, int):
+        return int(text)
+    if isinstance(cur, float) or cur is None:
+        try:
+            return float(text)
+        except ValueError:
+            return text
+    if isinstance(cur, list):
+        return [int(x) for x in text.split(",") if x]
+    return text
+
+
+def run(args: argparse.Namespace) -> int:
+    from uavbridge.mission import load_mission
+    from uavbridge.policies.mcddpg import ARG_FIELDS, Args, train
+
+    if args.minutes is None and args.env_steps is None:
+        raise UserError("give a budget: --minutes M or --env-steps N")
+    if args.envs < 1:
+        raise UserError(f"--envs must be ≥ 1, got {args.envs}")
+    mission = load_mission(args.mission)  # fail early on a bad mission
+    a = Args(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
+             env_steps=args.env_steps, beta=args.beta, device=args.device,
+             threads=args.threads, eval_every_s=args.eval_every_s,
+             eval_episodes=args.eval_episodes,
+             out=args.out or f"policies/{mission.name}.pt", run_dir=args.run_dir,
+             resume=args.resume, progress=not args.no_progress)
+    for kv in args.set:
+        k, _, v = kv.partition("=")
+        k = k.strip().replace("-", "_")
+        if k not in ARG_FIELDS or not _:
+            raise UserError(f"--set {kv}: unknown field (fields: {', '.join(ARG_FIELDS)})")
+        try:
+            setattr(a, k, _coerce(getattr(a, k), v.strip()))
+        except ValueError:
+            raise UserError(f"--set {kv}: bad value") from None
+    summary = train(a)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    be = summary["best_eval"]
+    print(f"trained {summary['env_steps']:,} env-steps in {summary['wall_s'] / 60:.1f} min "
+          f"({summary['episodes']:,} episodes) → {summary['out']}; logs in {summary['run_dir']}")
+    if be:
+        cost = f"{be['avg_step_cost']:.1f}" if be["avg_step_cost"] is not None else "n/a"
+        print(f"best eval ({be['episodes']} episodes, seed {be['eval_seed']}) at "
+              f"{be['env_steps']:,} env-steps: success {be['success_rate']:.3f}, "
+              f"step cost {cost}")
+    return 0
