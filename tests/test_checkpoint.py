@@ -1,0 +1,173 @@
+"""Checkpoint format: round trip, exact resume, and every way a checkpoint can be bad."""
+
+import copy
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import small_args
+from uavbridge.cli import main
+from uavbridge.errors import CheckpointError
+from uavbridge.mission import load_mission, parse_mission, resolve_mission_path
+from uavbridge.policies.common import (
+    FORMAT, ReplayBuffer, actor_net, load_policy, read_checkpoint, save_checkpoint,
+)
+from uavbridge.policies.mcddpg import train
+from uavbridge.sim.obs_spec import spec_dict
+
+
+def test_round_trip(ckpt):
+    m = load_mission("s3")
+    actor, meta = load_policy(ckpt, m)
+    torch.manual_seed(0)
+    ref = actor_net([32, 32])
+    x = torch.randn(7, 3, 81)
+    assert torch.equal(actor(x), ref(x))
+    assert meta["mission"] == "s3" and meta["mission_hash"] == m.content_hash
+    assert meta["obs_spec"] == spec_dict()
+    assert meta["action_spec"]["dim"] == 2
+    for k in ("algo", "args", "env_steps", "wall_time_s", "eval", "git_rev", "created"):
+        assert k in meta
+
+
+def test_replay_buffer_round_trip():
+    rng = np.random.default_rng(0)
+    b = ReplayBuffer(10, 2, 81, 4)
+    for _ in range(3):
+        n = 4
+        b.add(obs=rng.random((n, 2, 81)), state=rng.random((n, 4)), act=rng.random((n, 2, 2)),
+              rew=rng.random((n, 2)), next_obs=rng.random((n, 2, 81)),
+              next_state=rng.random((n, 4)), force=rng.random((n, 2, 2)), term=np.zeros(n))
+    assert b.size == 10 and b.pos == 2
+    c = ReplayBuffer(10, 2, 81, 4)
+    c.load_state_dict(b.state_dict())
+    for k in b.data:
+        assert np.array_equal(b.data[k], c.data[k])
+
+
+def test_exact_resume(tmp_path):
+    """512 + 512 env-steps with a resume in between == 1024 straight."""
+    a = small_args(tmp_path / "a", env_steps=1024)
+    train(a)
+    b = small_args(tmp_path / "b", env_steps=512)
+    train(b)
+    b2 = small_args(tmp_path / "b", env_steps=1024, resume=str(tmp_path / "b" / "run"))
+    out = train(b2)
+    assert out["env_steps"] == 1024
+    ra = torch.load(tmp_path / "a" / "run" / "resume.pt", weights_only=True)
+    rb = torch.load(tmp_path / "b" / "run" / "resume.pt", weights_only=True)
+    for net in ("actor", "critic", "actor_t", "critic_t"):
+        for k in ra[net]:
+            assert torch.equal(ra[net][k], rb[net][k]), (net, k)
+    assert ra["ddp"] == rb["ddp"]
+    assert ra["counters"]["updates"] == rb["counters"]["updates"]
+    assert torch.equal(ra["buffer"]["obs"], rb["buffer"]["obs"])
+
+
+def test_resume_mismatch(tmp_path):
+    train(small_args(tmp_path, env_steps=256))
+    with pytest.raises(CheckpointError, match="--envs"):
+        train(small_args(tmp_path, env_steps=512, envs=4, resume=str(tmp_path / "run")))
+    with pytest.raises(CheckpointError, match="no resume checkpoint"):
+        train(small_args(tmp_path, env_steps=512, resume=str(tmp_path / "nowhere")))
+
+
+# -- bad checkpoints ----------------------------------------------------------------------
+def _blob(ckpt):
+    return torch.load(ckpt, weights_only=True)
+
+
+def _write(path, blob):
+    torch.save(blob, path)
+    return path
+
+
+class Evil:  # weights_only refuses to unpickle this
+    pass
+
+
+def _cases(ckpt, tmp_path):
+    good = _blob(ckpt)
+    raw = ckpt.read_bytes()
+    cases = {}
+    cases["missing"] = (tmp_path / "nope.pt", "no such policy file")
+    p = tmp_path / "trunc.pt"
+    p.write_bytes(raw[: len(raw) // 2])
+    cases["truncated"] = (p, "not a readable policy checkpoint")
+    p = tmp_path / "garbage.pt"
+    p.write_bytes(b"\x00garbage" * 50)
+    cases["garbage"] = (p, "not a readable policy checkpoint")
+    p = tmp_path / "empty.pt"
+    p.write_bytes(b"")
+    cases["empty"] = (p, "not a readable policy checkpoint")
+    cases["pickle"] = (_write(tmp_path / "evil.pt", {"format": FORMAT, "x": Evil()}),
+                       "not a readable policy checkpoint")
+    cases["list"] = (_write(tmp_path / "list.pt", [1, 2, 3]), "not a uavbridge policy")
+    cases["weights only"] = (_write(tmp_path / "sd.pt", good["actor"]), "not a uavbridge policy")
+    b = copy.deepcopy(good); b["format_version"] = 99
+    cases["version"] = (_write(tmp_path / "ver.pt", b), "format version 99")
+    b = copy.deepcopy(good); del b["meta"]["mission_hash"]
+    cases["no hash"] = (_write(tmp_path / "nohash.pt", b), "lacks 'mission_hash'")
+    b = copy.deepcopy(good); b["meta"]["mission"] = "s4"
+    cases["other mission"] = (_write(tmp_path / "s4m.pt", b), "trained for mission 's4'")
+    b = copy.deepcopy(good); b["meta"]["mission_hash"] = "0" * 64
+    cases["changed mission"] = (_write(tmp_path / "hash.pt", b), "changed since training")
+    b = copy.deepcopy(good); b["meta"]["obs_spec"]["version"] = 0
+    cases["obs version"] = (_write(tmp_path / "obsv.pt", b), "observation spec v0")
+    b = copy.deepcopy(good); b["meta"]["obs_spec"]["fields"][3] = "own.bogus"
+    cases["obs fields"] = (_write(tmp_path / "obsf.pt", b), "observation fields differ")
+    b = copy.deepcopy(good); b["meta"]["action_spec"]["dim"] = 3
+    cases["action"] = (_write(tmp_path / "act.pt", b), "action spec")
+    b = copy.deepcopy(good); b["meta"]["actor_layers"] = [81, 64, 2]
+    cases["layers"] = (_write(tmp_path / "lay.pt", b), "do not fit")
+    b = copy.deepcopy(good); b["meta"]["actor_layers"] = [80, 32, 32, 2]
+    cases["bad layers"] = (_write(tmp_path / "lay2.pt", b), "bad actor layer sizes")
+    b = copy.deepcopy(good); b["actor"]["0.weight"][0, 0] = float("nan")
+    cases["nan"] = (_write(tmp_path / "nan.pt", b), "NaN")
+    return cases
+
+
+CASES = ["missing", "truncated", "garbage", "empty", "pickle", "list", "weights only",
+         "version", "no hash", "other mission", "changed mission", "obs version", "obs fields",
+         "action", "layers", "bad layers", "nan"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_checkpoint_raises(ckpt, tmp_path, case):
+    path, msg = _cases(ckpt, tmp_path)[case]
+    with pytest.raises(CheckpointError, match=msg):
+        load_policy(path, load_mission("s3"))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_checkpoint_cli_exit_2(ckpt, tmp_path, case, capsys):
+    path, msg = _cases(ckpt, tmp_path)[case]
+    rc = main(["eval", "--policy", str(path), "--mission", "s3", "--episodes", "2"])
+    cap = capsys.readouterr()
+    assert rc == 2
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and msg in lines[0] and "Traceback" not in cap.err
+    assert cap.out == ""
+
+
+def test_mission_mismatch_without_mission_flag(ckpt, capsys):
+    """Without --mission the checkpoint's own mission is flown; with another, exit 2."""
+    assert main(["eval", "--policy", str(ckpt), "--episodes", "2"]) == 0
+    capsys.readouterr()
+    assert main(["eval", "--policy", str(ckpt), "--mission", "s4", "--episodes", "2"]) == 2
+    assert "trained for mission 's3'" in capsys.readouterr().err
+
+
+def test_edited_mission_file_is_refused(ckpt, tmp_path, capsys):
+    text = resolve_mission_path("s3").read_text().replace("max_steps: 200", "max_steps: 150")
+    p = tmp_path / "s3.yaml"
+    p.write_text(text)
+    assert parse_mission(text).name == "s3"
+    assert main(["eval", "--policy", str(ckpt), "--mission", str(p), "--episodes", "2"]) == 2
+    assert "changed since training" in capsys.readouterr().err
+
+
+def test_read_checkpoint_has_structure(ckpt):
+    blob = read_checkpoint(ckpt)
+    assert set(blob) == {"format", "format_version", "actor", "meta"}

@@ -1,0 +1,172 @@
+"""MCDDPG: smoke runs of each --beta mode, the DDP weights, Critic2's gradient."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import small_args
+from uavbridge.policies.common import actor_net
+from uavbridge.policies.mcddpg import (
+    DDP, actor_action_grad, critic_input, cyclic_perm, train,
+)
+from uavbridge.sim.apf import q_f
+
+
+@pytest.mark.parametrize("beta", ["ddp", "0.7", "0", "1"])
+def test_smoke_each_beta(tmp_path, beta):
+    a = small_args(tmp_path, beta=beta)
+    out = train(a, log=lambda *x: None)
+    assert out["env_steps"] >= 512 and out["updates"] > 0
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    assert rows
+    for r in rows[-3:]:
+        if beta != "0":  # no Critic1 with --beta 0
+            assert math.isfinite(float(r["critic_loss"]))
+            assert math.isfinite(float(r["q_mean"]))
+        b = float(r["beta1"])
+        assert 0.0 <= b <= 1.0
+        if beta != "ddp":
+            assert b == float(beta)
+    torch.manual_seed(0)
+    init = actor_net([32, 32])
+    final = torch.load(tmp_path / "run" / "final_actor.pt", weights_only=True)
+    assert all(torch.isfinite(v).all() for v in final.values())
+    changed = sum(float((final[k] - v).abs().sum()) for k, v in init.state_dict().items())
+    assert changed > 0
+    assert (tmp_path / "run" / "learning_curve.png").stat().st_size > 1000
+    assert (tmp_path / "p.pt").exists()
+
+
+def test_bad_beta(tmp_path):
+    from uavbridge.errors import UserError
+    with pytest.raises(UserError):
+        train(small_args(tmp_path, beta="1.5"))
+    with pytest.raises(UserError):
+        train(small_args(tmp_path, beta="fast"))
+
+
+# -- DDP (Eq. 32) on hand-made gradient norms -------------------------------------------
+def test_ddp_constant_gradients_stay_even():
+    d = DDP(beta_min=0.05)
+    for _ in range(500):
+        b = d.update(3.0, 0.2)
+    assert b == pytest.approx(0.5)
+
+
+def test_ddp_changing_critic_gets_the_weight():
+    d = DDP(fast=0.1, slow=0.01, smooth=0.05, beta_min=0.05)
+    for t in range(400):  # Critic1's loss gradient keeps changing, Critic2's is constant
+        b = d.update(1.0 + 0.01 * t, 5.0)
+    assert b > 0.9
+    assert b <= 0.95 + 1e-9  # clipped to 1 − β_min
+    d = DDP(fast=0.1, slow=0.01, smooth=0.05, beta_min=0.05)
+    for t in range(400):
+        b = d.update(5.0, 1.0 * 0.99 ** t)
+    assert b < 0.1
+    assert b >= 0.05 - 1e-9
+
+
+def test_ddp_is_scale_free_and_ratio():
+    """Relative change: scaling one critic's gradients by 1000 changes nothing; equal
+    relative changes give equal weights."""
+    d1, d2 = DDP(), DDP()
+    for t in range(300):
+        g = 1.0 + 0.02 * t
+        b1 = d1.update(g, 2.0 * g)
+        b2 = d2.update(1000.0 * g, 2.0 * g)
+    assert b1 == pytest.approx(0.5, abs=1e-6)
+    assert b2 == pytest.approx(b1, abs=1e-6)
+
+
+def test_ddp_formula_one_step():
+    d = DDP(fast=0.5, slow=0.1, smooth=1.0, beta_min=0.0)
+    d.update(1.0, 1.0)
+    b = d.update(3.0, 2.0)
+    f1, s1 = 1 + 0.5 * 2, 1 + 0.1 * 2
+    f2, s2 = 1 + 0.5 * 1, 1 + 0.1 * 1
+    c1, c2 = abs(f1 - s1) / s1, abs(f2 - s2) / s2
+    assert b == pytest.approx(c1 / (c1 + c2))
+
+
+def test_ddp_ignores_nan_and_round_trips():
+    d = DDP()
+    d.update(1.0, 1.0)
+    d.update(2.0, 1.0)
+    b = d.beta1
+    assert d.update(float("nan"), 1.0) == b
+    e = DDP()
+    e.load_state_dict(d.state_dict())
+    assert e.update(3.0, 1.0) == d.update(3.0, 1.0)
+
+
+def test_actor_action_grad_weights():
+    g1, g2 = torch.tensor([[1.0, 0.0]]), torch.tensor([[0.0, 4.0]])
+    assert torch.equal(actor_action_grad(g1, g2, 1.0, 2.0, 4.0), torch.tensor([[0.5, 0.0]]))
+    assert torch.equal(actor_action_grad(g1, g2, 0.0, 2.0, 4.0), torch.tensor([[0.0, 1.0]]))
+    mix = actor_action_grad(g1, g2, 0.7, 1.0, 4.0)
+    assert torch.allclose(mix, torch.tensor([[0.7, 0.3]]))
+    assert torch.equal(actor_action_grad(None, g2, 0.7, 1.0, 4.0), 0.3 * g2 / 4.0)
+
+
+# -- Critic2 -----------------------------------------------------------------------------
+def test_critic2_gradient_turns_action_toward_force():
+    F = torch.tensor([[0.0, 2.0], [-1.0, -1.0], [3.0, 0.5]])
+    a = torch.tensor([[1.0, 0.0], [0.5, -0.6], [-0.2, 0.9]], requires_grad=True)
+
+    def angle(x):
+        return torch.arccos((F * x).sum(-1) / (F.norm(dim=-1) * x.norm(dim=-1)))
+
+    before = angle(a.detach())
+    for _ in range(50):
+        (g,) = torch.autograd.grad(q_f(F, a).sum(), a)
+        # the gradient is perpendicular to a, on the side of F
+        assert ((g * F).sum(-1) >= -1e-6).all()
+        with torch.no_grad():
+            a += 0.05 * g
+    after = angle(a.detach())
+    assert (after < before - 0.2).all()
+
+
+def test_critic2_actor_update_aligns_policy_with_force():
+    """One actor trained on the Critic2 term alone (β₁ = 0) turns toward F."""
+    torch.manual_seed(1)
+    actor = actor_net([32, 32])
+    opt = torch.optim.Adam(actor.parameters(), lr=3e-3)
+    obs = torch.randn(256, 81)
+    F = torch.nn.functional.normalize(obs[:, :2] + torch.tensor([0.3, 0.0]), dim=-1)
+
+    def mean_cos():
+        with torch.no_grad():
+            a = actor(obs)
+            return float(((a * F).sum(-1) / a.norm(dim=-1)).mean())
+
+    c0 = mean_cos()
+    for _ in range(150):
+        a = actor(obs)
+        leaf = a.detach().requires_grad_(True)
+        (g2,) = torch.autograd.grad(q_f(F, leaf).sum(), leaf)
+        g = actor_action_grad(None, g2, 0.0, 1.0, float(g2.norm(dim=-1).mean()))
+        loss = -(a * g).sum(-1).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert mean_cos() > max(c0, 0.0) + 0.3
+
+
+def test_critic_input_layout_and_own_gradient():
+    B, N, S = 2, 3, 5
+    obs, state = torch.randn(B, N, 81), torch.randn(B, S)
+    act = torch.arange(B * N * 2, dtype=torch.float32).reshape(B, N, 2)
+    x = critic_input(obs, state, act, cyclic_perm(N))
+    assert x.shape == (B, N, 81 + S + 2 * N)
+    acts = x[..., 81 + S:].reshape(B, N, N, 2)
+    for i in range(N):
+        assert torch.equal(acts[:, i, 0], act[:, i])                      # own first
+        assert torch.equal(acts[:, i, 1], act[:, (i + 1) % N])            # then cyclic
+    leaf = act.clone().requires_grad_(True)
+    x = critic_input(obs, state, act, cyclic_perm(N), own_act=leaf)
+    (g,) = torch.autograd.grad(x[:, 1, 81 + S:].sum(), leaf)
+    assert g[:, 1].abs().sum() > 0 and g[:, 0].abs().sum() == 0 and g[:, 2].abs().sum() == 0
