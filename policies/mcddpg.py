@@ -57,8 +57,9 @@ class Args:
     """Critic1 weight β₁ (β₂ = 1 − β₁): 'ddp' (Eq. 32) or a fixed number in [0, 1]"""
     device: str = "cpu"
     """torch device for the networks (cpu, cuda)"""
-    threads: int = 2
-    """torch CPU threads"""
+    threads: int = 1
+    """torch and numba CPU threads (1: on a shared 2-core machine 2 threads spin-wait and
+    collapse to a few hundred env-steps/s whenever another process takes a core)"""
     actor_hidden: list[int] = field(default_factory=lambda: [256, 256])
     """actor MLP hidden sizes"""
     critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
@@ -87,6 +88,10 @@ class Args:
     """env-steps over which the noise decays"""
     beta_min: float = 0.05
     """DDP clips β₁ to [beta_min, 1 − beta_min]"""
+    beta_warmup: int = 2_000_000
+    """DDP mode only: β₁ ramps linearly from 0 to the DDP value over these env-steps
+    (Critic2 first, as the paper's Sec. III-C asks; an untrained Critic1 otherwise
+    steers into the walls — ending an episode early is cheaper than the step penalty)"""
     ddp_fast: float = 0.05
     """DDP: EMA rate of the fast average of each loss-gradient norm"""
     ddp_slow: float = 0.005
@@ -317,7 +322,7 @@ def train(args: Args, log=print) -> dict:
         state, force = env.state(), env.force.copy()
 
     prog_cols = ["env_steps", "wall_s", "env_steps_per_s", "updates", "episodes",
-                 "success_rate", "return", "ep_len", "beta1", "critic_loss", "q_mean",
+                 "success_rate", "return", "ep_len", "beta1", "ddp_beta1", "critic_loss", "q_mean",
                  "grad_c1", "grad_c2", "noise"]
     eval_cols = ["env_steps", "wall_s", "episodes", "success_rate", "ci_low", "ci_high",
                  "avg_step_cost", "mean_steps", "collision_rate", "out_of_bounds_rate",
@@ -333,7 +338,9 @@ def train(args: Args, log=print) -> dict:
             w.writerow([row.get(k, "") for k in cols])
 
     def cur_beta() -> float:
-        return ddp.beta1 if beta_fixed is None else beta_fixed
+        if beta_fixed is not None:
+            return beta_fixed
+        return ddp.beta1 * min(1.0, c["env_steps"] / max(args.beta_warmup, 1))
 
     def noise_std() -> float:
         fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)
@@ -470,7 +477,8 @@ def train(args: Args, log=print) -> dict:
                    "episodes": c["episodes"], "success_rate": recent["succ"],
                    "return": recent["ret"],
                    "ep_len": win["len"] / win["eps"] if win["eps"] else math.nan,
-                   "beta1": round(cur_beta(), 5), "critic_loss": last["loss_c"],
+                   "beta1": round(cur_beta(), 5), "ddp_beta1": round(ddp.beta1, 5),
+                   "critic_loss": last["loss_c"],
                    "q_mean": last["q"], "grad_c1": last["g1"], "grad_c2": last["g2"],
                    "noise": round(noise_std(), 4)}
             csv_row("progress.csv", prog_cols, row)
