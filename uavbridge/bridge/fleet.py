@@ -1,0 +1,150 @@
+"""Telemetry → the state of every vehicle and target, each with its age.
+
+Positions come from GLOBAL_POSITION_INT (lat/lon → env units about the mission origin,
+heading, velocity NED), stamped with the vehicle clock (``time_boot_ms``). Targets come
+from the tracker's ADSB_VEHICLE traffic, stamped with the fleet clock at receipt (ADSB
+carries no time). The fleet clock is the newest vehicle time seen.
+
+:meth:`Fleet.fill` writes a world at one vehicle time ``t``: each vehicle is carried from
+its latest sample to ``t`` along its velocity (samples of N vehicles are staggered over a
+few ticks; the correction is millimetres), and any entity whose data is older than
+``MAX_AGE_S`` — or a vehicle silent on the wall clock for more than ``lost_after_s`` — is
+absent (``ok = False``), which ``build_obs`` turns into ``present = 0``. Nothing stale is
+reused silently: :attr:`age` of every field is available and logged.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from uavbridge.bridge.geo import Geo, yaw_to_psi
+from uavbridge.sim.obs_spec import MAX_AGE_S
+from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y
+
+HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ADSB_VEHICLE = 0, 1, 33, 246
+STATUSTEXT, COMMAND_ACK = 253, 77
+PREARM = 1 << 28  # MAV_SYS_STATUS_PREARM_CHECK
+
+
+class Fleet:
+    def __init__(self, n: int, n_targets: int, geo: Geo, lost_after_s: float = 2.0) -> None:
+        self.n, self.T, self.geo = n, n_targets, geo
+        self.lost_after_s = lost_after_s
+        self.pos = np.zeros((n, 6))          # x, y, alt(m), psi, v (u/s), vn/ve unused
+        self.vel = np.zeros((n, 2))          # vx, vy env units / s
+        self.pos_t = np.full(n, -np.inf)     # vehicle time of the sample, s
+        self.pos_wall = np.full(n, -np.inf)
+        self.hb_wall = np.full(n, -np.inf)
+        self.autopilot = np.full(n, -1)
+        self.base_mode = np.zeros(n, np.int64)
+        self.custom_mode = np.zeros(n, np.int64)
+        self.health_ok = np.zeros(n, bool)
+        self.health_seen = np.zeros(n, bool)
+        self.lost = np.zeros(n, bool)
+        self.clock = -np.inf                 # newest vehicle time seen, s
+        self.icao: dict[int, int] = {}       # ADSB address → target slot
+        self.tgt = np.zeros((n_targets, 5))  # x, y, psi, v, (unused)
+        self.tgt_t = np.full(n_targets, -np.inf)
+        self.extra_targets = 0
+        self.texts: list[tuple[int, int, str]] = []
+        self.acks: list[tuple[int, int, int]] = []
+
+    # -- ingest ----------------------------------------------------------------------------
+    def ingest(self, i: int, m, wall: float) -> None:
+        t = m.get_msgId()
+        if i < 0:
+            if t == ADSB_VEHICLE:
+                self._adsb(m)
+            return
+        if t == GLOBAL_POSITION_INT:
+            x, y = self.geo.from_e7(m.lat, m.lon)
+            mpu = self.geo.mpu
+            vn, ve = m.vx * 0.01, m.vy * 0.01
+            p = self.pos[i]
+            p[0], p[1], p[2] = x, y, m.relative_alt * 1e-3
+            p[3] = yaw_to_psi(math.radians(m.hdg * 0.01)) if m.hdg != 65535 else math.atan2(vn, ve)
+            p[4] = math.hypot(vn, ve) / mpu
+            self.vel[i] = ve / mpu, vn / mpu
+            tb = m.time_boot_ms * 1e-3
+            self.pos_t[i] = tb
+            self.pos_wall[i] = wall
+            if tb > self.clock:
+                self.clock = tb
+        elif t == HEARTBEAT:
+            if m.type in (6, 27):  # GCS / ADSB: not a vehicle
+                return
+            self.hb_wall[i] = wall
+            self.autopilot[i] = m.autopilot
+            self.base_mode[i] = m.base_mode
+            self.custom_mode[i] = m.custom_mode
+        elif t == SYS_STATUS:
+            need = m.onboard_control_sensors_enabled & PREARM
+            self.health_seen[i] = True
+            self.health_ok[i] = bool(m.onboard_control_sensors_health & PREARM) if need else True
+        elif t == STATUSTEXT:
+            self.texts.append((i, m.severity, m.text))
+        elif t == COMMAND_ACK:
+            self.acks.append((i, m.command, m.result))
+
+    def _adsb(self, m) -> None:
+        if not (m.flags & 1):  # ADSB_FLAGS_VALID_COORDS
+            return
+        j = self.icao.get(m.ICAO_address)
+        if j is None:
+            if len(self.icao) >= self.T:
+                self.extra_targets += 1
+                return
+            j = self.icao[m.ICAO_address] = len(self.icao)
+        x, y = self.geo.from_e7(m.lat, m.lon)
+        self.tgt[j, 0], self.tgt[j, 1] = x, y
+        self.tgt[j, 2] = yaw_to_psi(math.radians(m.heading * 0.01))
+        self.tgt[j, 3] = m.hor_velocity * 0.01 / self.geo.mpu
+        self.tgt_t[j] = self.clock
+
+    # -- state -----------------------------------------------------------------------------
+    def armed(self, i: int) -> bool:
+        return bool(self.base_mode[i] & 128)
+
+    def update_lost(self, wall: float | None = None) -> list[int]:
+        """Mark vehicles silent > ``lost_after_s`` (wall) or older than MAX_AGE_S (vehicle
+        clock) as lost; → indices newly lost."""
+        wall = time.monotonic() if wall is None else wall
+        age = self.clock - self.pos_t
+        lost = ((wall - self.pos_wall) > self.lost_after_s) | (age > MAX_AGE_S)
+        new = list(np.flatnonzero(lost & ~self.lost))
+        self.lost = lost
+        return new
+
+    def ages(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return t - self.pos_t, t - self.tgt_t
+
+    def fill(self, t: float, uav: np.ndarray, uav_ok: np.ndarray, tgt: np.ndarray,
+             tgt_ok: np.ndarray) -> None:
+        """Write the world at vehicle time ``t`` into env-layout arrays."""
+        self.update_lost()
+        ua, ta = self.ages(t)
+        for i in range(self.n):
+            ok = not self.lost[i] and ua[i] <= MAX_AGE_S
+            uav_ok[i] = ok
+            if not ok:
+                uav[i] = 0.0
+                continue
+            p, dt = self.pos[i], ua[i]
+            uav[i, S_X] = p[0] + self.vel[i, 0] * dt
+            uav[i, S_Y] = p[1] + self.vel[i, 1] * dt
+            uav[i, S_ALT] = p[2]
+            uav[i, S_PSI] = p[3]
+            uav[i, S_V] = p[4]
+            uav[i, S_W] = 0.0
+        for j in range(self.T):
+            ok = ta[j] <= MAX_AGE_S
+            tgt_ok[j] = ok
+            if not ok:
+                tgt[j] = 0.0
+                continue
+            tgt[j, S_X], tgt[j, S_Y] = self.tgt[j, 0], self.tgt[j, 1]
+            tgt[j, S_PSI], tgt[j, S_V] = self.tgt[j, 2], self.tgt[j, 3]
+            tgt[j, S_ALT] = tgt[j, S_W] = 0.0

@@ -1,0 +1,44 @@
+"""Start the SITL in this process (a thread) on free loopback ports, for demo and tests."""
+
+from __future__ import annotations
+
+import socket
+import threading
+
+
+def free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class SitlThread:
+    """``with SitlThread(mission='s4', speedup=20) as st: fly(connect=st.connect)``."""
+
+    def __init__(self, **options) -> None:
+        from uavbridge.sitl.options import SitlOptions
+        from uavbridge.sitl.server import Sitl
+        self.port = free_udp_port()
+        opt = SitlOptions(**{"gcs_port": self.port, "api_port_base": 0, "local_port_base": 0,
+                             "tracker_port": 0, "quiet": True, **options})
+        self.sitl = Sitl(opt)
+        self.connect = f"udpin:127.0.0.1:{self.port}"
+        self.stop = threading.Event()
+        self.thread: threading.Thread | None = None
+
+    def __enter__(self) -> SitlThread:
+        self.sitl.open()
+        self.thread = threading.Thread(target=self.sitl.run, args=(self.stop,), daemon=True,
+                                       name="sitl")
+        self.thread.start()
+        if not self.sitl.started.wait(10):
+            raise RuntimeError("SITL did not start")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop.set()
+        if self.thread is not None:
+            self.thread.join(5)
+        self.sitl.close()

@@ -1,0 +1,52 @@
+"""``uavbridge demo``: start the SITL for s4 (6 vehicles) in-process, fly the shipped s4
+policy at a speedup, write flight.mcap and flight.png, print the report; exit 0 on success."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser("demo", help="SITL + fly + log + picture, in one command", description=__doc__)
+    p.add_argument("--mission", default="s4")
+    p.add_argument("--policy", default=None, help="default: the shipped <mission>.pt, else apf")
+    p.add_argument("--profile", default="ardupilot", choices=["ardupilot", "px4"])
+    p.add_argument("--speedup", type=float, default=20.0)
+    p.add_argument("--seed", type=int, default=None, help="world seed (default: the mission's)")
+    p.add_argument("--log", default="flight.mcap")
+    p.add_argument("--png", default="flight.png")
+    p.add_argument("--json", action="store_true")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from uavbridge.bridge.policy import default_policy
+    from uavbridge.bridge.replay import render
+    from uavbridge.bridge.report import format_report
+    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.commands.fly import fly
+    from uavbridge.errors import UserError
+    from uavbridge.mission import load_mission
+
+    if not 0 < args.speedup <= 100:
+        raise UserError(f"--speedup must be in (0, 100], got {args.speedup}")
+    mission = load_mission(args.mission)
+    note = None
+    policy = args.policy
+    if policy is None:
+        policy, note = default_policy(mission)
+    with SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
+                    speedup=args.speedup, seed=args.seed) as st:
+        fa = argparse.Namespace(mission=args.mission, profile="auto", connect=st.connect, rate=10.0,
+                                log=args.log, episodes=1, end="loiter", signing_key_file=None,
+                                heartbeat_timeout=10.0, any_mission=False)
+        report = fly(fa, policy, note=note)
+    render(args.log, args.png)
+    report["png"] = args.png
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_report(report))
+        print(f"  wrote {args.log} and {args.png}")
+    return 0 if report.get("success") else 1
