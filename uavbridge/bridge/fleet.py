@@ -49,6 +49,7 @@ class Fleet:
         self.tgt = np.zeros((n_targets, 5))  # x, y, psi, v, (unused)
         self.tgt_t = np.full(n_targets, -np.inf)
         self.extra_targets = 0
+        self.reordered = 0
         self.texts: list[tuple[int, int, str]] = []
         self.acks: list[tuple[int, int, int]] = []
 
@@ -60,6 +61,10 @@ class Fleet:
                 self._adsb(m)
             return
         if t == GLOBAL_POSITION_INT:
+            tb = m.time_boot_ms * 1e-3
+            if tb < self.pos_t[i]:  # reordered by the network: keep the newer sample
+                self.reordered += 1
+                return
             x, y = self.geo.from_e7(m.lat, m.lon)
             mpu = self.geo.mpu
             vn, ve = m.vx * 0.01, m.vy * 0.01
@@ -68,7 +73,6 @@ class Fleet:
             p[3] = yaw_to_psi(math.radians(m.hdg * 0.01)) if m.hdg != 65535 else math.atan2(vn, ve)
             p[4] = math.hypot(vn, ve) / mpu
             self.vel[i] = ve / mpu, vn / mpu
-            tb = m.time_boot_ms * 1e-3
             self.pos_t[i] = tb
             self.pos_wall[i] = wall
             if tb > self.clock:

@@ -1,0 +1,68 @@
+"""fly end to end against the SITL: ArduPilot from the ground, PX4 from the air, the log,
+replay, the CLI's errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from conftest import fly
+
+from uavbridge.bridge.mcaplog import FlightLog, read
+from uavbridge.bridge.replay import render
+from uavbridge.cli import main
+from uavbridge.sitl.modes import Mode
+
+
+def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
+    sitl, connect, _ = sitl_env(speedup=20.0)
+    log = FlightLog(str(tmp_path / "f.mcap"))
+    r = fly(connect, log=log, max_steps=30)
+    log.close()
+    assert r["profile"] == "ardupilot"
+    assert r["outcome"] in ("success", "timeout", "collision", "out_of_bounds")
+    assert r["steps"] >= 1 and r["latency_ms"]["n"] == r["steps"]
+    assert len(r["links"]) == 3 and all(s["rx_msgs"] > 0 and not s["lost"] for s in r["links"])
+    assert r["min_separation_m"] is not None
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)  # left loitering
+    topics = {t for t, _, _ in read(str(tmp_path / "f.mcap"))}
+    assert {"/bridge/meta", "/bridge/step", "/bridge/report", "/mavlink/in", "/mavlink/out",
+            "/vehicle/1/fix", "/target/0/fix", "/scene"} <= topics
+    fl = render(str(tmp_path / "f.mcap"), str(tmp_path / "f.png"))
+    assert (tmp_path / "f.png").stat().st_size > 1000 and len(fl["steps"]) == r["steps"] + 1
+
+
+def test_px4_offboard_from_air(sitl_env):
+    sitl, connect, _ = sitl_env(profile="px4", start="air")
+    r = fly(connect, max_steps=10)
+    assert r["profile"] == "px4" and r["steps"] >= 1
+    assert r["outcome"] in ("timeout", "success", "collision", "out_of_bounds")
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)
+
+
+def test_no_vehicles_is_one_line_error(capsys):
+    from uavbridge.bridge.sitl_runner import free_udp_port
+    rc = main(["fly", "--mission", "s3", "--connect", f"udpin:127.0.0.1:{free_udp_port()}",
+               "--heartbeat-timeout", "0.5"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "HEARTBEAT" in err[0]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["fly", "--connect", "tcp:1.2.3.4:5"], "--connect"),
+    (["fly", "--episodes", "3"], "--episodes"),
+    (["fly", "--policy", "nonexistent.pt"], "nonexistent.pt"),
+    (["replay", "nope.mcap", "--png", "x.png"], "nope.mcap"),
+])
+def test_user_errors(args, needle, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+
+
+def test_json_report(sitl_env, capsys):
+    sitl, connect, _ = sitl_env(start="air", speedup=20.0)
+    rc = main(["fly", "--mission", "s3", "--connect", connect, "--json", "--end", "rtl"])
+    rep = json.loads(capsys.readouterr().out)
+    assert rc == (0 if rep["success"] else 1)
+    assert rep["end_mode"] == "rtl" and all(ap.mode is Mode.RTL for ap in sitl.aps)

@@ -1,0 +1,64 @@
+"""Parity: ``fly`` over MAVLink against the SITL vs ``eval`` in the env, same worlds.
+
+The SITL builds its world as the env's env 0, episode 0 of ``--seed s``; so episode ``s``
+here is ``evaluate(mission, policy, 1, seed=s)`` in the env, and ``fly`` against a SITL
+started with ``--seed s --start air`` (vehicles airborne at their spawn points, as the
+env starts them). Per-episode outcomes of both are returned, so a mismatch can be traced.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from uavbridge.mission import load_mission
+
+
+def env_episode(mission, policy: str, seed: int) -> dict:
+    from uavbridge.sim.rollout import apf_policy, evaluate
+    if policy == "apf":
+        pol = apf_policy
+    else:
+        from uavbridge.policies.common import load_policy, torch_policy
+        pol = torch_policy(load_policy(policy, mission)[0])
+    r = evaluate(mission, pol, 1, seed)
+    out = ("success" if r.success_rate else "collision" if r.collision_rate else
+           "out_of_bounds" if r.out_of_bounds_rate else "timeout")
+    return {"outcome": out, "steps": int(r.mean_steps)}
+
+
+def fly_episode(mission_name: str, policy: str, seed: int, speedup: float,
+                profile: str = "ardupilot") -> dict:
+    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.commands.fly import fly
+    m = load_mission(mission_name)
+    with SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
+                    seed=seed, start="air") as st:
+        fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
+                                log=None, episodes=1, end="loiter", signing_key_file=None,
+                                heartbeat_timeout=10.0, any_mission=False)
+        r = fly(fa, policy)
+    return {"outcome": r["outcome"], "steps": r["steps"], "latency_ms": r["latency_ms"]}
+
+
+def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,
+               profile: str = "ardupilot", verbose: bool = False) -> dict:
+    sys.setswitchinterval(0.0005)  # SITL thread and bridge share the GIL: switch often
+    m = load_mission(mission_name)
+    rows = []
+    for s in seeds:
+        t = time.monotonic()
+        e = env_episode(m, policy, s)
+        f = fly_episode(mission_name, policy, s, speedup, profile)
+        rows.append({"seed": s, "env": e, "fly": f})
+        if verbose:
+            print(f"seed {s:>3}: env {e['outcome']:<13} {e['steps']:>4}  fly {f['outcome']:<13} "
+                  f"{f['steps']:>4}  ({time.monotonic() - t:.1f}s)", flush=True)
+    n = len(rows)
+    se = sum(r["env"]["outcome"] == "success" for r in rows) / n
+    sf = sum(r["fly"]["outcome"] == "success" for r in rows) / n
+    agree = sum(r["env"]["outcome"] == r["fly"]["outcome"] for r in rows) / n
+    return {"mission": mission_name, "policy": policy, "episodes": n, "speedup": speedup,
+            "eval_success": se, "fly_success": sf, "gap_points": round(100 * (sf - se), 1),
+            "outcome_agreement": agree, "rows": rows}
