@@ -365,7 +365,7 @@ class Flight:
             elif time.monotonic() - self._last_send >= resend:
                 self.send_all()
         self.steps = k
-        return dict(outcome=outcome, steps=k, collisions=collisions,
+        return dict(outcome=outcome, steps=k, handover_t=round(t0, 3), collisions=collisions,
                     min_separation_m=None if not math.isfinite(min_sep) else min_sep * self.geo.mpu,
                     min_obstacle_gap_m=None if not math.isfinite(min_gap) else min_gap * self.geo.mpu,
                     lost=sorted(i + 1 for i in lost_seen), setpoint_nacks=self.ack_failures)

@@ -33,13 +33,14 @@ def fly_episode(mission_name: str, policy: str, seed: int, speedup: float,
     from uavbridge.bridge.sitl_runner import SitlThread
     from uavbridge.commands.fly import fly
     m = load_mission(mission_name)
-    with SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air") as st:
-        fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
-                                log=None, episodes=1, end="loiter", signing_key_file=None,
-                                heartbeat_timeout=10.0, any_mission=False)
-        r = fly(fa, policy)
-    return {"outcome": r["outcome"], "steps": r["steps"], "latency_ms": r["latency_ms"]}
+    st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
+                    seed=seed, start="air")
+    fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
+                            log=None, episodes=1, end="loiter", signing_key_file=None,
+                            heartbeat_timeout=10.0, any_mission=False)
+    r = fly(fa, policy, vehicles=st)
+    return {"outcome": r["outcome"], "steps": r["steps"], "latency_ms": r["latency_ms"],
+            "handover_t": r.get("handover_t")}
 
 
 def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,

@@ -36,12 +36,12 @@ def run(args: argparse.Namespace) -> int:
     policy = args.policy
     if policy is None:
         policy, note = default_policy(mission)
-    with SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
-                    speedup=args.speedup, seed=args.seed) as st:
-        fa = argparse.Namespace(mission=args.mission, profile="auto", connect=st.connect, rate=10.0,
-                                log=args.log, episodes=1, end="loiter", signing_key_file=None,
-                                heartbeat_timeout=10.0, any_mission=False)
-        report = fly(fa, policy, note=note)
+    st = SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
+                    speedup=args.speedup, seed=args.seed)
+    fa = argparse.Namespace(mission=args.mission, profile="auto", connect=st.connect, rate=10.0,
+                            log=args.log, episodes=1, end="loiter", signing_key_file=None,
+                            heartbeat_timeout=10.0, any_mission=False)
+    report = fly(fa, policy, note=note, vehicles=st)
     render(args.log, args.png)
     report["png"] = args.png
     if args.json:

@@ -32,7 +32,11 @@ def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
 
 
-def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=None) -> dict:
+def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=None,
+        vehicles=None) -> dict:
+    """Fly one episode. ``vehicles``: an optional context manager (an in-process SITL) entered
+    once the bridge is ready — policy loaded, kernels compiled — so no vehicle time passes
+    while the bridge warms up (``connect`` is then read from it)."""
     from uavbridge.bridge.controller import Flight, FlyOptions
     from uavbridge.bridge.mcaplog import FlightLog
     from uavbridge.bridge.policy import make_policy
@@ -52,12 +56,18 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     act, label = make_policy(policy, mission, strict_mission=not args.any_mission)
     opt = FlyOptions(connect=args.connect, profile=args.profile, rate_hz=args.rate,
                      end_mode=args.end, signing_key=key, heartbeat_timeout_s=args.heartbeat_timeout)
+    fl = Flight(mission, act, label, opt, stop=stop)
+    if note:
+        fl.notes.append(note)
     log = FlightLog(args.log) if args.log else None
+    fl.log = log
     try:
-        fl = Flight(mission, act, label, opt, log=log, stop=stop)
-        if note:
-            fl.notes.append(note)
-        report = fl.run()
+        if vehicles is not None:
+            with vehicles as v:
+                fl.opt.connect = v.connect
+                report = fl.run()
+        else:
+            report = fl.run()
     finally:
         if log is not None:
             log.close()
