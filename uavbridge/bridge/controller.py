@@ -69,6 +69,7 @@ class Flight:
         self.sp = np.zeros((self.n, 3))
         self.profile = None
         self._last_hb = 0.0
+        self.on_handover = None
         self.warm_up()
 
     def warm_up(self) -> None:
@@ -175,6 +176,11 @@ class Flight:
         self.setpoints = for_profile(self.profile, self.link, self.geo.mpu)
         self.wait(lambda: bool(np.isfinite(f.pos_t).all()), 5.0,
                   "GLOBAL_POSITION_INT from every vehicle")
+        try:  # the tracker feed (ADSB_VEHICLE): every target once before the policy flies
+            self.wait(lambda: bool(np.isfinite(f.tgt_t).all()), 5.0, "the targets' ADSB_VEHICLE")
+        except FlightError:
+            self.notes.append(f"only {int(np.isfinite(f.tgt_t).sum())} of {self.view.T} targets "
+                              f"heard before take-over (the others are absent until heard)")
 
     def load_obstacles(self) -> None:
         """Obstacles: the fence exclusion circles vehicle 1 reports, cross-checked with the
@@ -272,9 +278,12 @@ class Flight:
             self.command_all(mav.MAV_CMD_DO_SET_MODE, 1, PX4_OFFBOARD, 0, what="OFFBOARD")
         else:
             self.command_all(mav.MAV_CMD_DO_SET_MODE, 1, APM_GUIDED, what="GUIDED")
-            self.command_all(mav.MAV_CMD_GUIDED_CHANGE_ALTITUDE, 0, 0, 0, 0, 0, 0,
-                             self.m.world.altitude, what="altitude")
+            if (np.abs(f.pos[:, 2] - self.m.world.altitude) > 2.0).any():
+                self.command_all(mav.MAV_CMD_GUIDED_CHANGE_ALTITUDE, 0, 0, 0, 0, 0, 0,
+                                 self.m.world.altitude, what="altitude")
         self.send_all()
+        if self.on_handover is not None:
+            self.on_handover()
 
     def send_all(self) -> None:
         for i in range(self.n):

@@ -34,7 +34,7 @@ def fly_episode(mission_name: str, policy: str, seed: int, speedup: float,
     from uavbridge.commands.fly import fly
     m = load_mission(mission_name)
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air")
+                    seed=seed, start="air", handshake_speedup=1.0)
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=1, end="loiter", signing_key_file=None,
                             heartbeat_timeout=10.0, any_mission=False)

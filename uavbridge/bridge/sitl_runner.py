@@ -17,12 +17,18 @@ def free_udp_port() -> int:
 class SitlThread:
     """``with SitlThread(mission='s4', speedup=20) as st: fly(connect=st.connect)``."""
 
-    def __init__(self, **options) -> None:
+    def __init__(self, handshake_speedup: float | None = None, **options) -> None:
+        """``handshake_speedup``: run at this speedup until :meth:`on_handover` (the bridge
+        calls it when the policy takes control), then at ``speedup`` — so the wall time the
+        handshake takes does not turn into many seconds of vehicle time."""
         from uavbridge.sitl.options import SitlOptions
         from uavbridge.sitl.server import Sitl
         self.port = free_udp_port()
         opt = SitlOptions(**{"gcs_port": self.port, "api_port_base": 0, "local_port_base": 0,
                              "tracker_port": 0, "quiet": True, **options})
+        self.speedup = opt.speedup
+        if handshake_speedup is not None:
+            opt.speedup = handshake_speedup
         self.sitl = Sitl(opt)
         self.connect = f"udpin:127.0.0.1:{self.port}"
         self.stop = threading.Event()
@@ -36,6 +42,13 @@ class SitlThread:
         if not self.sitl.started.wait(10):
             raise RuntimeError("SITL did not start")
         return self
+
+    def on_handover(self) -> None:
+        import time
+        c = self.sitl.clock
+        if c.speedup != self.speedup:  # re-anchor the pacing at the new rate, no time jump
+            c.t0 = time.monotonic() - c.tick * c.dt / self.speedup
+            c.speedup = self.speedup
 
     def __exit__(self, *exc) -> None:
         self.stop.set()

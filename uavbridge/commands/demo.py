@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     if policy is None:
         policy, note = default_policy(mission)
     st = SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
-                    speedup=args.speedup, seed=args.seed)
+                    speedup=args.speedup, seed=args.seed, handshake_speedup=1.0)
     fa = argparse.Namespace(mission=args.mission, profile="auto", connect=st.connect, rate=10.0,
                             log=args.log, episodes=1, end="loiter", signing_key_file=None,
                             heartbeat_timeout=10.0, any_mission=False)

@@ -65,6 +65,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         if vehicles is not None:
             with vehicles as v:
                 fl.opt.connect = v.connect
+                fl.on_handover = getattr(v, "on_handover", None)
                 report = fl.run()
         else:
             report = fl.run()

@@ -1,0 +1,111 @@
+"""Faults: a lost vehicle, a lossy link, a killed bridge, signing."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from conftest import fly
+
+from uavbridge.bridge.controller import FlightError
+from uavbridge.bridge.mcaplog import read
+from uavbridge.sitl.modes import Mode
+
+
+def test_lost_vehicle_is_masked_and_the_others_fly_on(sitl_env, tmp_path):
+    sitl, connect, relay = sitl_env(relay={}, start="air")
+    done = threading.Event()
+
+    def mute():  # vehicle 2 goes silent soon after the policy took over
+        while not done.is_set() and not all(ap.mode is Mode.GUIDED for ap in sitl.aps):
+            time.sleep(0.01)
+        done.wait(0.3)
+        relay.muted.add(1)
+    t = threading.Thread(target=mute, daemon=True)
+    t.start()
+    from uavbridge.bridge.mcaplog import FlightLog
+    log = FlightLog(str(tmp_path / "f.mcap"))
+    try:
+        r = fly(connect, max_steps=60, log=log, lost_after_s=0.5)
+    finally:
+        done.set()
+        t.join(5)
+        log.close()
+    assert r["lost"] == [2] and r["links"][1]["lost"], (r["outcome"], r["steps"], r["wall_s"], relay.muted)
+    assert r["outcome"] in ("timeout", "collision", "out_of_bounds") and r["steps"] > 5
+    assert any("vehicle 2 lost" in n for n in r["notes"])
+    steps = [d for tp, _, d in read(str(tmp_path / "f.mcap"), {"/bridge/step"})]
+    after = [s for s in steps if not s["uav_ok"][1]]
+    assert after, "vehicle 2 never masked"
+    from uavbridge.sim.obs_spec import UAV_OFF, UAV_W
+    for s in after:
+        assert s["obs"][1] == [0.0] * len(s["obs"][1])  # its own row is empty
+        for i in (0, 2):  # nobody sees it: at most one neighbour present (of 2 others)
+            present = [s["obs"][i][UAV_OFF + q * UAV_W] for q in range(4)]
+            assert sum(present) == 1.0
+    assert after[-1]["k"] >= steps[-1]["k"] - 1  # the others flew on to the end
+
+
+def test_lossy_link_still_completes(sitl_env):
+    sitl, connect, relay = sitl_env(relay={"loss": 0.2, "jitter_s": 0.1, "seed": 1}, start="air",
+                                    speedup=5.0)
+    r = fly(connect, max_steps=60)
+    assert relay.dropped > 100
+    assert r["outcome"] in ("success", "timeout") and not r["lost"]
+    assert r["steps"] == 60 or r["success"]
+
+
+def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path):
+    sitl, connect, _ = sitl_env(start="air", speedup=5.0)
+    path = tmp_path / "f.mcap"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen([sys.executable, "-m", "uavbridge.cli", "fly", "--mission", "s3",
+                          "--connect", connect, "--log", str(path)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and not all(ap.mode is Mode.GUIDED for ap in sitl.aps):
+            assert p.poll() is None, p.stderr.read().decode()
+            time.sleep(0.05)
+        assert all(ap.mode is Mode.GUIDED for ap in sitl.aps)
+        time.sleep(2.0)  # flying under the policy
+        assert p.poll() is None
+        kill_unix = time.time()
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(5)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait(5)
+        p.stderr.close()
+    end = time.monotonic() + 8  # GUID_TIMEOUT is 3 s (wall)
+    while time.monotonic() < end and not all(ap.mode is Mode.LOITER for ap in sitl.aps):
+        time.sleep(0.05)
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)
+    recs = list(read(str(path)))
+    steps = [d for t, _, d in recs if t == "/bridge/step"]
+    assert len(steps) > 5
+    last_ns = max(ts for _, ts, _ in recs)
+    assert kill_unix - last_ns * 1e-9 < 1.0  # at most ~1 s lost
+
+
+KEY = bytes(range(32))
+
+
+def test_signing_end_to_end(sitl_env):
+    sitl, connect, _ = sitl_env(start="air", signing_key=KEY)
+    r = fly(connect, max_steps=5, signing_key=KEY)
+    assert r["steps"] == 5 and r["outcome"] == "timeout"
+    assert sitl.counters["rx_unsigned_rejected"] == 0
+
+
+def test_unsigned_bridge_is_refused(sitl_env):
+    sitl, connect, _ = sitl_env(start="air", signing_key=KEY)
+    with pytest.raises(FlightError, match="COMMAND_ACK"):
+        fly(connect, max_steps=5)
+    assert sitl.counters["rx_unsigned_rejected"] > 0
