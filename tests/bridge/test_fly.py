@@ -66,3 +66,15 @@ def test_json_report(sitl_env, capsys):
     rep = json.loads(capsys.readouterr().out)
     assert rc == (0 if rep["success"] else 1)
     assert rep["end_mode"] == "rtl" and all(ap.mode is Mode.RTL for ap in sitl.aps)
+
+
+def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc = main(["demo", "--mission", "s3", "--speedup", "20", "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    assert rc == (0 if rep["success"] else 1)
+    assert "apf" in rep["policy"] and any("apf" in n for n in rep["notes"])
+    assert (tmp_path / "flight.mcap").stat().st_size > 10_000
+    assert (tmp_path / "flight.png").stat().st_size > 1000
+    assert main(["replay", "flight.mcap", "--gif", "f.gif", "--frames", "8"]) == 0
+    assert (tmp_path / "f.gif").stat().st_size > 1000

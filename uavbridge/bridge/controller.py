@@ -25,7 +25,10 @@ from uavbridge.bridge.setpoints import for_profile
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.errors import UserError
 from uavbridge.mission import Mission
-from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, action_to_setpoint, pack_limits
+from uavbridge.sim.vehicle import (
+    L_AMAX, L_VMAX, L_VMIN, S_PSI, S_V, S_X, S_Y, action_to_setpoint, max_turn_rate, pack_limits,
+    wrap_angle,
+)
 
 AP_ARDU, AP_PX4 = mav.MAV_AUTOPILOT_ARDUPILOTMEGA, mav.MAV_AUTOPILOT_PX4
 APM_GUIDED, APM_LOITER, APM_RTL = 15, 12, 11
@@ -49,6 +52,8 @@ class FlyOptions:
     max_steps: int | None = None     # default: the mission's
     lost_after_s: float = 2.0
     kill_after_steps: int | None = None  # testing: stop sending at this step (simulates a crash)
+    shape: str = "step"              # ramp: heading along the env's constant-rate turn; step: final
+    ramp_substeps: int = 5           # heading updates per step (ramp), on the vehicle clock
 
 
 class Flight:
@@ -285,6 +290,12 @@ class Flight:
         if self.on_handover is not None:
             self.on_handover()
 
+    def _ramp_to(self, t_start: float, tau: float, dt: float) -> None:
+        """Heading setpoints along the env's constant-rate turn, ``tau`` into the step."""
+        for i in range(self.n):
+            psi0, w = self.ramp[i]
+            self.sp[i, 0] = wrap_angle(psi0 + w * min(tau, dt))
+
     def send_all(self) -> None:
         for i in range(self.n):
             if not self.fleet.lost[i]:
@@ -317,6 +328,11 @@ class Flight:
         collisions = 0
         self.t0 = t0
         self.ack_failures = 0
+        ramp = self.opt.shape == "ramp"
+        sub_dt = dt / max(1, self.opt.ramp_substeps)
+        n_sub = max(1, self.opt.ramp_substeps)
+        self.ramp = np.zeros((self.n, 2))
+        self._sub = 0
         while True:
             self._check_stop()
             now = time.monotonic()
@@ -364,6 +380,16 @@ class Flight:
                         psi, spd = action_to_setpoint(float(act[i, 0]), float(act[i, 1]),
                                                       v.uav[i, S_PSI], self.lim)
                         self.sp[i] = psi, spd, m.world.altitude
+                        if ramp:  # the env's turn: constant rate over the step
+                            v1 = min(max(spd, self.lim[L_VMIN]), self.lim[L_VMAX])
+                            v1 = min(max(v1, v.uav[i, S_V] - self.lim[L_AMAX] * dt),
+                                     v.uav[i, S_V] + self.lim[L_AMAX] * dt)
+                            wmax = max_turn_rate(v1, self.lim)
+                            w = min(max(wrap_angle(psi - v.uav[i, S_PSI]) / dt, -wmax), wmax)
+                            self.ramp[i] = v.uav[i, S_PSI], w
+                if ramp:
+                    self._sub = 0
+                    self._ramp_to(t_k, 0.5 * sub_dt, dt)
                 self.send_all()
                 lat = (time.monotonic() - rx_wall) * 1e3
                 self.latency_ms.append(lat)
@@ -371,6 +397,10 @@ class Flight:
                 if self.progress:
                     self.progress(k)
                 k += 1
+            elif ramp and k > 0 and self._sub + 1 < n_sub and f.clock > t_k - dt + (self._sub + 1) * sub_dt + 1e-6:
+                self._sub += 1
+                self._ramp_to(t_k - dt, (self._sub + 0.5) * sub_dt, dt)
+                self.send_all()
             elif time.monotonic() - self._last_send >= resend:
                 self.send_all()
         self.steps = k

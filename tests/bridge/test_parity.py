@@ -1,0 +1,51 @@
+"""Parity: the bridge's observation is the env's (same code on the same world), and fly
+reaches the same outcomes as eval on the same worlds (small count; bench/parity.py: 50)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavbridge.bridge.parity import run_parity
+from uavbridge.bridge.worldview import WorldView
+from uavbridge.mission import load_mission
+from uavbridge.sim.env import UavEnv
+
+
+def test_observation_of_a_rebuilt_world_is_the_envs():
+    m = load_mission("s4")
+    env = UavEnv(m, num_envs=1, seed=3)
+    for _ in range(7):
+        env.step(np.random.default_rng(0).uniform(-1, 1, (1, 6, 2)).astype(np.float32))
+    v = WorldView(m)
+    v.uav[:] = env.uav[0]
+    v.uav_ok[:] = True
+    v.tgt[:] = env.tgt[0]
+    v.tgt_ok[:] = True
+    v.obst[:] = env.obst[0]
+    v.obst_ok[:] = env.obst_ok[0]
+    v.geometry()
+    obs = v.observe(int(env.hold[0]))
+    assert np.array_equal(obs, env.obs[0])
+    assert np.array_equal(v.force, env.force[0])
+
+
+def test_masked_neighbour_is_absent():
+    m = load_mission("s4")
+    env = UavEnv(m, num_envs=1, seed=0)
+    v = WorldView(m)
+    v.uav[:], v.tgt[:], v.obst[:], v.obst_ok[:] = env.uav[0], env.tgt[0], env.obst[0], env.obst_ok[0]
+    v.uav_ok[:] = True
+    v.uav_ok[2] = False
+    v.tgt_ok[:] = True
+    v.geometry()
+    obs = v.observe(0)
+    assert not obs[2].any()
+    from uavbridge.sim.obs_spec import UAV_OFF, UAV_W
+    for i in (0, 1, 3, 4, 5):
+        assert sum(obs[i, UAV_OFF + q * UAV_W] for q in range(4)) == 4  # 4 of the 4 others left
+
+
+def test_fly_matches_eval_on_the_same_worlds():
+    r = run_parity("s3", "apf", [3, 5], speedup=10.0)
+    assert r["eval_success"] == 1.0  # both worlds are successes in the env
+    assert r["fly_success"] == r["eval_success"], r["rows"]
