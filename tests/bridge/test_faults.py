@@ -52,28 +52,38 @@ def test_lost_vehicle_is_masked_and_the_others_fly_on(sitl_env, tmp_path):
 
 
 def test_lossy_link_still_completes(sitl_env):
+    # real time: 100 ms of wall-clock jitter is 100 ms of vehicle time (at 5x it would be 0.5 s)
     sitl, connect, relay = sitl_env(relay={"loss": 0.2, "jitter_s": 0.1, "seed": 1}, start="air",
-                                    speedup=5.0)
-    r = fly(connect, max_steps=60)
+                                    speedup=1.0)
+    r = fly(connect, max_steps=24)
     assert relay.dropped > 100
     assert r["outcome"] in ("success", "timeout") and not r["lost"]
-    assert r["steps"] == 60 or r["success"]
+    assert r["steps"] == 24 or r["success"]
 
 
-def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path):
-    sitl, connect, _ = sitl_env(start="air", speedup=5.0)
+@pytest.mark.parametrize("profile", ["px4", "ardupilot"])
+def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path, profile):
+    """PX4: the offboard setpoint-timeout failsafe → LOITER (HOLD). ArduPilot: the SITL's
+    GUIDED setpoint timeout covers streamed SET_POSITION_TARGET_* only, not the
+    GUIDED_CHANGE_HEADING/SPEED commands this profile sends, so its vehicles keep their last
+    heading until the GCS-heartbeat failsafe (FS_LONG_TIMEOUT 5 s) → RTL, circling home."""
+    # from the ground: a bridge started seconds after an airborne SITL would find its loitering
+    # vehicles near (or past) the south bound already
+    sitl, connect, _ = sitl_env(speedup=5.0, profile=profile)
     path = tmp_path / "f.mcap"
+    flying = Mode.OFFBOARD if profile == "px4" else Mode.GUIDED
+    after = Mode.LOITER if profile == "px4" else Mode.RTL
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     p = subprocess.Popen([sys.executable, "-m", "uavbridge.cli", "fly", "--mission", "s3",
                           "--connect", connect, "--log", str(path)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     try:
         end = time.monotonic() + 60
-        while time.monotonic() < end and not all(ap.mode is Mode.GUIDED for ap in sitl.aps):
+        while time.monotonic() < end and not all(ap.mode is flying for ap in sitl.aps):
             assert p.poll() is None, p.stderr.read().decode()
             time.sleep(0.05)
-        assert all(ap.mode is Mode.GUIDED for ap in sitl.aps)
-        time.sleep(2.0)  # flying under the policy
+        assert all(ap.mode is flying for ap in sitl.aps)
+        time.sleep(1.5)  # flying under the policy
         assert p.poll() is None
         kill_unix = time.time()
         os.kill(p.pid, signal.SIGKILL)
@@ -83,10 +93,10 @@ def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path):
             p.kill()
             p.wait(5)
         p.stderr.close()
-    end = time.monotonic() + 8  # GUID_TIMEOUT is 3 s (wall)
-    while time.monotonic() < end and not all(ap.mode is Mode.LOITER for ap in sitl.aps):
+    end = time.monotonic() + 10
+    while time.monotonic() < end and not all(ap.mode is after for ap in sitl.aps):
         time.sleep(0.05)
-    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)
+    assert all(ap.mode is after for ap in sitl.aps), [ap.mode for ap in sitl.aps]
     recs = list(read(str(path)))
     steps = [d for t, _, d in recs if t == "/bridge/step"]
     assert len(steps) > 5

@@ -258,7 +258,9 @@ class Flight:
             raise FlightError(f"pre-arm check failing on vehicle(s) {', '.join(map(str, bad))}")
         self.command_all(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arm")
         alt = self.m.world.altitude
-        self.command_all(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, alt,
+        # PX4 reads COMMAND_LONG takeoff altitudes as AMSL, ArduPilot as relative to home
+        p7 = alt + self.geo.alt0 if self.profile == "px4" else alt
+        self.command_all(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, p7,
                          what="takeoff")
         self.wait(lambda: all(f.pos[i, 2] >= alt - 1.0 and not self.in_takeoff(i)
                               for i in range(self.n)), self.opt.takeoff_timeout_s,
