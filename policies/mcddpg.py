@@ -21,6 +21,7 @@ own unit tests (:class:`DDP`, :func:`actor_action_grad`) and a flat training loo
 from __future__ import annotations
 
 import csv
+import json
 import math
 import time
 from dataclasses import asdict, dataclass, field, fields
@@ -317,6 +318,7 @@ def train(args: Args, log=print) -> dict:
         run_dir.mkdir(parents=True, exist_ok=True)
         for name in ("progress.csv", "eval.csv"):
             (run_dir / name).unlink(missing_ok=True)
+        (run_dir / "args.json").write_text(json.dumps(asdict(args), indent=1))
         best_actor = None
         obs = env.reset().copy()
         state, force = env.state(), env.force.copy()

@@ -171,3 +171,15 @@ def test_edited_mission_file_is_refused(ckpt, tmp_path, capsys):
 def test_read_checkpoint_has_structure(ckpt):
     blob = read_checkpoint(ckpt)
     assert set(blob) == {"format", "format_version", "actor", "meta"}
+
+
+def test_cli_resume_uses_the_runs_arguments(tmp_path, capsys):
+    train(small_args(tmp_path, env_steps=256))
+    rc = main(["train", "--resume", str(tmp_path / "run"), "--env-steps", "512",
+               "--no-progress", "--json"])
+    assert rc == 0
+    import json
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["env_steps"] == 512
+    assert main(["train", "--resume", str(tmp_path / "nothing"), "--env-steps", "512"]) == 2
+    assert "not a training run folder" in capsys.readouterr().err

@@ -21,7 +21,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--env-steps", type=int, help="env-step budget (total over resumes)")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--envs", type=int, default=d.envs, help="parallel training envs")
-    p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in this folder exactly")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in this folder exactly, "
+                   "with its own arguments (give the new total --minutes / --env-steps)")
     p.add_argument("--run-dir", help="log folder (default runs/<mission>-mcddpg-…)")
     p.add_argument("--beta", default=d.beta, help="'ddp' (default) or a fixed Critic1 weight "
                    "in [0, 1]: 0 = no Critic1, 1 = no Critic2")
@@ -60,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("give a budget: --minutes M or --env-steps N")
     if args.envs < 1:
         raise UserError(f"--envs must be ≥ 1, got {args.envs}")
+    if args.resume:
+        return _resume(args)
     mission = load_mission(args.mission)  # fail early on a bad mission
     a = Args(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
              env_steps=args.env_steps, beta=args.beta, device=args.device,
@@ -76,7 +79,42 @@ def run(args: argparse.Namespace) -> int:
             setattr(a, k, _coerce(getattr(a, k), v.strip()))
         except ValueError:
             raise UserError(f"--set {kv}: bad value") from None
-    summary = train(a)
+    return _report(train(a), args)
+
+
+def _resume(args: argparse.Namespace) -> int:
+    """Continue a run with the arguments it was started with; only the budget, the
+    output path, the device and the progress bar may change."""
+    from pathlib import Path
+
+    from uavbridge.errors import CheckpointError
+    from uavbridge.policies.mcddpg import ARG_FIELDS, Args, train
+
+    run_dir = Path(args.resume)
+    try:
+        saved = json.loads((run_dir / "args.json").read_text())
+    except (OSError, ValueError) as e:
+        saved = None
+        if (run_dir / "resume.pt").is_file():  # runs from before args.json existed
+            import torch
+            try:
+                saved = torch.load(run_dir / "resume.pt", map_location="cpu",
+                                   weights_only=True)["args"]
+            except Exception:
+                saved = None
+        if not isinstance(saved, dict):
+            raise CheckpointError(f"{run_dir}: not a training run folder (args.json: "
+                                  f"{getattr(e, 'strerror', None) or e})") from None
+    a = Args(**{k: v for k, v in saved.items() if k in ARG_FIELDS})
+    a.minutes, a.env_steps = args.minutes, args.env_steps
+    a.resume, a.run_dir, a.progress, a.device = str(run_dir), str(run_dir), \
+        not args.no_progress, args.device
+    if args.out:
+        a.out = args.out
+    return _report(train(a), args)
+
+
+def _report(summary: dict, args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
         return 0
