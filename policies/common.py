@@ -74,7 +74,8 @@ class ReplayBuffer:
     centralized critic sees everyone's obs and actions). numpy storage, float32.
 
     Fields (each first dim = capacity): ``obs`` [N,O], ``state`` [S], ``act`` [N,2],
-    ``rew`` [N], ``next_obs`` [N,O], ``next_state`` [S], ``force`` [N,2], ``term`` ().
+    ``rew`` [N], ``next_obs`` [N,O], ``next_state`` [S], ``force`` [N,2], ``term`` () (episode
+    ended, no bootstrap), ``fail`` () (ended by a collision or leaving the bounds).
     """
 
     def __init__(self, capacity: int, n_uavs: int, obs_dim: int, state_dim: int,
@@ -87,6 +88,7 @@ class ReplayBuffer:
             "act": np.zeros((C, N, act_dim), f), "rew": np.zeros((C, N), f),
             "next_obs": np.zeros((C, N, obs_dim), f), "next_state": np.zeros((C, state_dim), f),
             "force": np.zeros((C, N, 2), f), "term": np.zeros((C,), f),
+            "fail": np.zeros((C,), f),
         }
 
     def add(self, **batch: np.ndarray) -> None:
@@ -94,7 +96,7 @@ class ReplayBuffer:
         B = len(batch["obs"])
         idx = (self.pos + np.arange(B)) % self.capacity
         for k, v in self.data.items():
-            v[idx] = batch[k]
+            v[idx] = batch[k] if k in batch else 0
         self.pos = (self.pos + B) % self.capacity
         self.size = min(self.size + B, self.capacity)
 
@@ -113,7 +115,8 @@ class ReplayBuffer:
             raise CheckpointError(f"replay buffer capacity {d['capacity']} ≠ {self.capacity}")
         self.pos, self.size = int(d["pos"]), int(d["size"])
         for k, v in self.data.items():
-            v[:self.size] = d[k].numpy()
+            if k in d:  # a field added later stays 0 for an older buffer
+                v[:self.size] = d[k].numpy()
 
 
 # -- env snapshots (exact resume) -------------------------------------------------------

@@ -87,6 +87,10 @@ class Args:
     """noise std after noise_decay_steps env-steps (linear decay)"""
     noise_decay_steps: int = 5_000_000
     """env-steps over which the noise decays"""
+    fail_value: bool = False
+    """value a failed episode's end (collision, out of bounds) as paying the step reward
+    forever, r_step / (1 − γ), instead of 0: otherwise crashing early beats the step
+    penalty whenever success is rare (what s4 trained into: 99 % collisions)"""
     beta_min: float = 0.05
     """DDP clips β₁ to [beta_min, 1 − beta_min]"""
     beta_warmup: int = 2_000_000
@@ -270,6 +274,7 @@ def train(args: Args, log=print) -> dict:
     ddp = DDP(args.ddp_fast, args.ddp_slow, args.ddp_smooth, args.beta_min)
     buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S)
     batch_env = max(1, args.batch_size // N)
+    fail_v = mission.rewards.step / (1.0 - args.gamma)
 
     # counters and running statistics (all part of the resume state)
     c = {"env_steps": 0, "updates": 0, "episodes": 0, "wall": 0.0, "upd_acc": 0.0,
@@ -386,6 +391,8 @@ def train(args: Args, log=print) -> dict:
                 a2 = actor_t(b["next_obs"])
                 qt = critic_t(critic_input(b["next_obs"], b["next_state"], a2, perm)).squeeze(-1)
                 y = r + args.gamma * (1.0 - b["term"])[:, None] * qt
+                if args.fail_value:
+                    y = y + args.gamma * fail_v * b["fail"][:, None]
             q = critic(critic_input(o, s, a, perm)).squeeze(-1)
             loss_c = ((q - y) ** 2).mean()
             opt_c.zero_grad(set_to_none=True)
@@ -446,8 +453,9 @@ def train(args: Args, log=print) -> dict:
             # stands in (it only matters when bootstrapping through a truncation)
             next_state[done] = state[done]
         term = (done & ~info["truncated"]).astype(np.float32)
+        fail = (done & (info["collision"] | info["out_of_bounds"])).astype(np.float32)
         buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs,
-                next_state=next_state, force=force, term=term)
+                next_state=next_state, force=force, term=term, fail=fail)
         ep_ret += rew.mean(axis=1)
         if done.any():
             d = np.flatnonzero(done)

@@ -169,3 +169,10 @@ def test_critic_input_layout_and_own_gradient():
     x = critic_input(obs, state, act, cyclic_perm(N), own_act=leaf)
     (g,) = torch.autograd.grad(x[:, 1, 81 + S:].sum(), leaf)
     assert g[:, 1].abs().sum() > 0 and g[:, 0].abs().sum() == 0 and g[:, 2].abs().sum() == 0
+
+
+def test_smoke_fail_value(tmp_path):
+    out = train(small_args(tmp_path, fail_value=True))
+    assert out["updates"] > 0
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    assert math.isfinite(float(rows[-1]["critic_loss"]))
