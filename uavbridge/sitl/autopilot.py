@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from uavbridge.sim.vehicle import L_TANBANK, L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate
+from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate
 from uavbridge.sitl.fence import Fence
 from uavbridge.sitl.modes import Mode, Profile
 from uavbridge.sitl.params import ParamTable
@@ -184,7 +184,6 @@ class Autopilot:
         self.armed = True
         if not self.home_set or not self.flying:
             self.set_home(float(s[S_X]), float(s[S_Y]), float(s[S_ALT]))
-        self.consumed_mah = self.consumed_mah
         self.say(SEV_INFO, "Arming motors")
         return True, ""
 

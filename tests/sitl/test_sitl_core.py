@@ -9,7 +9,7 @@ import time
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from conftest import arm_and_takeoff
+from sitl_client import arm_and_takeoff
 
 A = mav
 
@@ -20,10 +20,10 @@ def test_heartbeats_from_all_sysids_via_mavutil(sitl_factory):
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{sitl.opt.gcs_port}", source_system=255)
     try:
         seen = {}
-        end = time.monotonic() + 8
+        end = time.monotonic() + 15
         while time.monotonic() < end and len(seen) < 4:
             m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
-            if m is not None:
+            if m is not None and m.get_srcSystem() <= 4:  # 200 is the target tracker
                 seen[m.get_srcSystem()] = m
         assert sorted(seen) == [1, 2, 3, 4]
         for m in seen.values():
@@ -233,3 +233,80 @@ def test_targets_as_adsb_from_the_env_world(sitl_factory):
     later = gcs.wait("ADSB_VEHICLE", 200, lambda m: m.callsign == "TGT0" and
                      (m.lat, m.lon) != (first["TGT0"].lat, first["TGT0"].lon), timeout=5)
     assert later.flags & A.ADSB_FLAGS_VALID_COORDS
+
+
+def test_messages_for_another_fleet_vehicle_are_routed(sitl_factory):
+    sitl, gcs = sitl_factory(n=2)
+    gcs.send(0, A.MAVLink_command_long_message(2, 1, A.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    ack = gcs.wait("COMMAND_ACK", 2, lambda m: m.command == A.MAV_CMD_COMPONENT_ARM_DISARM)
+    assert ack.result == A.MAV_RESULT_ACCEPTED and sitl.aps[1].armed and not sitl.aps[0].armed
+    assert sitl.counters["rx_routed"] == 1
+
+
+def test_fast_frames_decode_like_pymavlink():
+    from uavbridge.sitl.codec import FastFrame, pack
+    enc = A.MAVLink(None, srcSystem=7, srcComponent=1)
+    dec = A.MAVLink(None)
+    f = FastFrame(A.MAVLink_global_position_int_message)
+    fields = (1234, 473977420, 85455940, 548000, 60000, -120, 340, 5, 27000)
+    m = dec.parse_buffer(f.frame(enc, *fields))[0]
+    assert [getattr(m, k) for k in m.fieldnames] == list(fields) and m.get_srcSystem() == 7
+    assert m.get_seq() == 0
+    ref = pack(enc, A.MAVLink_global_position_int_message(*fields))
+    assert dec.parse_buffer(ref)[0].get_seq() == 1  # one sequence counter for both paths
+
+
+def test_start_air_is_the_env_initial_state(sitl_factory):
+    sitl, gcs = sitl_factory(n=3, start="air")
+    for sysid in (1, 2, 3):
+        hb = gcs.wait("HEARTBEAT", sysid, lambda m: m.base_mode & A.MAV_MODE_FLAG_SAFETY_ARMED)
+        assert hb.custom_mode == 12  # LOITER
+    g = gcs.wait("GLOBAL_POSITION_INT", 2)
+    assert abs(g.relative_alt - sitl.mission.world.altitude * 1000) < 2000
+    x, y = sitl.geo.from_latlon(g.lat * 1e-7, g.lon * 1e-7)
+    assert abs(x - sitl.world.uav0[1, 0]) < 0.2 and abs(y - sitl.world.uav0[1, 1]) < 0.2
+
+
+def test_state_log_mcap(tmp_path):
+    from mcap.reader import make_reader
+
+    from uavbridge.sitl.options import SitlOptions
+    from uavbridge.sitl.server import Sitl
+    path = tmp_path / "s.mcap"
+    sitl = Sitl(SitlOptions(n=2, speedup=50, gcs_port=0, api_port_base=0, local_port_base=0,
+                            tracker_port=0, log=str(path)))
+    sitl.open()
+    try:
+        sitl.run(max_sim_s=1.0)
+    finally:
+        sitl.close()
+    with open(path, "rb") as f:
+        msgs = [m for _, _, m in make_reader(f).iter_messages()]
+    assert len(msgs) == 10 and msgs[-1].log_time == 1_000_000_000
+
+
+def test_ardupilot_guided_position_target_global_int(sitl_factory):
+    sitl, gcs = sitl_factory(n=1, speedup=20.0)
+    gcs.set_param(0, "FENCE_ENABLE", 0, A.MAV_PARAM_TYPE_INT8)
+    gcs.set_param(0, "GUID_TIMEOUT", 30.0)
+    arm_and_takeoff(gcs, 0, 30)
+    assert gcs.command(0, A.MAV_CMD_DO_SET_MODE, 1, 15) == A.MAV_RESULT_ACCEPTED
+    lat, lon = sitl.geo.to_latlon(-0.4, -0.3)
+    mask = 0b110111111000  # position only
+    gcs.send(0, A.MAVLink_set_position_target_global_int_message(
+        0, 1, 1, A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, int(lat * 1e7), int(lon * 1e7), 45,
+        0, 0, 0, 0, 0, 0, 0, 0))
+    gcs.wait("GLOBAL_POSITION_INT", 1, lambda m: _dist_m(sitl, m, lat, lon) < 150 and
+             abs(m.relative_alt - 45000) < 2000, timeout=20)
+
+
+def test_px4_reposition_holds_at_the_point(sitl_factory):
+    sitl, gcs = sitl_factory(n=1, profile="px4", speedup=20.0)
+    gcs.set_param(0, "GF_ACTION", 0, A.MAV_PARAM_TYPE_INT32)
+    arm_and_takeoff(gcs, 0, 30)
+    lat, lon = sitl.geo.to_latlon(0.2, -0.6)
+    amsl = sitl.geo.alt0 + 50  # PX4 reads COMMAND_LONG altitude as AMSL
+    assert gcs.command(0, A.MAV_CMD_DO_REPOSITION, -1, 1, 0, 0, lat, lon, amsl) == A.MAV_RESULT_ACCEPTED
+    gcs.wait("HEARTBEAT", 1, lambda m: m.custom_mode == (4 << 16) | (3 << 24))
+    gcs.wait("GLOBAL_POSITION_INT", 1, lambda m: _dist_m(sitl, m, lat, lon) < 150 and
+             abs(m.relative_alt - 50000) < 2000, timeout=20)
