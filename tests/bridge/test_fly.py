@@ -73,8 +73,30 @@ def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
     rc = main(["demo", "--mission", "s3", "--speedup", "20", "--json"])
     rep = json.loads(capsys.readouterr().out)
     assert rc == (0 if rep["success"] else 1)
-    assert "apf" in rep["policy"] and any("apf" in n for n in rep["notes"])
+    # the shipped s3.pt when there is one, else apf with a note saying so
+    assert "s3.pt" in rep["policy"] or ("apf" in rep["policy"] and any("apf" in n for n in rep["notes"]))
     assert (tmp_path / "flight.mcap").stat().st_size > 10_000
     assert (tmp_path / "flight.png").stat().st_size > 1000
     assert main(["replay", "flight.mcap", "--gif", "f.gif", "--frames", "8"]) == 0
     assert (tmp_path / "f.gif").stat().st_size > 1000
+
+
+def test_checkpoint_policy_flies(sitl_env):
+    from pathlib import Path
+
+    from uavbridge.policies.common import resolve_policy_path
+    if not Path(resolve_policy_path("s3.pt")).is_file():
+        pytest.skip("no shipped s3.pt")
+    sitl, connect, _ = sitl_env(start="air", speedup=20.0)
+    r = fly(connect, policy="s3.pt", max_steps=10)
+    assert "s3.pt" in r["policy"] and r["steps"] >= 1
+
+
+def test_checkpoint_for_another_mission_is_refused(capsys):
+    from pathlib import Path
+
+    from uavbridge.policies.common import resolve_policy_path
+    if not Path(resolve_policy_path("s3.pt")).is_file():
+        pytest.skip("no shipped s3.pt")
+    assert main(["fly", "--policy", "s3.pt", "--mission", "s4"]) == 2
+    assert "s3" in capsys.readouterr().err
