@@ -56,7 +56,7 @@ def run(n: int, seconds: float, profile: str) -> dict:
         act, label = make_policy("apf", m)
         steps = int(seconds / m.world.dt)
         fl = Flight(m, act, label, FlyOptions(connect=f"udpin:127.0.0.1:{port}", max_steps=steps,
-                                              heartbeat_timeout_s=30))
+                                              heartbeat_timeout_s=30, end_on_outcome=False))
         lags = []
         orig = fl._log_step
 

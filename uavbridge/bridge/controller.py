@@ -52,6 +52,7 @@ class FlyOptions:
     max_steps: int | None = None     # default: the mission's
     lost_after_s: float = 2.0
     kill_after_steps: int | None = None  # testing: stop sending at this step (simulates a crash)
+    end_on_outcome: bool = True      # False (benchmarks): fly to the step limit regardless
     shape: str = "step"              # ramp: heading along the env's constant-rate turn; step: final
     ramp_substeps: int = 5           # heading updates per step (ramp), on the vehicle clock
 
@@ -370,6 +371,8 @@ class Flight:
                     elif k >= max_steps:
                         outcome = "timeout"
                 obs = v.observe(hold)
+                if outcome is not None and not self.opt.end_on_outcome and k < max_steps:
+                    outcome = None
                 if outcome is not None:
                     self._log_step(k, t_k, obs, None, hold, None, outcome)
                     break
