@@ -100,3 +100,46 @@ def test_checkpoint_for_another_mission_is_refused(capsys):
         pytest.skip("no shipped s3.pt")
     assert main(["fly", "--policy", "s3.pt", "--mission", "s4"]) == 2
     assert "s3" in capsys.readouterr().err
+
+
+def _free_block(n: int) -> int:
+    import socket
+    for _ in range(50):
+        from uavbridge.bridge.sitl_runner import free_udp_port
+        base = free_udp_port()
+        socks = []
+        try:
+            for i in range(n):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                socks.append(s)
+                s.bind(("127.0.0.1", base + i))
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    pytest.skip("no block of free ports")
+
+
+def test_per_vehicle_api_ports_scheme(sitl_env):
+    base = _free_block(3)
+    sitl, _, _ = sitl_env(start="air", api_port_base=base, speedup=20.0)
+    r = fly(f"udpin:127.0.0.1:{base}+", max_steps=4)
+    assert r["steps"] == 4 and all(s["rx_msgs"] > 0 for s in r["links"])
+
+
+def test_udpout_to_vehicle_ports(sitl_env):
+    # The SITL's tracker streams only to its configured ports, not to peers it learned, so
+    # over udpout the bridge hears no targets: it says so and flies on with them absent.
+    sitl, _, _ = sitl_env(start="air", speedup=2.0)
+    urls = ",".join(f"udpout:127.0.0.1:{ep.addr[1]}" for ep in sitl.endpoints)
+    r = fly(urls, max_steps=2)
+    assert r["steps"] >= 1 and all(s["rx_msgs"] > 0 for s in r["links"])
+    assert any("targets heard" in n for n in r["notes"])
+
+
+def test_px4_with_ramp_shaping(sitl_env):
+    sitl, connect, _ = sitl_env(speedup=10.0, profile="px4")  # from the ground: takeoff too
+    r = fly(connect, max_steps=6, shape="ramp")
+    assert r["steps"] == 6 and r["profile"] == "px4", (r["outcome"], r["notes"])
