@@ -103,7 +103,7 @@ class Flight:
             self._last_hb = now
             self.link.heartbeat()
         if self.log is not None and self.log.pending and not got:
-            self.log.drain()
+            self.log.drain(max_items=16)
         return got
 
     def wait(self, cond, timeout: float, what: str) -> None:

@@ -109,9 +109,13 @@ class FlightLog:
     def mavlink(self, direction: str, i: int, msg, raw: bytes, wall: float) -> None:
         self.pending.append((direction, i, msg, raw, wall))
 
-    def drain(self) -> None:
-        """Encode queued MAVLink frames (call when the control loop is idle)."""
-        items, self.pending = self.pending, []
+    def drain(self, max_items: int | None = None) -> None:
+        """Encode queued MAVLink frames (call when the control loop is idle; ``max_items``
+        bounds the time one call takes, so a decision falling due is not held up)."""
+        if max_items is None or len(self.pending) <= max_items:
+            items, self.pending = self.pending, []
+        else:
+            items, self.pending = self.pending[:max_items], self.pending[max_items:]
         for d, i, m, raw, wall in items:
             try:
                 fields = {k: _clean(getattr(m, k)) for k in m.get_fieldnames()}

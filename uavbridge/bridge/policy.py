@@ -28,6 +28,8 @@ def make_policy(name: str, mission: Mission, strict_mission: bool = True) -> tup
         raise CheckpointError(f"{name}: checkpoint support is not installed") from None
     import torch
 
+    if torch.get_num_threads() > 1:  # one small batch per decision: threads only add latency
+        torch.set_num_threads(1)
     path = resolve_policy_path(name)
     actor, meta = load_policy(path, mission, strict_mission=strict_mission)
 
