@@ -8,15 +8,12 @@ import threading
 
 import pytest
 
-from uavbridge.bridge.controller import Flight, FlyOptions
-from uavbridge.bridge.policy import make_policy
 from uavbridge.bridge.sitl_runner import free_udp_port
-from uavbridge.mission import load_mission
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
-from relay import Relay  # noqa: E402
+from bridge_relay import Relay  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -62,10 +59,3 @@ def sitl_env():
         sitl.close()
         if rl is not None:
             rl.__exit__(None, None, None)
-
-
-def fly(connect: str, mission: str = "s3", policy: str = "apf", log=None, **kw) -> dict:
-    m = load_mission(mission)
-    act, label = make_policy(policy, m)
-    opt = FlyOptions(connect=connect, **kw)
-    return Flight(m, act, label, opt, log=log).run()

@@ -10,7 +10,7 @@ import threading
 import time
 
 import pytest
-from conftest import fly
+from bridge_helpers import fly
 
 from uavbridge.bridge.controller import FlightError
 from uavbridge.bridge.mcaplog import read

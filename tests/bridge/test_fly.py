@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import fly
+from bridge_helpers import fly
 
 from uavbridge.bridge.mcaplog import FlightLog, read
 from uavbridge.bridge.replay import render
