@@ -257,6 +257,7 @@ class Flight:
         bad = [i + 1 for i in range(self.n) if not f.health_ok[i]]
         if bad:
             raise FlightError(f"pre-arm check failing on vehicle(s) {', '.join(map(str, bad))}")
+        self._handover_hook()  # on the ground nothing moves: speed up before the takeoff
         self.command_all(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arm")
         alt = self.m.world.altitude
         # PX4 reads COMMAND_LONG takeoff altitudes as AMSL, ArduPilot as relative to home
@@ -290,8 +291,12 @@ class Flight:
                 self.command_all(mav.MAV_CMD_GUIDED_CHANGE_ALTITUDE, 0, 0, 0, 0, 0, 0,
                                  self.m.world.altitude, what="altitude")
         self.send_all()
+        self._handover_hook()
+
+    def _handover_hook(self) -> None:
         if self.on_handover is not None:
-            self.on_handover()
+            hook, self.on_handover = self.on_handover, None
+            hook()
 
     def _ramp_to(self, t_start: float, tau: float, dt: float) -> None:
         """Heading setpoints along the env's constant-rate turn, ``tau`` into the step."""
