@@ -1,6 +1,8 @@
 import pytest
+import torch
 
 from uavbridge.mission import MISSIONS_DIR, load_mission
+from uavbridge.policies.common import actor_net, checkpoint_meta, save_checkpoint
 
 MISSIONS = sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml"))
 
@@ -8,3 +10,20 @@ MISSIONS = sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml"))
 @pytest.fixture(params=MISSIONS)
 def mission(request):
     return load_mission(request.param)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _threads():
+    torch.set_num_threads(1)
+
+
+@pytest.fixture()
+def ckpt(tmp_path):
+    """A valid (untrained) s3 checkpoint."""
+    torch.manual_seed(0)
+    actor = actor_net([32, 32])
+    m = load_mission("s3")
+    path = tmp_path / "s3_test.pt"
+    save_checkpoint(path, actor, checkpoint_meta(m, "mcddpg", {"beta": "ddp"}, [81, 32, 32, 2],
+                                                 0, 0.0, None))
+    return path

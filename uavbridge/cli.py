@@ -11,7 +11,8 @@ import importlib
 import sys
 
 # Each module exposes ``add_parser(subparsers)`` and ``run(args) -> int``.
-COMMANDS = ["sim", "sitl"]
+
+COMMANDS = ["sim", "train", "eval", "sitl", "fly", "replay", "demo"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,145 @@
+"""fly end to end against the SITL: ArduPilot from the ground, PX4 from the air, the log,
+replay, the CLI's errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from bridge_helpers import fly
+
+from uavbridge.bridge.mcaplog import FlightLog, read
+from uavbridge.bridge.replay import render
+from uavbridge.cli import main
+from uavbridge.sitl.modes import Mode
+
+
+def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
+    sitl, connect, _ = sitl_env(speedup=20.0)
+    log = FlightLog(str(tmp_path / "f.mcap"))
+    r = fly(connect, log=log, max_steps=30)
+    log.close()
+    assert r["profile"] == "ardupilot"
+    assert r["outcome"] in ("success", "timeout", "collision", "out_of_bounds")
+    assert r["steps"] >= 1 and r["latency_ms"]["n"] == r["steps"]
+    assert len(r["links"]) == 3 and all(s["rx_msgs"] > 0 and not s["lost"] for s in r["links"])
+    assert r["min_separation_m"] is not None
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)  # left loitering
+    topics = {t for t, _, _ in read(str(tmp_path / "f.mcap"))}
+    assert {"/bridge/meta", "/bridge/step", "/bridge/report", "/mavlink/in", "/mavlink/out",
+            "/vehicle/1/fix", "/target/0/fix", "/scene"} <= topics
+    fl = render(str(tmp_path / "f.mcap"), str(tmp_path / "f.png"))
+    assert (tmp_path / "f.png").stat().st_size > 1000 and len(fl["steps"]) == r["steps"] + 1
+
+
+def test_px4_offboard_from_air(sitl_env):
+    sitl, connect, _ = sitl_env(profile="px4", start="air")
+    r = fly(connect, max_steps=10)
+    assert r["profile"] == "px4" and r["steps"] >= 1
+    assert r["outcome"] in ("timeout", "success", "collision", "out_of_bounds")
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)
+
+
+def test_no_vehicles_is_one_line_error(capsys):
+    from uavbridge.bridge.sitl_runner import free_udp_port
+    rc = main(["fly", "--mission", "s3", "--connect", f"udpin:127.0.0.1:{free_udp_port()}",
+               "--heartbeat-timeout", "0.5"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "HEARTBEAT" in err[0]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["fly", "--connect", "tcp:1.2.3.4:5"], "--connect"),
+    (["fly", "--episodes", "3"], "--episodes"),
+    (["fly", "--policy", "nonexistent.pt"], "nonexistent.pt"),
+    (["replay", "nope.mcap", "--png", "x.png"], "nope.mcap"),
+])
+def test_user_errors(args, needle, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+
+
+def test_json_report(sitl_env, capsys):
+    sitl, connect, _ = sitl_env(start="air", speedup=20.0)
+    rc = main(["fly", "--mission", "s3", "--connect", connect, "--json", "--end", "rtl"])
+    rep = json.loads(capsys.readouterr().out)
+    assert rc == (0 if rep["success"] else 1)
+    assert rep["end_mode"] == "rtl" and all(ap.mode is Mode.RTL for ap in sitl.aps)
+
+
+def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc = main(["demo", "--mission", "s3", "--speedup", "20", "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    assert rc == (0 if rep["success"] else 1)
+    # the shipped s3.pt when there is one, else apf with a note saying so
+    assert "s3.pt" in rep["policy"] or ("apf" in rep["policy"] and any("apf" in n for n in rep["notes"]))
+    assert (tmp_path / "flight.mcap").stat().st_size > 10_000
+    assert (tmp_path / "flight.png").stat().st_size > 1000
+    assert main(["replay", "flight.mcap", "--gif", "f.gif", "--frames", "8"]) == 0
+    assert (tmp_path / "f.gif").stat().st_size > 1000
+
+
+def test_checkpoint_policy_flies(sitl_env):
+    from pathlib import Path
+
+    from uavbridge.policies.common import resolve_policy_path
+    if not Path(resolve_policy_path("s3.pt")).is_file():
+        pytest.skip("no shipped s3.pt")
+    sitl, connect, _ = sitl_env(start="air", speedup=20.0)
+    r = fly(connect, policy="s3.pt", max_steps=10)
+    assert "s3.pt" in r["policy"] and r["steps"] >= 1
+
+
+def test_checkpoint_for_another_mission_is_refused(capsys):
+    from pathlib import Path
+
+    from uavbridge.policies.common import resolve_policy_path
+    if not Path(resolve_policy_path("s3.pt")).is_file():
+        pytest.skip("no shipped s3.pt")
+    assert main(["fly", "--policy", "s3.pt", "--mission", "s4"]) == 2
+    assert "s3" in capsys.readouterr().err
+
+
+def _free_block(n: int) -> int:
+    import socket
+    for _ in range(50):
+        from uavbridge.bridge.sitl_runner import free_udp_port
+        base = free_udp_port()
+        socks = []
+        try:
+            for i in range(n):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                socks.append(s)
+                s.bind(("127.0.0.1", base + i))
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    pytest.skip("no block of free ports")
+
+
+def test_per_vehicle_api_ports_scheme(sitl_env):
+    base = _free_block(3)
+    sitl, _, _ = sitl_env(start="air", api_port_base=base, speedup=20.0)
+    r = fly(f"udpin:127.0.0.1:{base}+", max_steps=4)
+    assert r["steps"] == 4 and all(s["rx_msgs"] > 0 for s in r["links"])
+
+
+def test_udpout_to_vehicle_ports(sitl_env):
+    # The SITL's tracker streams only to its configured ports, not to peers it learned, so
+    # over udpout the bridge hears no targets: it says so and flies on with them absent.
+    sitl, _, _ = sitl_env(start="air", speedup=2.0)
+    urls = ",".join(f"udpout:127.0.0.1:{ep.addr[1]}" for ep in sitl.endpoints)
+    r = fly(urls, max_steps=2)
+    assert r["steps"] >= 1 and all(s["rx_msgs"] > 0 for s in r["links"])
+    assert any("targets heard" in n for n in r["notes"])
+
+
+def test_px4_with_ramp_shaping(sitl_env):
+    sitl, connect, _ = sitl_env(speedup=10.0, profile="px4")  # from the ground: takeoff too
+    r = fly(connect, max_steps=6, shape="ramp")
+    assert r["steps"] == 6 and r["profile"] == "px4", (r["outcome"], r["notes"])

@@ -1,0 +1,69 @@
+"""One world rebuilt from telemetry, run through the env's own compiled code.
+
+The arrays are the env's own (``sim/kernels.alloc`` for one env, viewed at env 0) and go
+through ``kernels._geometry`` / ``kernels._observe`` — the very calls of the env step — so a
+world equal to the env's gives an observation and force equal to the env's, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavbridge.mission import Mission
+from uavbridge.sim import kernels
+from uavbridge.sim.params import pack
+from uavbridge.sim.world import formation_holds, hazards
+
+
+class WorldView:
+    def __init__(self, mission: Mission) -> None:
+        self.mission = mission
+        self.pk = pk = pack(mission)
+        N, T, M = pk.n_uavs, pk.n_targets, pk.n_obstacles
+        self.N, self.T, self.M = N, T, M
+        self._st, self._sc, (self._out, _) = kernels.alloc(1, N, T, M)
+        st, sc = self._st, self._sc
+        st.uav_ok[:] = False
+        st.tgt_ok[:] = False
+        self.uav, self.uav_ok, self.tgt, self.tgt_ok = st.uav[0], st.uav_ok, st.tgt[0], st.tgt_ok
+        self.obst, self.obst_ok = st.obst[0], st.obst_ok[0]
+        self.d_uu, self.g_uo = sc.d_uu[0], sc.g_uo[0]
+        self.collided, self.outside = sc.collided[0], sc.outside[0]
+        self.obs, self.force = self._out.obs[0], self._out.force[0]
+
+    def set_obstacles(self, circles: list[tuple[float, float, float]]) -> None:
+        self.obst[:] = 0.0
+        self.obst_ok[:] = False
+        for m, (x, y, r) in enumerate(circles[: self.M]):
+            self.obst[m] = (x, y, r)
+            self.obst_ok[m] = True
+
+    def geometry(self) -> None:
+        kernels._geometry(0, self.pk.P, self._st, self._sc)
+
+    def check(self) -> tuple[bool, bool, bool]:
+        """After :meth:`geometry`: (formation holds, any collision, any out of bounds)."""
+        sc = self._sc
+        hazards(self.uav, self.uav_ok, self.obst_ok, self.pk.P, self.d_uu, self.g_uo,
+                self.collided, self.outside)
+        holds = formation_holds(self.uav, self.uav_ok, self.tgt, self.tgt_ok, self.pk.P,
+                                sc.d_ut[0], sc.near[0], sc.fill[0], sc.bear[0])
+        return bool(holds), bool(self.collided.any()), bool(self.outside.any())
+
+    def observe(self, hold: int) -> np.ndarray:
+        """After :meth:`geometry`: the observation ``[N, OBS_DIM]`` and ``self.force``."""
+        self._st.hold[0] = hold
+        kernels._observe(0, self.pk.P, self._st, self._sc, self._out.obs, self._out.force)
+        return self.obs
+
+    def min_separation(self) -> tuple[float, float]:
+        """(min UAV–UAV centre distance, min UAV–obstacle surface gap) of present ones, units."""
+        ok = np.flatnonzero(self.uav_ok)
+        d = np.inf
+        if len(ok) > 1:
+            sub = self.d_uu[np.ix_(ok, ok)] + np.eye(len(ok)) * 1e18
+            d = float(sub.min())
+        g = np.inf
+        if len(ok) and self.obst_ok.any():
+            g = float(self.g_uo[np.ix_(ok, np.flatnonzero(self.obst_ok))].min())
+        return d, g
