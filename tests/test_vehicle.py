@@ -26,13 +26,19 @@ from uavbridge.mission import load_mission
 M = load_mission("s4")
 LIM = pack_limits(M.uav, M.world.metres_per_unit)
 DT = M.world.dt
-f = st.floats(allow_nan=False, allow_infinity=False, width=64)
+# allow_subnormal=False: a native library loaded by other tests in this process (built
+# with -ffast-math) may turn on flush-to-zero, and hypothesis refuses subnormals then.
+def floats(lo=None, hi=None):
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False, allow_subnormal=False)
+
+
+f = floats()
 
 
 @settings(max_examples=300, deadline=None)
-@given(x=f.filter(lambda v: abs(v) < 10), psi=st.floats(-math.pi, math.pi),
-       v=st.floats(float(LIM[L_VMIN]), float(LIM[L_VMAX])), psi_cmd=st.floats(-10, 10),
-       v_cmd=st.floats(-1, 1), alt=st.floats(0, 200), alt_cmd=st.floats(-100, 500))
+@given(x=f.filter(lambda v: abs(v) < 10), psi=floats(-math.pi, math.pi),
+       v=floats(float(LIM[L_VMIN]), float(LIM[L_VMAX])), psi_cmd=floats(-10, 10),
+       v_cmd=floats(-1, 1), alt=floats(0, 200), alt_cmd=floats(-100, 500))
 def test_limits_never_exceeded(x, psi, v, psi_cmd, v_cmd, alt, alt_cmd):
     s = np.array([x, -x, alt, psi, v, 0.0])
     step_one(s, psi_cmd, v_cmd, alt_cmd, LIM, DT)
