@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Set up (if needed) and run the main job: the default mission (s4) flown by the apf
-# expert, with a report and a picture of the last episode.
+# Set up (if needed) and run the main job: `uavbridge demo` starts a SITL of the default
+# mission (s4, 6 vehicles) in-process, flies the shipped s4 policy over MAVLink at a
+# speedup, writes flight.mcap and flight.png and prints the report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-exec .venv/bin/uavbridge sim --mission s4 --policy apf --episodes 100 --seed 0 --png s4.png "$@"
+exec .venv/bin/uavbridge demo "$@"
