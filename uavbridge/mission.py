@@ -123,7 +123,8 @@ class Limits(_Float):
 
 
 class UavSpec(Limits):
-    count: Annotated[int, Field(ge=1, le=64, strict=True)]
+    count: Annotated[int, Field(ge=1, le=253, strict=True)]
+    """At most 253: MAVLink system ids 1…253 (254 and 255 go to the tracker and a GCS)."""
     detection_radius: PosPositive
     view_angle_deg: Annotated[float, Field(gt=0, le=360)]
     spawn: Region

@@ -63,16 +63,14 @@ def test_lossy_link_still_completes(sitl_env):
 
 @pytest.mark.parametrize("profile", ["px4", "ardupilot"])
 def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path, profile):
-    """PX4: the offboard setpoint-timeout failsafe → LOITER (HOLD). ArduPilot: the SITL's
-    GUIDED setpoint timeout covers streamed SET_POSITION_TARGET_* only, not the
-    GUIDED_CHANGE_HEADING/SPEED commands this profile sends, so its vehicles keep their last
-    heading until the GCS-heartbeat failsafe (FS_LONG_TIMEOUT 5 s) → RTL, circling home."""
+    """Both profiles: the setpoint-timeout failsafe → LOITER (PX4: offboard stream lost;
+    ArduPilot: no GUIDED heading/speed command for GUID_TIMEOUT). The GCS-heartbeat
+    failsafe may follow with RTL later; LOITER must come first."""
     # from the ground: a bridge started seconds after an airborne SITL would find its loitering
     # vehicles near (or past) the south bound already
     sitl, connect, _ = sitl_env(speedup=5.0, profile=profile)
     path = tmp_path / "f.mcap"
     flying = Mode.OFFBOARD if profile == "px4" else Mode.GUIDED
-    after = Mode.LOITER if profile == "px4" else Mode.RTL
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     p = subprocess.Popen([sys.executable, "-m", "uavbridge.cli", "fly", "--mission", "s3",
                           "--connect", connect, "--log", str(path)],
@@ -94,9 +92,13 @@ def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path, profile):
             p.wait(5)
         p.stderr.close()
     end = time.monotonic() + 10
-    while time.monotonic() < end and not all(ap.mode is after for ap in sitl.aps):
-        time.sleep(0.05)
-    assert all(ap.mode is after for ap in sitl.aps), [ap.mode for ap in sitl.aps]
+    first = [None] * len(sitl.aps)  # each vehicle's first mode after the one it flew in
+    while time.monotonic() < end and None in first:
+        for k, ap in enumerate(sitl.aps):
+            if first[k] is None and ap.mode is not flying:
+                first[k] = ap.mode
+        time.sleep(0.02)
+    assert all(m is Mode.LOITER for m in first), first
     recs = list(read(str(path)))
     steps = [d for t, _, d in recs if t == "/bridge/step"]
     assert len(steps) > 5

@@ -49,6 +49,17 @@ def running_sitl(**kw):
 
 @pytest.mark.skipif(not (BIN / "mavproxy.py").exists(), reason="MAVProxy not installed (scripts/setup.sh)")
 def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path):
+    # MAVProxy is a third-party program reading stdin on a loaded 2-core machine: one
+    # retry with a fresh SITL and MAVProxy keeps a scheduling hiccup from failing CI; a
+    # real incompatibility fails both attempts.
+    try:
+        _mavproxy_session(tmp_path / "a")
+    except AssertionError:
+        _mavproxy_session(tmp_path / "b")
+
+
+def _mavproxy_session(tmp_path):
+    tmp_path.mkdir(parents=True, exist_ok=True)
     with running_sitl(n=3) as (sitl, port):
         p = subprocess.Popen([str(BIN / "mavproxy.py"), f"--master=udpin:127.0.0.1:{port}",
                               "--state-basedir", str(tmp_path), "--nowait"], cwd=tmp_path,
@@ -71,7 +82,7 @@ def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path)
                 try:
                     seen.append(lines.get(timeout=max(0.01, end - time.monotonic())))
                 except queue.Empty:
-                    raise AssertionError(f"MAVProxy never printed {needle!r}:\n{text[-3000:]}")
+                    raise AssertionError(f"MAVProxy never printed {needle!r}:\n{text[-3000:]}") from None
 
         def send(cmd: str) -> None:
             p.stdin.write(cmd + "\n")

@@ -325,9 +325,11 @@ class Autopilot:
         if not (self.armed and self.flying):
             return
         # setpoint stream lost → LOITER (hold)
-        if self.sp is not None and self.mode in (Mode.OFFBOARD, Mode.GUIDED) and self.sp_wall \
+        guided = self.sp is not None or (self.mode is Mode.GUIDED and self.heading_hold is not None)
+        if guided and self.mode in (Mode.OFFBOARD, Mode.GUIDED) and self.sp_wall \
                 and wall - self.sp_wall[-1] > self.params.get("setpoint_timeout"):
             self.sp = None
+            self.heading_hold = None
             self.say(SEV_CRITICAL, "Failsafe: setpoint timeout, LOITER")
             self.set_mode(Mode.LOITER, s, "failsafe")
         # GCS heartbeat lost → RTL (only once a GCS has been seen, like the real ones)

@@ -4,6 +4,7 @@ ACKs it to the requester. Anything not listed → MAV_RESULT_UNSUPPORTED."""
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
@@ -147,6 +148,7 @@ def _g_speed(sitl, i, c, addr):
     if not (c.p[1] > 0 and math.isfinite(c.p[1])):
         return DENIED
     sitl.aps[i].speed_override = c.p[1]
+    _guided_setpoint(sitl.aps[i])
     return ACCEPTED
 
 
@@ -162,7 +164,14 @@ def _g_heading(sitl, i, c, addr):
         return DENIED
     sitl.aps[i].sp = None
     sitl.aps[i].heading_hold = yaw_to_psi(math.radians(c.p[1]))
+    _guided_setpoint(sitl.aps[i])
     return ACCEPTED
+
+
+def _guided_setpoint(ap) -> None:
+    # A heading/speed command is ArduPlane's guided setpoint: it arms the same
+    # setpoint-timeout failsafe as a streamed SET_POSITION_TARGET (GUID_TIMEOUT).
+    ap.sp_wall = (ap.sp_wall + [time.monotonic()])[-2:]
 
 
 def _request_message(sitl, i, c, addr):
