@@ -82,6 +82,7 @@ class Autopilot:
     takeoff_psi: float = 0.0
     sp: Setpoint | None = None
     sp_wall: list[float] = field(default_factory=list)  # wall times of the last setpoints
+    guided_cmd: bool = False  # a GUIDED heading/speed/altitude command is in force
     # mission (items per type), progress
     items: dict[int, list[MissionItem]] = field(default_factory=lambda: {0: [], 1: [], 2: []})
     current: int = 0
@@ -145,6 +146,7 @@ class Autopilot:
             self.radius_m = None
             self.heading_hold = None
             self.sp = None
+            self.guided_cmd = False
         if mode is Mode.RTL:
             self.alt_target = self.params.get("rtl_alt")
             self.centre = self._rtl_point(s)
@@ -325,11 +327,12 @@ class Autopilot:
         if not (self.armed and self.flying):
             return
         # setpoint stream lost → LOITER (hold)
-        guided = self.sp is not None or (self.mode is Mode.GUIDED and self.heading_hold is not None)
+        guided = self.sp is not None or (self.mode is Mode.GUIDED and self.guided_cmd)
         if guided and self.mode in (Mode.OFFBOARD, Mode.GUIDED) and self.sp_wall \
                 and wall - self.sp_wall[-1] > self.params.get("setpoint_timeout"):
             self.sp = None
             self.heading_hold = None
+            self.guided_cmd = False
             self.say(SEV_CRITICAL, "Failsafe: setpoint timeout, LOITER")
             self.set_mode(Mode.LOITER, s, "failsafe")
         # GCS heartbeat lost → RTL (only once a GCS has been seen, like the real ones)

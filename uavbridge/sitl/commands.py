@@ -156,6 +156,7 @@ def _g_alt(sitl, i, c, addr):
     if c.alt is None:
         return DENIED
     sitl.aps[i].alt_target = c.alt
+    _guided_setpoint(sitl.aps[i])
     return ACCEPTED
 
 
@@ -172,6 +173,7 @@ def _guided_setpoint(ap) -> None:
     # A heading/speed command is ArduPlane's guided setpoint: it arms the same
     # setpoint-timeout failsafe as a streamed SET_POSITION_TARGET (GUID_TIMEOUT).
     ap.sp_wall = (ap.sp_wall + [time.monotonic()])[-2:]
+    ap.guided_cmd = True
 
 
 def _request_message(sitl, i, c, addr):
