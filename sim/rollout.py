@@ -53,6 +53,16 @@ class EvalResult:
         d.pop("trajectory")
         return d
 
+    def text(self, title: str) -> str:
+        """The human-readable report of ``sim`` and ``eval``."""
+        lo, hi = self.success_ci95
+        cost = f"{self.avg_step_cost:.1f}" if self.avg_step_cost is not None else "n/a"
+        return (f"{title}\n"
+                f"  success rate   {self.success_rate:.3f}  (95% CI {lo:.3f}–{hi:.3f})\n"
+                f"  avg step cost  {cost}  (successful episodes; all: {self.mean_steps:.1f})\n"
+                f"  collisions     {self.collision_rate:.3f}   out of bounds "
+                f"{self.out_of_bounds_rate:.3f}   timeouts {self.timeout_rate:.3f}")
+
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     if n == 0:

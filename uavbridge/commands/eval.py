@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
             mission = load_mission(args.mission)
         actor, meta = load_policy(path, mission, device=args.device)
         policy = torch_policy(actor, args.device)
-    res = evaluate(mission, policy, args.episodes, args.seed)
+    res = evaluate(mission, policy, args.episodes, args.seed, with_force=args.policy == "apf")
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
                **res.summary()}
@@ -55,11 +55,5 @@ def run(args: argparse.Namespace) -> int:
             out["trained_env_steps"] = meta.get("env_steps")
         print(json.dumps(out))
         return 0
-    lo, hi = res.success_ci95
-    cost = f"{res.avg_step_cost:.1f}" if res.avg_step_cost is not None else "n/a"
-    print(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}")
-    print(f"  success rate   {res.success_rate:.3f}  (95% CI {lo:.3f}–{hi:.3f})")
-    print(f"  avg step cost  {cost}  (successful episodes; all: {res.mean_steps:.1f})")
-    print(f"  collisions     {res.collision_rate:.3f}   out of bounds {res.out_of_bounds_rate:.3f}"
-          f"   timeouts {res.timeout_rate:.3f}")
+    print(res.text(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}"))
     return 0

@@ -40,13 +40,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"mission": mission.name, "policy": args.policy, **res.summary()}))
         return 0
-    lo, hi = res.success_ci95
-    cost = f"{res.avg_step_cost:.1f}" if res.avg_step_cost is not None else "n/a"
-    print(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}")
-    print(f"  success rate   {res.success_rate:.3f}  (95% CI {lo:.3f}–{hi:.3f})")
-    print(f"  avg step cost  {cost}  (successful episodes; all: {res.mean_steps:.1f})")
-    print(f"  collisions     {res.collision_rate:.3f}   out of bounds {res.out_of_bounds_rate:.3f}"
-          f"   timeouts {res.timeout_rate:.3f}")
+    print(res.text(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}"))
     if args.png:
         print(f"  drew the last episode of env 0 to {args.png}")
     return 0
