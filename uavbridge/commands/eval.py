@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.errors import UserError
+from uavbridge.commands.episodes import add_episode_args, check_episode_args
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -14,10 +14,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "the packaged policies/ folder), 'apf' or 'random'")
     p.add_argument("--mission", help="mission to fly (default: the checkpoint's; required "
                    "for apf / random)")
-    p.add_argument("--episodes", type=int, default=1000)
-    p.add_argument("--seed", type=int, default=7, help="env seed of the episode set")
+    add_episode_args(p, episodes=1000, seed=7)
     p.add_argument("--device", default="cpu")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
     return p
 
 
@@ -25,10 +23,7 @@ def run(args: argparse.Namespace) -> int:
     from uavbridge.mission import load_mission
     from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
 
-    if args.episodes < 1:
-        raise UserError(f"--episodes must be ≥ 1, got {args.episodes}")
-    if args.seed < 0:
-        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+    check_episode_args(args)
     meta = None
     if args.policy in ("apf", "random"):
         mission = load_mission(args.mission or "s4")
@@ -37,7 +32,10 @@ def run(args: argparse.Namespace) -> int:
         import torch
 
         from uavbridge.policies.common import (
-            load_policy, read_checkpoint, resolve_policy_path, torch_policy,
+            load_policy,
+            read_checkpoint,
+            resolve_policy_path,
+            torch_policy,
         )
         torch.set_num_threads(2)
         path = resolve_policy_path(args.policy)

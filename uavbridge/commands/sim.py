@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from uavbridge.commands.episodes import add_episode_args, check_episode_args
 from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
 
@@ -13,20 +14,15 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("sim", help="run episodes with the apf expert or a random policy")
     p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
     p.add_argument("--policy", default="apf", choices=["apf", "random"])
-    p.add_argument("--episodes", type=int, default=10)
-    p.add_argument("--seed", type=int, default=0)
+    add_episode_args(p, episodes=10, seed=0)
     p.add_argument("--png", help="draw the last episode of env 0 to this PNG")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
 
-    if args.episodes < 1:
-        raise UserError(f"--episodes must be ≥ 1, got {args.episodes}")
-    if args.seed < 0:
-        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+    check_episode_args(args)
     mission = load_mission(args.mission)
     policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
     res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png),
