@@ -91,6 +91,10 @@ class Args:
     """value a failed episode's end (collision, out of bounds) as paying the step reward
     forever, r_step / (1 − γ), instead of 0: otherwise crashing early beats the step
     penalty whenever success is rare (what s4 trained into: 99 % collisions)"""
+    nstep: int = 1
+    """n-step returns for Critic1: the TD target sums up to n rewards of the same env
+    before bootstrapping (stopping at an episode's end), so the sparse +10 of a formation
+    reaches the first steps of the approach n times faster; 1 = the paper's one-step DDPG"""
     beta_min: float = 0.05
     """DDP clips β₁ to [beta_min, 1 − beta_min]"""
     beta_warmup: int = 2_000_000
@@ -272,7 +276,9 @@ def train(args: Args, log=print) -> dict:
     opt_a = torch.optim.Adam(actor.parameters(), lr=args.lr_actor)
     opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic)
     ddp = DDP(args.ddp_fast, args.ddp_slow, args.ddp_smooth, args.beta_min)
-    buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S)
+    if args.nstep < 1:
+        raise UserError(f"--set nstep={args.nstep}: must be ≥ 1")
+    buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S, block=E)
     batch_env = max(1, args.batch_size // N)
     fail_v = mission.rewards.step / (1.0 - args.gamma)
 
@@ -384,15 +390,20 @@ def train(args: Args, log=print) -> dict:
         tmp.replace(run_dir / "resume.pt")
 
     def update() -> None:
-        b = buf.sample(batch_env, rng, dev)
+        if args.nstep > 1:
+            b = buf.sample_nstep(batch_env, args.nstep, args.gamma, rng, dev)
+            disc = b["disc"][:, None]
+        else:
+            b = buf.sample(batch_env, rng, dev)
+            disc = args.gamma
         o, s, a, r = b["obs"], b["state"], b["act"], b["rew"]
         if use_c1:
             with torch.no_grad():
                 a2 = actor_t(b["next_obs"])
                 qt = critic_t(critic_input(b["next_obs"], b["next_state"], a2, perm)).squeeze(-1)
-                y = r + args.gamma * (1.0 - b["term"])[:, None] * qt
+                y = r + disc * (1.0 - b["term"])[:, None] * qt
                 if args.fail_value:
-                    y = y + args.gamma * fail_v * b["fail"][:, None]
+                    y = y + disc * fail_v * b["fail"][:, None]
             q = critic(critic_input(o, s, a, perm)).squeeze(-1)
             loss_c = ((q - y) ** 2).mean()
             opt_c.zero_grad(set_to_none=True)
@@ -455,7 +466,8 @@ def train(args: Args, log=print) -> dict:
         term = (done & ~info["truncated"]).astype(np.float32)
         fail = (done & (info["collision"] | info["out_of_bounds"])).astype(np.float32)
         buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs,
-                next_state=next_state, force=force, term=term, fail=fail)
+                next_state=next_state, force=force, term=term, fail=fail,
+                done=done.astype(np.float32))
         ep_ret += rew.mean(axis=1)
         if done.any():
             d = np.flatnonzero(done)

@@ -219,8 +219,14 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
                 f = _rep(g_uo[i, m], P[P_APF_D0_OBS], eta)
                 if f > 0.0:
                     d = max(g_uo[i, m] + obst[m, 2] + P[P_UAV_R], 1e-9)
-                    fx += f * (x - obst[m, 0]) / d
-                    fy += f * (y - obst[m, 1]) / d
+                    nx, ny = (x - obst[m, 0]) / d, (y - obst[m, 1]) / d
+                    # Plus a tangential (vortex) part toward the side the UAV already
+                    # flies to (its velocity: no chattering between sides): a pure
+                    # gradient field has a minimum in front of each obstacle, where a
+                    # fixed wing (it cannot stop) circles for ever.
+                    side = 1.0 if ny * kin[i, 2] - nx * kin[i, 3] <= 0.0 else -1.0
+                    fx += f * (nx - side * ny)
+                    fy += f * (ny + side * nx)
         vxi, vyi = kin[i, 2], kin[i, 3]
         reach = 2.0 * P[P_UAV_VMAX] * P[P_APF_HORIZON]  # no closer than this within the horizon
         for u in range(N):

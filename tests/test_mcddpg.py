@@ -176,3 +176,36 @@ def test_smoke_fail_value(tmp_path):
     assert out["updates"] > 0
     rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
     assert math.isfinite(float(rows[-1]["critic_loss"]))
+
+
+def test_smoke_nstep(tmp_path):
+    out = train(small_args(tmp_path, nstep=5, fail_value=True))
+    assert out["updates"] > 0
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    assert math.isfinite(float(rows[-1]["critic_loss"]))
+
+
+def test_nstep_returns_walk_one_env_and_stop_at_done():
+    """Block of 2 envs: env 0 ends at its 2nd step; env 1 runs on. Hand-computed sums."""
+    import numpy as np
+
+    from uavbridge.policies.common import ReplayBuffer
+    g = 0.5
+    b = ReplayBuffer(8, 1, 81, 3, block=2)
+    for t in range(4):  # rewards: env 0 → 1, 2, 3, 4; env 1 → 10, 20, 30, 40
+        r = np.array([[t + 1.0], [10.0 * (t + 1)]])
+        done = np.array([t == 1, False], np.float32)
+        nxt = np.full((2, 1, 81), float(t))
+        b.add(obs=np.zeros((2, 1, 81)), state=np.zeros((2, 3)), act=np.zeros((2, 1, 2)),
+              rew=r, next_obs=nxt, next_state=np.zeros((2, 3)), force=np.zeros((2, 1, 2)),
+              term=done, fail=np.zeros(2), done=done)
+    rng = np.random.default_rng(0)
+    s = b.sample_nstep(400, 3, g, rng, torch.device("cpu"))
+    got = {(round(float(x), 6), round(float(d), 6), float(o)) for x, d, o in
+           zip(s["rew"][:, 0], s["disc"], s["next_obs"][:, 0, 0])}
+    # starts at t = 0, 1 only (t = 2, 3 lack two written successors)
+    assert got == {(1 + 0.5 * 2, 0.25, 1.0),          # env 0 from t=0: stops at its done
+                   (2.0, 0.5, 1.0),                   # env 0 from t=1: done at once
+                   (10 + 0.5 * 20 + 0.25 * 30, 0.125, 2.0),
+                   (20 + 0.5 * 30 + 0.25 * 40, 0.125, 3.0)}
+    assert float(s["term"][s["next_obs"][:, 0, 0] == 1.0].min()) == 1.0
