@@ -16,6 +16,10 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   points at the centre.
 * **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from
   obstacles, other UAVs and the four bounds, ``d`` surface to surface, active inside ``d₀``.
+  Obstacles add a tangential part of the same size, toward the side the UAV already flies
+  to (a rotational "vortex" field): the pure gradient field has an equilibrium in front of
+  each obstacle, where a fixed wing — it cannot stop — circles until the episode times
+  out (apf expert, 500 episodes seed 7: s1 0.03 → 0.64, s3 0.87 → 0.98, s4 0.31 → 0.61).
 * ``F = F_att + F_rep`` (Eq. 14), its norm capped at ``apf.max_force``.
 * **Critic2** (Eq. 15): ``q_F(s, a) = −|F(s)|·(1 − cos χ)``, χ the angle between the
   action (a velocity vector) and ``F``. ``F`` does not depend on the action, so the env
