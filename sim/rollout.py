@@ -22,6 +22,18 @@ from uavbridge.sim.vehicle import S_X, S_Y
 
 from uavbridge.mission import Mission
 
+MAX_ENVS = 1024
+"""Envs ``evaluate`` runs side by side (at most)."""
+
+
+def episode_slot(i: int, episodes: int, max_envs: int = MAX_ENVS) -> tuple[int, int]:
+    """Episode ``i`` of the set of ``episodes`` → (env index, that env's episode number):
+    the world of ``evaluate(…, episodes, seed)``'s episode ``i`` is
+    ``kernels.episode_key(seed, env, number)`` (the SITL's scenario reset draws it)."""
+    E = min(episodes, max_envs)
+    return i % E, i // E
+
+
 Policy = Callable[[np.ndarray, UavEnv], np.ndarray]
 """``policy(obs[E, N, O], env) -> actions[E, N, 2]``; may read ``env.force``."""
 
@@ -88,7 +100,7 @@ def apf_policy(obs: np.ndarray, env: UavEnv) -> np.ndarray:
 
 
 def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
-             max_envs: int = 1024, record: bool = False,
+             max_envs: int = MAX_ENVS, record: bool = False,
              progress: Callable[[int], None] | None = None,
              with_force: bool = True) -> EvalResult:
     """``with_force=False`` for policies that never read ``env.force`` (faster)."""

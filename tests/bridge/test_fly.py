@@ -50,7 +50,8 @@ def test_no_vehicles_is_one_line_error(capsys):
 
 @pytest.mark.parametrize("args,needle", [
     (["fly", "--connect", "tcp:1.2.3.4:5"], "--connect"),
-    (["fly", "--episodes", "3"], "--episodes"),
+    (["fly", "--episodes", "0"], "--episodes"),
+    (["fly", "--seed", "-1"], "--seed"),
     (["fly", "--policy", "nonexistent.pt"], "nonexistent.pt"),
     (["replay", "nope.mcap", "--png", "x.png"], "nope.mcap"),
 ])
@@ -143,3 +144,29 @@ def test_px4_with_ramp_shaping(sitl_env):
     sitl, connect, _ = sitl_env(speedup=10.0, profile="px4")  # from the ground: takeoff too
     r = fly(connect, max_steps=6, shape="ramp")
     assert r["steps"] == 6 and r["profile"] == "px4", (r["outcome"], r["notes"])
+
+
+def test_critic_channel_and_policy_metadata(sitl_env, tmp_path):
+    import math
+
+    import numpy as np
+    import torch
+
+    from uavbridge.bridge.mcaplog import read_metadata
+    from uavbridge.bridge.policy import critic2
+    from uavbridge.sim.apf import q_f
+    sitl, connect, _ = sitl_env(start="air", speedup=20.0)
+    log = FlightLog(str(tmp_path / "f.mcap"))
+    r = fly(connect, policy="s3.pt", log=log, max_steps=8)
+    log.close()
+    rows = [m for t, _, m in read(str(tmp_path / "f.mcap"), {"/bridge/critic"})]
+    assert len(rows) == r["steps"] >= 1
+    for m in rows:
+        assert len(m["q_f"]) == 3 and len(m["force"]) == 3
+        assert all(q is not None and math.isfinite(q) and q <= 1e-9 for q in m["q_f"])
+        assert all(math.isfinite(x) for f in m["force"] for x in f)
+    meta = read_metadata(str(tmp_path / "f.mcap"))["uavbridge.policy"]
+    assert meta["algo"] == "mcddpg" and "beta" in meta and "s3.pt" in meta["label"]
+    rng = np.random.default_rng(0)  # the bridge's numpy Critic2 is sim.apf.q_f
+    f, a = rng.normal(size=(50, 2)) * 3, rng.uniform(-1, 1, (50, 2))
+    assert np.allclose(critic2(f, a), q_f(torch.from_numpy(f), torch.from_numpy(a)).numpy())

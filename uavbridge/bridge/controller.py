@@ -21,6 +21,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from uavbridge.bridge.fleet import Fleet
 from uavbridge.bridge.geo import Geo
 from uavbridge.bridge.link import Link
+from uavbridge.bridge.policy import algo_metadata, critic2
 from uavbridge.bridge.setpoints import for_profile
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.errors import UserError
@@ -34,6 +35,7 @@ AP_ARDU, AP_PX4 = mav.MAV_AUTOPILOT_ARDUPILOTMEGA, mav.MAV_AUTOPILOT_PX4
 APM_GUIDED, APM_LOITER, APM_RTL = 15, 12, 11
 PX4_OFFBOARD, PX4_AUTO, PX4_LOITER, PX4_RTL = 6, 4, 3, 5
 FENCE_CIRCLE_EXCLUSION = 5004
+SCENARIO_RESET = mav.MAV_CMD_USER_1  # the SITL's scenario reset (docs/sitl.md)
 
 
 class FlightError(UserError):
@@ -55,6 +57,7 @@ class FlyOptions:
     end_on_outcome: bool = True      # False (benchmarks): fly to the step limit regardless
     shape: str = "step"              # ramp: heading along the env's constant-rate turn; step: final
     ramp_substeps: int = 5           # heading updates per step (ramp), on the vehicle clock
+    scenario: tuple[int, int, int] | None = None  # (episode i, of, seed): SITL scenario reset
 
 
 class Flight:
@@ -180,13 +183,38 @@ class Flight:
             if detected and detected != self.profile:
                 self.notes.append(f"--profile {self.profile} but HEARTBEAT says {detected}")
         self.setpoints = for_profile(self.profile, self.link, self.geo.mpu)
-        self.wait(lambda: bool(np.isfinite(f.pos_t).all()), 5.0,
+        self.wait_world()
+
+    def wait_world(self, after: float = -np.inf) -> None:
+        """Positions of every vehicle and (≤ 5 s) the targets' tracker feed, newer than
+        vehicle time ``after``."""
+        f = self.fleet
+        self.wait(lambda: bool((f.pos_t > after).all()), 5.0,
                   "GLOBAL_POSITION_INT from every vehicle")
         try:  # the tracker feed (ADSB_VEHICLE): every target once before the policy flies
-            self.wait(lambda: bool(np.isfinite(f.tgt_t).all()), 5.0, "the targets' ADSB_VEHICLE")
+            self.wait(lambda: bool((f.tgt_t > after).all()), 5.0, "the targets' ADSB_VEHICLE")
         except FlightError:
             self.notes.append(f"only {int(np.isfinite(f.tgt_t).sum())} of {self.view.T} targets "
                               f"heard before take-over (the others are absent until heard)")
+
+    def reset_scenario(self) -> None:
+        """SITL only: re-draw the world as episode i of the ``eval`` set and re-spawn the
+        vehicles (one command to vehicle 1; the world is shared), then forget the old
+        world's telemetry and wait for the new one's."""
+        i, of, seed = self.opt.scenario
+        what = (f"the scenario reset for episode {i} (MAV_CMD_USER_1, a `uavbridge sitl` command; "
+                f"a real autopilot flies one episode per fly run, without --seed)")
+        try:
+            r = self.command_ack(0, SCENARIO_RESET, i, of, seed, 0, 0, 0, 0, timeout=3.0)
+        except FlightError:
+            raise FlightError(f"vehicle 1 did not answer {what}") from None
+        if r != mav.MAV_RESULT_ACCEPTED:
+            name = mav.enums["MAV_RESULT"][r].name if r in mav.enums["MAV_RESULT"] else r
+            raise FlightError(f"vehicle 1 answered {name} to {what}")
+        f = self.fleet
+        f.pos_t[:] = -np.inf  # samples from before the reset must not count
+        f.tgt_t[:] = -np.inf
+        self.wait_world(after=f.clock + 1e-3)
 
     def load_obstacles(self) -> None:
         """Obstacles: the fence exclusion circles vehicle 1 reports, cross-checked with the
@@ -435,6 +463,14 @@ class Flight:
             "setpoint": [[round(math.degrees(0.5 * math.pi - s[0]) % 360, 3), round(s[1] * self.geo.mpu, 3)]
                          for s in self.sp],
             "latency_ms": lat}, wall)
+        if act is not None:  # Critic2 of the action sent, on the APF force of this world
+            q = critic2(v.force, act)
+            ok = v.uav_ok
+            self.log.write("/bridge/critic", {
+                "k": k, "t_vehicle": t - self.t0,
+                "force": [[round(float(x), 6) for x in v.force[i]] if ok[i] else None for i in range(self.n)],
+                "force_norm": [round(float(np.hypot(*v.force[i])), 6) if ok[i] else None for i in range(self.n)],
+                "q_f": [round(float(q[i]), 6) if ok[i] else None for i in range(self.n)]}, wall)
         for i in range(self.n):
             if v.uav_ok[i]:
                 lat_, lon_ = self.geo.to_latlon(v.uav[i, S_X], v.uav[i, S_Y])
@@ -476,9 +512,13 @@ class Flight:
         interrupted = False
         try:
             self.connect()
+            if self.opt.scenario is not None:
+                self.reset_scenario()
             self.load_obstacles()
             if self.log is not None:
                 self.log.write("/bridge/meta", self.meta())
+                self.log.metadata("uavbridge.policy", {"label": self.label,
+                                                       **algo_metadata(getattr(self.act, "meta", None))})
             self.takeoff()
             self.hand_over()
             res = self.control()
@@ -519,7 +559,9 @@ class Flight:
                 "ring": [m.task.ring.inner, m.task.ring.outer], "uav_radius": m.uav.radius,
                 "metres_per_unit": m.world.metres_per_unit,
                 "origin": [m.world.origin.lat, m.world.origin.lon, m.world.origin.alt],
-                "obstacles": [list(c) for c in self.obstacles], "mission_json": m.model_dump(mode="json")}
+                "obstacles": [list(c) for c in self.obstacles],
+                "episode": None if self.opt.scenario is None else dict(zip(("index", "of", "seed"), self.opt.scenario)),
+                "mission_json": m.model_dump(mode="json")}
 
     def link_stats(self) -> list[dict]:
         out = []

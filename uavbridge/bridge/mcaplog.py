@@ -3,6 +3,7 @@
 Channels: ``/mavlink/in`` and ``/mavlink/out`` (every frame: raw bytes base64 + decoded
 fields), ``/bridge/step`` (per decision: world, observations, actions, setpoints, ages,
 latency), ``/bridge/meta`` (mission, obstacles — once), ``/bridge/report`` (at the end),
+``/bridge/critic`` (per decision: APF force, Critic2 value ``q_F`` of the action sent),
 ``/vehicle/<sysid>/fix`` and ``/target/<j>/fix`` (``foxglove.LocationFix``) and ``/scene``
 (``foxglove.SceneUpdate``: UAVs, targets, rings, obstacles in the local ``map`` frame, m).
 
@@ -106,6 +107,11 @@ class FlightLog:
         self.w.add_message(self._chan(topic, schema), log_time=t, publish_time=t,
                            data=json.dumps(obj, separators=(",", ":")).encode())
 
+    def metadata(self, name: str, values: dict) -> None:
+        """An MCAP metadata record (string → string; other values as JSON)."""
+        self.w.add_metadata(name, {k: v if isinstance(v, str) else json.dumps(_clean(v))
+                                   for k, v in values.items()})
+
     def mavlink(self, direction: str, i: int, msg, raw: bytes, wall: float) -> None:
         self.pending.append((direction, i, msg, raw, wall))
 
@@ -159,27 +165,38 @@ class FlightLog:
         self.closed = True
 
 
-def read(path: str, topics: set[str] | None = None):
-    """Yield (topic, log_time ns, decoded JSON) from a flight log, complete or truncated."""
+def _records(path: str):
+    """The MCAP records of a file, up to its last whole chunk when truncated."""
     from mcap.stream_reader import StreamReader
-    from mcap.records import Channel, Message
-    chans: dict[int, str] = {}
     with open(path, "rb") as f:
         it = StreamReader(f).records
         while True:
             try:
-                r = next(it)
+                yield next(it)
             except StopIteration:
                 return
             except Exception:  # truncated tail (a killed writer): stop at the last whole chunk
                 return
-            if isinstance(r, Channel):
-                chans[r.id] = r.topic
-            elif isinstance(r, Message):
-                topic = chans.get(r.channel_id)
-                if topic is None or (topics is not None and topic not in topics):
-                    continue
-                try:
-                    yield topic, r.log_time, json.loads(r.data)
-                except ValueError:
-                    continue
+
+
+def read(path: str, topics: set[str] | None = None):
+    """Yield (topic, log_time ns, decoded JSON) from a flight log, complete or truncated."""
+    from mcap.records import Channel, Message
+    chans: dict[int, str] = {}
+    for r in _records(path):
+        if isinstance(r, Channel):
+            chans[r.id] = r.topic
+        elif isinstance(r, Message):
+            topic = chans.get(r.channel_id)
+            if topic is None or (topics is not None and topic not in topics):
+                continue
+            try:
+                yield topic, r.log_time, json.loads(r.data)
+            except ValueError:
+                continue
+
+
+def read_metadata(path: str) -> dict[str, dict[str, str]]:
+    """The MCAP metadata records of a flight log (name → {key: value}), truncated or not."""
+    from mcap.records import Metadata
+    return {r.name: dict(r.metadata) for r in _records(path) if isinstance(r, Metadata)}

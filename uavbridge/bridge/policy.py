@@ -19,9 +19,13 @@ Act = Callable[[object], np.ndarray]
 
 
 def make_policy(name: str, mission: Mission, strict_mission: bool = True) -> tuple[Act, str]:
-    """→ (act(worldview) → actions [N, 2] float32, a label for the report)."""
+    """→ (act(worldview) → actions [N, 2] float32, a label for the report). ``act.meta``:
+    the algorithm metadata (a checkpoint's ``meta``, or ``{"algo": "apf"}``)."""
     if name == "apf":
-        return (lambda w: apf_action(w.force)), "apf"
+        def apf(w) -> np.ndarray:
+            return apf_action(w.force)
+        apf.meta = {"algo": "apf"}
+        return apf, "apf"
     try:
         from uavbridge.policies.common import load_policy, resolve_policy_path
     except ImportError:  # pragma: no cover - the policies package is part of uavbridge
@@ -36,7 +40,34 @@ def make_policy(name: str, mission: Mission, strict_mission: bool = True) -> tup
     @torch.no_grad()
     def act(w) -> np.ndarray:
         return actor(torch.from_numpy(w.obs)).numpy().astype(np.float32)
+    act.meta = meta
     return act, f"{Path(path).name} ({meta.get('algo', '?')})"
+
+
+def algo_metadata(meta: dict | None) -> dict:
+    """The checkpoint's algorithm metadata for the flight log: algo, β (a value the
+    checkpoint holds, else its β setting, e.g. ``ddp`` = adaptive), training extent."""
+    meta = meta or {}
+    args = meta.get("args") if isinstance(meta.get("args"), dict) else {}
+    out = {"algo": meta.get("algo", "?")}
+    for k in ("beta", "beta_final", "beta_min", "beta_warmup"):
+        v = meta.get(k, args.get(k))
+        if v is not None:
+            out[k] = v
+    for k in ("mission", "mission_hash", "env_steps", "git_rev", "created", "eval"):
+        if k in meta:
+            out[k] = meta[k]
+    return out
+
+
+def critic2(force: np.ndarray, action: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+    """Critic2 (Eq. 15) of ``action`` under the APF ``force``, per vehicle [N]: the formula
+    of ``sim.apf.q_f`` (the trainer's, in torch) in numpy, so an ``apf`` flight needs no
+    torch (tests/bridge check the two agree)."""
+    f = np.asarray(force, np.float64)
+    a = np.asarray(action, np.float64)
+    fn, an = np.linalg.norm(f, axis=-1), np.linalg.norm(a, axis=-1)
+    return -fn * (1.0 - (f * a).sum(-1) / (fn * an + eps))
 
 
 def default_policy(mission: Mission) -> tuple[str, str | None]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.commands.episodes import EVAL_SEED, add_episode_args, check_episode_args
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -14,7 +14,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "the packaged policies/ folder), 'apf' or 'random'")
     p.add_argument("--mission", help="mission to fly (default: the checkpoint's; required "
                    "for apf / random)")
-    add_episode_args(p, episodes=1000, seed=7)
+    add_episode_args(p, episodes=1000, seed=EVAL_SEED)
     p.add_argument("--device", default="cpu")
     return p
 

@@ -234,7 +234,29 @@ def _set_current(sitl, i, c, addr):
     return ACCEPTED if sitl.missions[i].set_current(int(c.p[0])) else DENIED
 
 
+SCENARIO_RESET = mav.MAV_CMD_USER_1  # 31010, SITL only (docs/sitl.md)
+
+
+def _whole(x: float, lo: float) -> int | None:
+    return int(x) if math.isfinite(x) and x == int(x) and x >= lo else None
+
+
+def _scenario_reset(sitl, i, c, addr):
+    """param1 episode i (≥ 0), param2 the set's size (≥ i+1; 0/NaN: i+1), param3 the seed
+    (NaN: ``--seed``): the world of ``eval --episodes <param2> --seed <param3>``'s episode i."""
+    ep = _whole(c.p[0], 0)
+    of = ep + 1 if ep is not None and (not math.isfinite(c.p[1]) or c.p[1] == 0) else _whole(c.p[1], 1)
+    seed = None if not math.isfinite(c.p[2]) else _whole(c.p[2], 0)
+    if ep is None or of is None or ep >= of or (math.isfinite(c.p[2]) and seed is None):
+        sitl.aps[i].say(mav.MAV_SEVERITY_WARNING, "Scenario reset refused: param1 episode, "
+                        "param2 episodes > param1, param3 seed must be whole numbers ≥ 0")
+        return DENIED
+    sitl.reset_episode(ep, of, seed)
+    return ACCEPTED
+
+
 _HANDLERS = {
+    SCENARIO_RESET: _scenario_reset,                         # 31010, SITL only
     mav.MAV_CMD_COMPONENT_ARM_DISARM: _arm,                  # 400
     mav.MAV_CMD_NAV_TAKEOFF: _takeoff,                       # 22
     mav.MAV_CMD_DO_SET_MODE: _set_mode,                      # 176

@@ -74,6 +74,9 @@ def _check_options(o: SitlOptions) -> None:
         raise OptionError(f"--tracker-sysid {o.tracker_sysid} collides with vehicle sysids 1…{o.n}")
 
 
+FREEZE_S = 30.0  # a scenario reset holds the world still at most this long (wall s)
+
+
 class Sitl:
     def __init__(self, opt: SitlOptions) -> None:
         _check_options(opt)
@@ -84,7 +87,10 @@ class Sitl:
         w = mission.world
         self.mpu = w.metres_per_unit
         self.geo = Geo(w.origin.lat, w.origin.lon, w.origin.alt, self.mpu)
+        self.seed = seed
         self.world = World(mission, n, seed)
+        self.episode: tuple[int, int, int] | None = None  # (i, of, seed) after a scenario reset
+        self.frozen_until: float | None = None  # wall time; the world holds still until then
         self.lim = pack_limits(mission.uav, self.mpu)
         self.profile = Profile(opt.profile)
         self.clock = SimClock(opt.tick_hz, opt.speedup)
@@ -110,9 +116,7 @@ class Sitl:
                                         self.mpu)[0]
             s = self.states[i]
             if opt.start == "air":
-                ap.armed = ap.flying = True
-                ap.set_home(float(s[S_X]), float(s[S_Y]), 0.0)
-                ap.set_mode(Mode.LOITER, s)
+                self._spawn_air(ap, s)
                 ap.events.clear()
             else:
                 s[S_ALT] = 0.0
@@ -159,6 +163,49 @@ class Sitl:
         step_batch(self.states[:0], self.setpoints[:0], self.lim, self.dt)
         self.msgs._d()
         self._log = None
+
+    @staticmethod
+    def _spawn_air(ap: Autopilot, s: np.ndarray) -> None:
+        """Armed and loitering at ``s`` (the spawn state), home below it."""
+        ap.armed = ap.flying = True
+        ap.set_home(float(s[S_X]), float(s[S_Y]), 0.0)
+        ap.set_mode(Mode.LOITER, s)
+
+    # -- scenario control (SITL only: MAV_CMD_USER_1, docs/sitl.md) ----------------------
+    def reset_episode(self, episode: int, of: int, seed: int | None = None,
+                      freeze_s: float = FREEZE_S) -> None:
+        """Re-draw the world as episode ``episode`` of ``eval --episodes of --seed seed``
+        (default: ``--seed``) and re-spawn every vehicle airborne at its spawn point in
+        LOITER, as the env starts an episode. The world (vehicles and targets) then holds
+        still — telemetry flowing — until every vehicle is in GUIDED / OFFBOARD (the
+        bridge's hand-over) or ``freeze_s`` wall seconds have passed."""
+        from uavbridge.sim.rollout import episode_slot
+        seed = self.seed if seed is None else seed
+        e, r = episode_slot(episode, of)
+        self.world = World(self.mission, self.n, seed, env=e, episode=r)
+        self.states[:] = self.world.uav0
+        fence = self._default_fence()
+        for i, ap in enumerate(self.aps):
+            s = self.states[i]
+            ap.items[T_FENCE] = list(fence)
+            ap.fence = fence_from_items(fence, lambda it: self.geo.from_latlon_e7(it.x, it.y),
+                                        self.mpu)[0]
+            ap.speed_override = None
+            self._spawn_air(ap, s)
+            ap.say(mav.MAV_SEVERITY_INFO, f"Scenario: episode {episode} of {of}, seed {seed}")
+            self.flying[i] = True
+        self.prev_alt[:] = self.states[:, S_ALT]
+        self.episode = (episode, of, seed)
+        self.frozen_until = time.monotonic() + freeze_s
+
+    def _frozen(self, wall: float) -> bool:
+        if self.frozen_until is None:
+            return False
+        if wall > self.frozen_until or all(ap.mode in (Mode.GUIDED, Mode.OFFBOARD) for ap in self.aps):
+            self.frozen_until = None
+            self._next_target_t = self.clock.sim_time + self.mission.world.dt
+            return False
+        return True
 
     # -- world → fence ------------------------------------------------------------------
     def _default_fence(self) -> list[MissionItem]:
@@ -258,7 +305,8 @@ class Sitl:
             for idx, data, addr in inbox:
                 self._ingest(idx, data, addr, wall)
         st, sp, t = self.states, self.setpoints, self.clock.sim_time
-        for i, ap in enumerate(self.aps):
+        frozen = self._frozen(wall)
+        for i, ap in enumerate(self.aps if not frozen else ()):
             s = st[i]
             if not ap.flying:
                 if ap.armed and (ap.mode is Mode.TAKEOFF or (ap.mode is Mode.AUTO and ap.has_nav)):
@@ -272,7 +320,9 @@ class Sitl:
             sp[i, 0], sp[i, 1], sp[i, 2] = psi, v, alt
         self.prev_alt[:] = st[:, S_ALT]
         grounded = ~self.flying
-        if grounded.any():
+        if frozen:
+            pass
+        elif grounded.any():
             keep = st[grounded].copy()
             step_batch(st, sp, self.lim, self.dt)
             st[grounded] = keep
@@ -280,7 +330,7 @@ class Sitl:
             step_batch(st, sp, self.lim, self.dt)
         self.clock.tick += 1
         tick = self.clock.tick
-        if self.clock.sim_time >= self._next_target_t - 1e-9:
+        if not frozen and self.clock.sim_time >= self._next_target_t - 1e-9:
             self.world.move_targets()
             self._next_target_t += self.mission.world.dt
         # 10 Hz slow checks, staggered by vehicle index

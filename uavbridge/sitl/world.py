@@ -1,7 +1,8 @@
 """The mission's world as the env draws it: targets, their motion, obstacles, spawns.
 
 Everything comes from :func:`uavbridge.sim.kernels.reset_world` with the env's key for
-world 0, episode 0, so the SITL flies in the exact world ``uavbridge sim`` evaluates.
+env ``env``, episode ``episode`` (default 0, 0: the first episode of any ``eval --seed``
+set), so the SITL flies in the exact world ``uavbridge sim`` / ``eval`` evaluates.
 """
 
 from __future__ import annotations
@@ -15,10 +16,11 @@ from uavbridge.sim.vehicle import STATE_DIM
 
 
 class World:
-    def __init__(self, mission: Mission, n_uavs: int, seed: int) -> None:
+    def __init__(self, mission: Mission, n_uavs: int, seed: int, env: int = 0,
+                 episode: int = 0) -> None:
         self.mission = mission
         self.pk = pack(mission)
-        self.key = np.uint64(episode_key(np.uint64(seed), np.uint64(0), np.uint64(0)))
+        self.key = np.uint64(episode_key(np.uint64(seed), np.uint64(env), np.uint64(episode)))
         T, M = self.pk.n_targets, self.pk.n_obstacles
         self.uav0 = np.zeros((n_uavs, STATE_DIM))
         self.tgt = np.zeros((T, STATE_DIM))
