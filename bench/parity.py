@@ -1,13 +1,16 @@
 """Parity benchmark: ``fly`` (MAVLink, SITL at a speedup) vs ``eval`` (env), same worlds.
 
     .venv/bin/python bench/parity.py --mission s4 --episodes 50 --speedup 10
-Goal (issue 6): success rates within 5 points for s3 and s4.
+    .venv/bin/python bench/parity.py --mission s4 --episodes 50 --set --seed 7
+Goal (issue 6): success rates within 5 points for s3 and s4. Default: episode s = the
+first episode of seed s (one SITL per episode); ``--set``: the set of ``eval --episodes N
+--seed S``, flown by ``fly --episodes N --seed S`` against one SITL (its scenario reset).
 """
 
 import argparse
 import json
 
-from uavbridge.bridge.parity import run_parity
+from uavbridge.bridge.parity import run_parity, run_parity_set
 
 p = argparse.ArgumentParser()
 p.add_argument("--mission", default="s4")
@@ -16,7 +19,17 @@ p.add_argument("--episodes", type=int, default=50)
 p.add_argument("--speedup", type=float, default=10.0)
 p.add_argument("--profile", default="ardupilot")
 p.add_argument("--json", action="store_true")
+p.add_argument("--set", action="store_true", help="fly --episodes N --seed S vs eval, same set")
+p.add_argument("--seed", type=int, default=7, help="with --set: the episode set's seed")
 a = p.parse_args()
+if a.set:
+    r = run_parity_set(a.mission, a.policy, a.episodes, a.seed, a.speedup, a.profile)
+    print(json.dumps(r) if a.json else
+          f"{r['mission']} · {r['policy']} · fly --episodes {r['episodes']} --seed {r['seed']} · speedup "
+          f"{r['speedup']:g}: eval {r['eval_success']:.3f}  fly {r['fly_success']:.3f}  gap "
+          f"{r['gap_points']:+.1f} points · mean steps eval {r['eval_mean_steps']:.1f} fly "
+          f"{r['fly_mean_steps']:.1f}")
+    raise SystemExit(0)
 r = run_parity(a.mission, a.policy, list(range(a.episodes)), a.speedup, a.profile, verbose=not a.json)
 if a.json:
     print(json.dumps(r))

@@ -49,3 +49,9 @@ def test_fly_matches_eval_on_the_same_worlds():
     r = run_parity("s3", "apf", [3, 5], speedup=10.0)
     assert r["eval_success"] == 1.0  # both worlds are successes in the env
     assert r["fly_success"] == r["eval_success"], r["rows"]
+
+
+def test_fly_episodes_matches_eval_on_the_same_set():
+    from uavbridge.bridge.parity import run_parity_set
+    r = run_parity_set("s3", "apf", 2, 7, speedup=10.0)  # eval: both episodes succeed
+    assert r["eval_success"] == 1.0 and r["fly_success"] == 1.0, r

@@ -3,7 +3,8 @@
 The SITL builds its world as the env's env 0, episode 0 of ``--seed s``; so episode ``s``
 here is ``evaluate(mission, policy, 1, seed=s)`` in the env, and ``fly`` against a SITL
 started with ``--seed s --start air`` (vehicles airborne at their spawn points, as the
-env starts them). Per-episode outcomes of both are returned, so a mismatch can be traced.
+env starts them). :func:`run_parity_set` compares ``fly --episodes N --seed S`` (the SITL's
+scenario reset) with ``eval --episodes N --seed S`` instead. Per-episode outcomes of both are returned, so a mismatch can be traced.
 """
 
 from __future__ import annotations
@@ -15,14 +16,18 @@ import time
 from uavbridge.mission import load_mission
 
 
-def env_episode(mission, policy: str, seed: int) -> dict:
-    from uavbridge.sim.rollout import apf_policy, evaluate
+def env_policy(mission, policy: str):
+    """The env-side policy of ``eval``: ``apf`` or a checkpoint's actor."""
+    from uavbridge.sim.rollout import apf_policy
     if policy == "apf":
-        pol = apf_policy
-    else:
-        from uavbridge.policies.common import load_policy, torch_policy
-        pol = torch_policy(load_policy(policy, mission)[0])
-    r = evaluate(mission, pol, 1, seed)
+        return apf_policy
+    from uavbridge.policies.common import load_policy, torch_policy
+    return torch_policy(load_policy(policy, mission)[0])
+
+
+def env_episode(mission, policy: str, seed: int) -> dict:
+    from uavbridge.sim.rollout import evaluate
+    r = evaluate(mission, env_policy(mission, policy), 1, seed)
     out = ("success" if r.success_rate else "collision" if r.collision_rate else
            "out_of_bounds" if r.out_of_bounds_rate else "timeout")
     return {"outcome": out, "steps": int(r.mean_steps)}
@@ -63,3 +68,26 @@ def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,
     return {"mission": mission_name, "policy": policy, "episodes": n, "speedup": speedup,
             "eval_success": se, "fly_success": sf, "gap_points": round(100 * (sf - se), 1),
             "outcome_agreement": agree, "rows": rows}
+
+
+def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, speedup: float,
+                   profile: str = "ardupilot") -> dict:
+    """``fly --episodes N --seed S`` (one in-process SITL, its scenario reset per episode)
+    vs ``eval --episodes N --seed S``: the same episode set, summary figures compared."""
+    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.commands.fly import fly
+    from uavbridge.sim.rollout import evaluate
+    sys.setswitchinterval(0.0005)
+    m = load_mission(mission_name)
+    e = evaluate(m, env_policy(m, policy), episodes, seed)
+    st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
+                    seed=seed, start="air", handshake_speedup=1.0)
+    fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
+                            log=None, episodes=episodes, seed=seed, end="loiter",
+                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False)
+    f = fly(fa, policy, vehicles=st)["summary"]
+    return {"mission": mission_name, "policy": policy, "episodes": episodes, "seed": seed,
+            "speedup": speedup, "eval_success": e.success_rate, "fly_success": f["success_rate"],
+            "gap_points": round(100 * (f["success_rate"] - e.success_rate), 1),
+            "eval_mean_steps": e.mean_steps, "fly_mean_steps": f["mean_steps"],
+            "fly_outcomes": f["outcomes"]}
