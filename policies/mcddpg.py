@@ -95,6 +95,11 @@ class Args:
     """n-step returns for Critic1: the TD target sums up to n rewards of the same env
     before bootstrapping (stopping at an episode's end), so the sparse +10 of a formation
     reaches the first steps of the approach n times faster; 1 = the paper's one-step DDPG"""
+    critic2_speed: float = 0.0
+    """weight λ of a speed term added to Critic2: ``q = q_F − λ(|a| − min(|F|, 1))²``.
+    Eq. 15's q_F scores only the action's direction (its gradient is orthogonal to a), so
+    with λ = 0 (the paper) only Critic1 can teach the speed; λ > 0 also pulls |a| toward
+    the field's own speed (the apf expert's), which the slot spacing needs"""
     beta_min: float = 0.05
     """DDP clips β₁ to [beta_min, 1 − beta_min]"""
     beta_warmup: int = 2_000_000
@@ -421,6 +426,9 @@ def train(args: Args, log=print) -> dict:
             c["n1"] = _ema(c["n1"], float(g1.norm(dim=-1).mean()), args.scale_ema)
         if use_c2:
             qf = q_f(b["force"], a_leaf)
+            if args.critic2_speed > 0.0:
+                want = b["force"].norm(dim=-1).clamp(max=1.0)
+                qf = qf - args.critic2_speed * (a_leaf.norm(dim=-1) - want) ** 2
             (g2,) = torch.autograd.grad(qf.sum(), a_leaf)
             n2_now = float(g2.norm(dim=-1).mean())
             c["n2"] = _ema(c["n2"], n2_now, args.scale_ema)

@@ -209,3 +209,20 @@ def test_nstep_returns_walk_one_env_and_stop_at_done():
                    (10 + 0.5 * 20 + 0.25 * 30, 0.125, 2.0),
                    (20 + 0.5 * 30 + 0.25 * 40, 0.125, 3.0)}
     assert float(s["term"][s["next_obs"][:, 0, 0] == 1.0].min()) == 1.0
+
+
+def test_critic2_speed_term_pulls_speed_to_the_field():
+    """With λ > 0 the gradient also moves |a| toward min(|F|, 1); Eq. 15 alone does not."""
+    F = torch.tensor([[3.0, 0.0], [0.4, 0.0]])
+    a = torch.tensor([[0.3, 0.0], [0.9, 0.0]], requires_grad=True)
+    (g0,) = torch.autograd.grad(q_f(F, a).sum(), a)
+    assert torch.allclose(g0, torch.zeros_like(g0), atol=1e-4)  # aligned: no push at all
+    want = F.norm(dim=-1).clamp(max=1.0)
+    q = q_f(F, a) - 1.0 * (a.norm(dim=-1) - want) ** 2
+    (g,) = torch.autograd.grad(q.sum(), a)
+    assert g[0, 0] > 0 and g[1, 0] < 0  # speed up toward 1, slow down toward 0.4
+
+
+def test_smoke_critic2_speed(tmp_path):
+    out = train(small_args(tmp_path, critic2_speed=1.0))
+    assert out["updates"] > 0
