@@ -95,17 +95,22 @@ class Args:
     """n-step returns for Critic1: the TD target sums up to n rewards of the same env
     before bootstrapping (stopping at an episode's end), so the sparse +10 of a formation
     reaches the first steps of the approach n times faster; 1 = the paper's one-step DDPG"""
-    critic2_speed: float = 0.0
-    """weight λ of a speed term added to Critic2: ``q = q_F − λ(|a| − min(|F|, 1))²``.
-    Eq. 15's q_F scores only the action's direction (its gradient is orthogonal to a), so
-    with λ = 0 (the paper) only Critic1 can teach the speed; λ > 0 also pulls |a| toward
-    the field's own speed (the apf expert's), which the slot spacing needs"""
+    critic2: str = "eq15"
+    """Critic2's form. ``eq15``: the paper's ``q_F = −|F|(1 − cos χ)``, which scores only the
+    action's direction (its gradient is orthogonal to a: the speed |a| is Critic1's alone).
+    ``velocity``: ``q_F = −‖a − F/max(|F|, 1)‖²``, the action's distance to the field's own
+    velocity setpoint (the apf expert's action): direction and speed, and every sample
+    weighs the same, where eq15's gradient is dominated by the large |F| next to obstacles"""
     beta_min: float = 0.05
     """DDP clips β₁ to [beta_min, 1 − beta_min]"""
     beta_warmup: int = 2_000_000
     """DDP mode only: β₁ ramps linearly from 0 to the DDP value over these env-steps
     (Critic2 first, as the paper's Sec. III-C asks; an untrained Critic1 otherwise
     steers into the walls — ending an episode early is cheaper than the step penalty)"""
+    beta_floor: float = 0.0
+    """DDP mode only: β₁ never below this after the warm-up (the paper's Sec. III-C: Critic2
+    leads the approach, Critic1 the formation; DDP alone swings β₁ back toward Critic2,
+    whose slow formation phase then raises the step cost)"""
     ddp_fast: float = 0.05
     """DDP: EMA rate of the fast average of each loss-gradient norm"""
     ddp_slow: float = 0.005
@@ -200,6 +205,15 @@ class DDP:
 
 
 # -- critic input and the combined action gradient -------------------------------------
+def q_f_velocity(force: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    """Critic2, ``velocity`` form: ``−‖a − F/max(|F|, 1)‖²`` (see ``Args.critic2``)."""
+    want = force / force.norm(dim=-1, keepdim=True).clamp(min=1.0)
+    return -((action - want) ** 2).sum(-1)
+
+
+CRITIC2 = {"eq15": q_f, "velocity": q_f_velocity}
+
+
 def cyclic_perm(n: int) -> torch.Tensor:
     """``perm[i] = [i, i+1, …, i−1] mod n``: agent i's own action first."""
     return (torch.arange(n)[:, None] + torch.arange(n)[None, :]) % n
@@ -281,6 +295,9 @@ def train(args: Args, log=print) -> dict:
     opt_a = torch.optim.Adam(actor.parameters(), lr=args.lr_actor)
     opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic)
     ddp = DDP(args.ddp_fast, args.ddp_slow, args.ddp_smooth, args.beta_min)
+    if args.critic2 not in CRITIC2:
+        raise UserError(f"--set critic2={args.critic2}: choose one of {', '.join(CRITIC2)}")
+    critic2 = CRITIC2[args.critic2]
     if args.nstep < 1:
         raise UserError(f"--set nstep={args.nstep}: must be ≥ 1")
     buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S, block=E)
@@ -358,7 +375,8 @@ def train(args: Args, log=print) -> dict:
     def cur_beta() -> float:
         if beta_fixed is not None:
             return beta_fixed
-        return ddp.beta1 * min(1.0, c["env_steps"] / max(args.beta_warmup, 1))
+        ramp = min(1.0, c["env_steps"] / max(args.beta_warmup, 1))
+        return ramp * max(ddp.beta1, args.beta_floor)
 
     def noise_std() -> float:
         fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)
@@ -425,10 +443,7 @@ def train(args: Args, log=print) -> dict:
             (g1,) = torch.autograd.grad(q1.sum(), a_leaf)
             c["n1"] = _ema(c["n1"], float(g1.norm(dim=-1).mean()), args.scale_ema)
         if use_c2:
-            qf = q_f(b["force"], a_leaf)
-            if args.critic2_speed > 0.0:
-                want = b["force"].norm(dim=-1).clamp(max=1.0)
-                qf = qf - args.critic2_speed * (a_leaf.norm(dim=-1) - want) ** 2
+            qf = critic2(b["force"], a_leaf)
             (g2,) = torch.autograd.grad(qf.sum(), a_leaf)
             n2_now = float(g2.norm(dim=-1).mean())
             c["n2"] = _ema(c["n2"], n2_now, args.scale_ema)

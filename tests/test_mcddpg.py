@@ -211,18 +211,23 @@ def test_nstep_returns_walk_one_env_and_stop_at_done():
     assert float(s["term"][s["next_obs"][:, 0, 0] == 1.0].min()) == 1.0
 
 
-def test_critic2_speed_term_pulls_speed_to_the_field():
-    """With λ > 0 the gradient also moves |a| toward min(|F|, 1); Eq. 15 alone does not."""
-    F = torch.tensor([[3.0, 0.0], [0.4, 0.0]])
-    a = torch.tensor([[0.3, 0.0], [0.9, 0.0]], requires_grad=True)
+def test_critic2_velocity_form_pulls_direction_and_speed():
+    """Eq. 15 does not push an aligned action's speed; the velocity form moves a to the
+    field's setpoint F/max(|F|, 1) (apf_action) in direction and size."""
+    from uavbridge.policies.mcddpg import q_f_velocity
+    F = torch.tensor([[3.0, 0.0], [0.4, 0.0], [0.0, 2.0]])
+    a = torch.tensor([[0.3, 0.0], [0.9, 0.0], [0.5, 0.0]], requires_grad=True)
     (g0,) = torch.autograd.grad(q_f(F, a).sum(), a)
-    assert torch.allclose(g0, torch.zeros_like(g0), atol=1e-4)  # aligned: no push at all
-    want = F.norm(dim=-1).clamp(max=1.0)
-    q = q_f(F, a) - 1.0 * (a.norm(dim=-1) - want) ** 2
-    (g,) = torch.autograd.grad(q.sum(), a)
-    assert g[0, 0] > 0 and g[1, 0] < 0  # speed up toward 1, slow down toward 0.4
+    assert torch.allclose(g0[:2], torch.zeros(2, 2), atol=1e-4)  # aligned: no push at all
+    (g,) = torch.autograd.grad(q_f_velocity(F, a).sum(), a)
+    assert g[0, 0] > 0 and g[1, 0] < 0          # speed up toward 1, slow down toward 0.4
+    assert g[2, 0] < 0 and g[2, 1] > 0          # turn toward +y
+    best = torch.tensor([[1.0, 0.0], [0.4, 0.0], [0.0, 1.0]])
+    assert torch.allclose(q_f_velocity(F, best), torch.zeros(3))
 
 
-def test_smoke_critic2_speed(tmp_path):
-    out = train(small_args(tmp_path, critic2_speed=1.0))
+def test_smoke_critic2_velocity(tmp_path):
+    out = train(small_args(tmp_path, critic2="velocity", nstep=3))
     assert out["updates"] > 0
+    with pytest.raises(Exception, match="critic2"):
+        train(small_args(tmp_path, critic2="bogus"))
