@@ -313,13 +313,13 @@ def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Ou
     return st, sc, (out(), out())
 
 
-@jit
+@jit(inline="always")
 def _geometry(e, P, st, sc):
     geometry(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
              sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.near[e], sc.fill[e], sc.kin[e], sc.tv[e])
 
 
-@jit
+@jit(inline="always")
 def _observe(e, P, st, sc, obs, force):
     """Observation (and, if ``P[P_WITH_FORCE]``, force) of env ``e``; :func:`_geometry`
     must be current."""
@@ -333,7 +333,7 @@ def _observe(e, P, st, sc, obs, force):
               sc.bear[e], sc.rank[e], sc.count[e], sc.pair_d[e], sc.pair_k[e], force[e])
 
 
-@jit
+@jit(inline="always")
 def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
     st.episode[e] += 1
     key = episode_key(seed, e, st.episode[e])
@@ -350,23 +350,38 @@ def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
 # ones, where waking the thread pool costs more than the work (and, on a busy machine,
 # waits for a core).
 PARALLEL_MIN_ENVS = 256
+# The parallel kernels hand out envs in chunks of this many: a compiled call takes the
+# State/Scratch/Out tuples by value (dozens of array structs), once per chunk, not per env.
+CHUNK = 32
+
+
+@jit
+def _reset_envs(lo, hi, mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    for e in range(lo, hi):
+        if mask[e]:
+            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+
+
+@jit(inline="always")
+def _chunk(c, E):
+    return c * CHUNK, min(c * CHUNK + CHUNK, E)
 
 
 @jit(parallel=True)
 def reset_parallel(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    for e in prange(st.uav.shape[0]):
-        if mask[e]:
-            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+    # The body lives in a function: numba's parfors lose writes made through
+    # NamedTuple fields directly inside a prange loop.
+    for c in prange((mask.shape[0] + CHUNK - 1) // CHUNK):
+        lo, hi = _chunk(c, mask.shape[0])
+        _reset_envs(lo, hi, mask, seed, P, ulim, tlim, route, fixed, st, sc, out)
 
 
 @jit
 def reset_serial(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    for e in range(st.uav.shape[0]):
-        if mask[e]:
-            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+    _reset_envs(0, st.uav.shape[0], mask, seed, P, ulim, tlim, route, fixed, st, sc, out)
 
 
-@jit
+@jit(inline="always")
 def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
     dt = P[P_DT]
     N, T = st.uav.shape[1], st.tgt.shape[1]
@@ -421,15 +436,20 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
         _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
 
 
+@jit
+def _step_envs(lo, hi, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    for e in range(lo, hi):
+        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+
+
 @jit(parallel=True)
 def step_parallel(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    # The body lives in a function: numba's parfors lose writes made through
-    # NamedTuple fields directly inside a prange loop.
-    for e in prange(st.uav.shape[0]):
-        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+    E = actions.shape[0]  # chunks, each in a function (see reset_parallel)
+    for c in prange((E + CHUNK - 1) // CHUNK):
+        lo, hi = _chunk(c, E)
+        _step_envs(lo, hi, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
 
 
 @jit
 def step_serial(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    for e in range(st.uav.shape[0]):
-        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+    _step_envs(0, st.uav.shape[0], actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
