@@ -5,7 +5,9 @@
 One *env-step* advances one environment (all its agents) by one step; a batch of E envs
 stepped once counts E. Our env is driven by a plain Python loop calling ``step`` with
 uniform random actions (the hardest case for us: random flying crashes often, so about
-one env in ten resets every step). Peers, when installed, run in this same process:
+one env in ten resets every step). Each mission runs twice: the default env, and with
+``with_force=True`` (the potential-field force MCDDPG's Critic2 reads — an extra the peers
+do not compute, so the plain row is the like-for-like one). Peers, when installed, run in this same process:
 VMAS ``simple_spread`` (6 agents, torch CPU), JaxMARL ``MPE_simple_facmac_6a_v1`` and
 ``MPE_simple_spread_v3`` (6 agents; jitted, vmapped ``step`` in a Python loop) and
 PettingZoo ``mpe2`` ``simple_spread_v4`` (6 agents, one env). Prints a table and the ratio
@@ -99,8 +101,8 @@ def main() -> None:
     rows: dict[str, dict[int, float]] = {}
     print(f"cpu cores: {os.cpu_count()}; {a.seconds:.1f} s per cell", flush=True)
     for m in a.missions.split(","):
-        for wf in (True, False):
-            name = f"uavbridge {m}" + ("" if wf else " (no APF force)")
+        for wf in (False, True):  # the default env, then with MCDDPG's APF force
+            name = f"uavbridge {m}" + (" + APF force" if wf else "")
             rows[name] = {E: ours(m, E, a.seconds, wf) for E in batches}
             print(f"  {name:34s}" + "".join(f"{rows[name][E]:>12,.0f}" for E in batches), flush=True)
     if not a.no_peers:
@@ -125,13 +127,15 @@ def main() -> None:
     for name, r in rows.items():
         print(f"| {name} | " + " | ".join(f"{r[E]:,.0f}" if E in r else "-" for E in batches)
               + " |")
-    ref = "uavbridge s4"
-    print(f"\nratio {ref} / peer at equal batch:")
-    for name, r in rows.items():
-        if name.startswith("uavbridge"):
+    for ref in ("uavbridge s4", "uavbridge s4 + APF force"):
+        if ref not in rows:
             continue
-        ratios = [f"batch {E}: {rows[ref][E] / r[E]:.2f}×" for E in batches if E in r]
-        print(f"  vs {name}: " + ", ".join(ratios))
+        print(f"\nratio {ref} / peer at equal batch:")
+        for name, r in rows.items():
+            if name.startswith("uavbridge"):
+                continue
+            ratios = [f"batch {E}: {rows[ref][E] / r[E]:.2f}×" for E in batches if E in r]
+            print(f"  vs {name}: " + ", ".join(ratios))
 
 
 if __name__ == "__main__":

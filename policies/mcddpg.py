@@ -279,11 +279,11 @@ def train(args: Args, log=print) -> dict:
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
 
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed)
+    use_c2 = beta_fixed is None or beta_fixed < 1
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=use_c2)
     E, N, S = env.num_envs, env.num_uavs, env.state_dim
     perm = cyclic_perm(N).to(dev)
     use_c1 = beta_fixed is None or beta_fixed > 0
-    use_c2 = beta_fixed is None or beta_fixed < 1
 
     actor = actor_net(args.actor_hidden).to(dev)
     actor_t = actor_net(args.actor_hidden).to(dev)

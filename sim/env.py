@@ -1,6 +1,6 @@
 """The vectorized multi-UAV environment: ``E`` envs × ``N`` UAVs, batch first, numpy.
 
-    env = UavEnv("s4", num_envs=1024, seed=0)
+    env = UavEnv("s4", num_envs=1024, seed=0)   # with_force=True: also info["force"]
     obs = env.reset()                        # [E, N, OBS_DIM] float32
     obs, reward, done, info = env.step(act)  # act [E, N, 2] in [-1, 1]
 
@@ -9,7 +9,9 @@ the first observation of its next episode and ``info["final_obs"]`` holds the la
 ``info`` (arrays of shape [E]) has ``success``, ``collision``, ``out_of_bounds``,
 ``truncated`` (step limit) and ``steps`` (the episode's step count; at success that is its
 *step cost*), plus ``force`` [E, N, 2] — the potential-field force of the state ``obs``
-describes (MCDDPG's Critic2) — and ``final_force``.
+describes (MCDDPG's Critic2, the apf expert) — and ``final_force``. The force costs about
+a third of a step, so it is opt-in: ``UavEnv(..., with_force=True)``; without it both
+stay zero (same episodes, bit for bit).
 
 Returned arrays are the env's own buffers, double-buffered for speed: the result of one
 call stays valid through the next call and is overwritten by the one after. ``.copy()``
@@ -33,11 +35,12 @@ from uavbridge.mission import Mission, load_mission
 
 
 class UavEnv:
-    """See the module docstring. ``seed`` defaults to the mission's. ``with_force=False``
-    leaves ``force`` at zero and steps faster (for algorithms without Critic2)."""
+    """See the module docstring. ``seed`` defaults to the mission's. ``with_force=True``
+    also computes the potential-field force (Critic2, the apf expert); otherwise it stays
+    zero and a step is about a third cheaper."""
 
     def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
-                 with_force: bool = True):
+                 with_force: bool = False):
         if num_envs < 1:
             raise ValueError(f"num_envs must be ≥ 1, got {num_envs}")
         self.mission = load_mission(mission) if isinstance(mission, str) else mission

@@ -99,11 +99,17 @@ def apf_policy(obs: np.ndarray, env: UavEnv) -> np.ndarray:
     return apf_action(env.force)
 
 
+apf_policy.needs_force = True  # type: ignore[attr-defined]  # evaluate() turns the force on
+
+
 def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
              max_envs: int = MAX_ENVS, record: bool = False,
              progress: Callable[[int], None] | None = None,
-             with_force: bool = True) -> EvalResult:
-    """``with_force=False`` for policies that never read ``env.force`` (faster)."""
+             with_force: bool | None = None) -> EvalResult:
+    """``with_force``: compute ``env.force`` (default: when the policy has a true
+    ``needs_force`` attribute, as :func:`apf_policy` does; others step faster without)."""
+    if with_force is None:
+        with_force = bool(getattr(policy, "needs_force", False))
     if episodes < 1:
         raise ValueError("episodes must be ≥ 1")
     E = min(episodes, max_envs)

@@ -252,7 +252,7 @@ def test_random_policy_fails_apf_does_better():
 
 def test_without_force_same_episodes_zero_force():
     rng = np.random.default_rng(1)
-    a, b = UavEnv("s4", num_envs=4, seed=9), UavEnv("s4", num_envs=4, seed=9, with_force=False)
+    a, b = UavEnv("s4", num_envs=4, seed=9, with_force=True), UavEnv("s4", num_envs=4, seed=9)
     for _ in range(40):
         act = rand_actions(a, rng)
         oa, ra, da, ia = a.step(act)

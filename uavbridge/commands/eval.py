@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
             mission = load_mission(args.mission)
         actor, meta = load_policy(path, mission, device=args.device)
         policy = torch_policy(actor, args.device)
-    res = evaluate(mission, policy, args.episodes, args.seed, with_force=args.policy == "apf")
+    res = evaluate(mission, policy, args.episodes, args.seed)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
                **res.summary()}

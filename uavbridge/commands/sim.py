@@ -25,8 +25,7 @@ def run(args: argparse.Namespace) -> int:
     check_episode_args(args)
     mission = load_mission(args.mission)
     policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
-    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png),
-                   with_force=args.policy == "apf")
+    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png))
     if args.png:
         from uavbridge.sim.render import draw_episode
         try:
