@@ -111,6 +111,10 @@ class Args:
     """DDP mode only: β₁ never below this after the warm-up (the paper's Sec. III-C: Critic2
     leads the approach, Critic1 the formation; DDP alone swings β₁ back toward Critic2,
     whose slow formation phase then raises the step cost)"""
+    beta_cap: float = 1.0
+    """DDP mode only: β₁ never above this. DDP gives the weight to the critic whose loss
+    gradient changes most — on s4 that is a Critic1 still far from right (β₁ → 0.75), and
+    the actor, no longer held by the field, collides (0.97 collisions at 11 min)"""
     ddp_fast: float = 0.05
     """DDP: EMA rate of the fast average of each loss-gradient norm"""
     ddp_slow: float = 0.005
@@ -376,7 +380,7 @@ def train(args: Args, log=print) -> dict:
         if beta_fixed is not None:
             return beta_fixed
         ramp = min(1.0, c["env_steps"] / max(args.beta_warmup, 1))
-        return ramp * max(ddp.beta1, args.beta_floor)
+        return ramp * min(max(ddp.beta1, args.beta_floor), args.beta_cap)
 
     def noise_std() -> float:
         fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)

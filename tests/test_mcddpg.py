@@ -231,3 +231,11 @@ def test_smoke_critic2_velocity(tmp_path):
     assert out["updates"] > 0
     with pytest.raises(Exception, match="critic2"):
         train(small_args(tmp_path, critic2="bogus"))
+
+
+def test_beta_floor_and_cap_bound_the_ddp_weight(tmp_path):
+    a = small_args(tmp_path, beta_warmup=1, beta_floor=0.3, beta_cap=0.4)
+    train(a, log=lambda *x: None)
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    used = [float(r["beta1"]) for r in rows if float(r["env_steps"]) >= 64]
+    assert used and all(0.3 - 1e-9 <= b <= 0.4 + 1e-9 for b in used)
