@@ -30,8 +30,10 @@ targets:
   max_speed: 0.02        # 5 m/s ground vehicle
   max_accel: 0.01
   max_turn_rate_deg: 45
-  spawn: {x: [-0.7, 0.7], y: [0.1, 0.75]}
-  motion: {model: random_waypoints, region: {x: [-0.7, 0.7], y: [0.1, 0.75]}, waypoint_radius: 0.05}
+  # wider than s3/s4's target area: three rings 2 × 0.28 u apart need room (apf expert
+  # success 0.14 with x [-0.7, 0.7], y [0.1, 0.75]; 0.27 with this one)
+  spawn: {x: [-0.9, 0.9], y: [0.0, 0.9]}
+  motion: {model: random_waypoints, region: {x: [-0.9, 0.9], y: [0.0, 0.9]}, waypoint_radius: 0.05}
 obstacles:
   random:
     count: 5
