@@ -13,7 +13,7 @@ from uavbridge.sim.env import UavEnv
 
 def test_observation_of_a_rebuilt_world_is_the_envs():
     m = load_mission("s4")
-    env = UavEnv(m, num_envs=1, seed=3)
+    env = UavEnv(m, num_envs=1, seed=3, with_force=True)
     for _ in range(7):
         env.step(np.random.default_rng(0).uniform(-1, 1, (1, 6, 2)).astype(np.float32))
     v = WorldView(m)
