@@ -38,10 +38,15 @@ def run(args: argparse.Namespace) -> int:
         policy, note = default_policy(mission)
     st = SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
                     speedup=args.speedup, seed=args.seed, handshake_speedup=1.0)
+    # The SITL's scenario reset starts the episode at the env's own initial state (episode
+    # 0 of `eval --seed S`) and holds the world until every vehicle is handed over; without
+    # it the first vehicles airborne fly on while the others arm and take off.
+    seed = mission.seed if args.seed is None else args.seed
     fa = argparse.Namespace(mission=args.mission, profile="auto", connect=st.connect, rate=10.0,
-                            log=args.log, episodes=1, end="loiter", signing_key_file=None,
-                            heartbeat_timeout=10.0, any_mission=False)
-    report = fly(fa, policy, note=note, vehicles=st)
+                            log=args.log, episodes=1, seed=seed, end="loiter",
+                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False)
+    out = fly(fa, policy, note=note, vehicles=st)
+    report = out["reports"][0]
     render(args.log, args.png)
     report["png"] = args.png
     if args.json:
