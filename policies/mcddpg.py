@@ -268,6 +268,14 @@ def _set_rng_state(rng: np.random.Generator, d: dict) -> None:
 def train(args: Args, log=print) -> dict:
     """Train per ``args``; returns a summary dict (also what the CLI prints)."""
     beta_fixed = args.beta_value()
+    if args.critic2 not in CRITIC2:
+        raise UserError(f"--set critic2={args.critic2}: choose one of {', '.join(CRITIC2)}")
+    if args.nstep < 1:
+        raise UserError(f"--set nstep={args.nstep}: must be ≥ 1")
+    if not 0.0 <= args.beta_floor <= args.beta_cap <= 1.0:
+        raise UserError(f"--set beta_floor={args.beta_floor} beta_cap={args.beta_cap}: need "
+                        "0 ≤ beta_floor ≤ beta_cap ≤ 1")
+    critic2 = CRITIC2[args.critic2]
     if args.minutes is None and args.env_steps is None:
         raise UserError("give a budget: --minutes or --env-steps")
     torch.set_num_threads(max(1, args.threads))
@@ -300,11 +308,6 @@ def train(args: Args, log=print) -> dict:
     opt_a = torch.optim.Adam(actor.parameters(), lr=args.lr_actor)
     opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic)
     ddp = DDP(args.ddp_fast, args.ddp_slow, args.ddp_smooth, args.beta_min)
-    if args.critic2 not in CRITIC2:
-        raise UserError(f"--set critic2={args.critic2}: choose one of {', '.join(CRITIC2)}")
-    critic2 = CRITIC2[args.critic2]
-    if args.nstep < 1:
-        raise UserError(f"--set nstep={args.nstep}: must be ≥ 1")
     buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S, block=E)
     batch_env = max(1, args.batch_size // N)
     fail_v = mission.rewards.step / (1.0 - args.gamma)
