@@ -28,7 +28,8 @@ def plot_curves(run_dir: Path) -> Path:
     fig, ax = plt.subplots(1, 3, figsize=(14, 4))
     if pr:
         ax[0].plot(pr["env_steps"], pr["success_rate"], label="train (noisy)", alpha=0.5)
-        ax[2].plot(pr["env_steps"], pr["beta1"], label="β₁ (Critic1)")
+        if "beta1" in pr:  # MCDDPG's critic weight; other learners log their own columns
+            ax[2].plot(pr["env_steps"], pr["beta1"], label="β₁ (Critic1)")
     if ev:
         ax[0].plot(ev["env_steps"], ev["success_rate"], "o-", label="eval (deterministic)")
         ax[1].plot(ev["env_steps"], ev["avg_step_cost"], "o-", label="eval step cost")

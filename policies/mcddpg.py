@@ -20,12 +20,8 @@ own unit tests (:class:`DDP`, :func:`actor_action_grad`) and a flat training loo
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import time
 from dataclasses import asdict, dataclass, field, fields
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -34,10 +30,9 @@ from torch import nn
 from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import Mission, load_mission
 from uavbridge.policies.common import (
-    EVAL_SEED_OFFSET, ReplayBuffer, actor_net, checkpoint_meta, env_restore, env_snapshot,
-    eval_figures, mlp, save_checkpoint, soft_update, torch_policy,
+    ReplayBuffer, actor_net, env_restore, env_snapshot, mlp, soft_update,
 )
-from uavbridge.policies.curves import plot_curves
+from uavbridge.policies.runlog import Run, set_threads
 from uavbridge.sim.apf import q_f
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM
@@ -278,13 +273,7 @@ def train(args: Args, log=print) -> dict:
     critic2 = CRITIC2[args.critic2]
     if args.minutes is None and args.env_steps is None:
         raise UserError("give a budget: --minutes or --env-steps")
-    torch.set_num_threads(max(1, args.threads))
-    torch.set_flush_denormal(True)  # denormals make CPU matmuls crawl
-    try:  # the env's compiled kernels use numba threads: the same count, no oversubscription
-        import numba
-        numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
-    except (ImportError, ValueError):
-        pass
+    set_threads(args.threads)
     dev = torch.device(args.device)
     if dev.type == "cuda" and not torch.cuda.is_available():
         raise UserError("--device cuda: no CUDA device available")
@@ -312,18 +301,16 @@ def train(args: Args, log=print) -> dict:
     batch_env = max(1, args.batch_size // N)
     fail_v = mission.rewards.step / (1.0 - args.gamma)
 
-    # counters and running statistics (all part of the resume state)
-    c = {"env_steps": 0, "updates": 0, "episodes": 0, "wall": 0.0, "upd_acc": 0.0,
-         "n1": None, "n2": None, "best_score": -math.inf, "best_eval": None,
-         "last_eval_wall": 0.0, "last_ckpt_wall": 0.0, "last_log_wall": 0.0}
-    win = {"succ": 0, "eps": 0, "ret": 0.0, "len": 0.0}    # episodes since the last CSV row
-    ep_ret = np.zeros(E, np.float64)
+    run = Run("mcddpg", args, mission, E, tag=str(args.beta), log=log,
+              extra_prog_cols=("beta1", "ddp_beta1", "critic_loss", "q_mean", "grad_c1",
+                               "grad_c2", "noise"))
+    c = run.counters  # mcddpg's own running values ride along in the resume state
+    c.update({"upd_acc": 0.0, "n1": None, "n2": None})
     last = {"loss_c": float("nan"), "q": float("nan"), "g1": float("nan"),
             "g2": float("nan")}
 
     if args.resume:
-        run_dir = Path(args.resume)
-        rp = run_dir / "resume.pt"
+        rp = run.dir / "resume.pt"
         if not rp.is_file():
             raise CheckpointError(f"{rp}: no resume checkpoint in that run folder")
         try:
@@ -348,37 +335,12 @@ def train(args: Args, log=print) -> dict:
         env_restore(env, R["env"])
         _set_rng_state(rng, R["rng"])
         torch.set_rng_state(R["torch_rng"])
-        c.update(R["counters"]); win.update(R["win"])
-        ep_ret = R["ep_ret"].numpy().astype(np.float64)
-        best_actor = R["best_actor"]
+        run.load_state_dict(R)
         obs, state, force = (R["obs"].numpy().copy(), R["state"].numpy().copy(),
                              R["force"].numpy().copy())
     else:
-        stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
-        run_dir = Path(args.run_dir or f"runs/{mission.name}-mcddpg-{args.beta}-s{args.seed}-{stamp}")
-        run_dir.mkdir(parents=True, exist_ok=True)
-        for name in ("progress.csv", "eval.csv"):
-            (run_dir / name).unlink(missing_ok=True)
-        (run_dir / "args.json").write_text(json.dumps(asdict(args), indent=1))
-        best_actor = None
         obs = env.reset().copy()
         state, force = env.state(), env.force.copy()
-
-    prog_cols = ["env_steps", "wall_s", "env_steps_per_s", "updates", "episodes",
-                 "success_rate", "return", "ep_len", "beta1", "ddp_beta1", "critic_loss", "q_mean",
-                 "grad_c1", "grad_c2", "noise"]
-    eval_cols = ["env_steps", "wall_s", "episodes", "success_rate", "ci_low", "ci_high",
-                 "avg_step_cost", "mean_steps", "collision_rate", "out_of_bounds_rate",
-                 "timeout_rate", "beta1"]
-
-    def csv_row(name: str, cols: list[str], row: dict) -> None:
-        p = run_dir / name
-        new = not p.exists()
-        with p.open("a", newline="") as fh:
-            w = csv.writer(fh)
-            if new:
-                w.writerow(cols)
-            w.writerow([row.get(k, "") for k in cols])
 
     def cur_beta() -> float:
         if beta_fixed is not None:
@@ -390,35 +352,16 @@ def train(args: Args, log=print) -> dict:
         fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)
         return args.noise_std + fr * (args.noise_final - args.noise_std)
 
-    def evaluate_now() -> dict:
-        from uavbridge.sim.rollout import evaluate
-        actor.eval()
-        res = evaluate(mission, torch_policy(actor, dev), args.eval_episodes,
-                       EVAL_SEED_OFFSET + args.seed, max_envs=min(args.eval_episodes, 1024))
-        actor.train()
-        return eval_figures(res)
-
-    def write_policy(actor_state: dict, figures: dict | None) -> None:
-        tmp = actor_net(args.actor_hidden)
-        tmp.load_state_dict(actor_state)
-        meta = checkpoint_meta(mission, "mcddpg", asdict(args),
-                               [OBS_DIM, *args.actor_hidden, 2], c["env_steps"], c["wall"],
-                               figures)
-        save_checkpoint(args.out, tmp, meta)
-
     def write_resume() -> None:
-        R = {"args": asdict(args), "mission_hash": mission.content_hash,
-             "actor": actor.state_dict(), "actor_t": actor_t.state_dict(),
-             "critic": critic.state_dict(), "critic_t": critic_t.state_dict(),
-             "opt_a": opt_a.state_dict(), "opt_c": opt_c.state_dict(),
-             "ddp": ddp.state_dict(), "buffer": buf.state_dict(), "env": env_snapshot(env),
-             "rng": _rng_state(rng), "torch_rng": torch.get_rng_state(),
-             "counters": dict(c), "win": dict(win), "ep_ret": torch.from_numpy(ep_ret.copy()),
-             "best_actor": best_actor, "obs": torch.from_numpy(obs.copy()),
-             "state": torch.from_numpy(state.copy()), "force": torch.from_numpy(force.copy())}
-        tmp = run_dir / "resume.pt.tmp"
-        torch.save(R, tmp)
-        tmp.replace(run_dir / "resume.pt")
+        run.save_resume({
+            "args": asdict(args), "mission_hash": mission.content_hash,
+            "actor": actor.state_dict(), "actor_t": actor_t.state_dict(),
+            "critic": critic.state_dict(), "critic_t": critic_t.state_dict(),
+            "opt_a": opt_a.state_dict(), "opt_c": opt_c.state_dict(),
+            "ddp": ddp.state_dict(), "buffer": buf.state_dict(), "env": env_snapshot(env),
+            "rng": _rng_state(rng), "torch_rng": torch.get_rng_state(), **run.state_dict(),
+            "obs": torch.from_numpy(obs.copy()), "state": torch.from_numpy(state.copy()),
+            "force": torch.from_numpy(force.copy())})
 
     def update() -> None:
         if args.nstep > 1:
@@ -469,19 +412,9 @@ def train(args: Args, log=print) -> dict:
             soft_update(critic_t, critic, args.tau)
         c["updates"] += 1
 
-    budget_steps = args.env_steps if args.env_steps is not None else math.inf
-    budget_wall = args.minutes * 60.0 if args.minutes is not None else math.inf
-    bar = None
-    if args.progress:
-        from tqdm import tqdm
-        total = args.env_steps if args.env_steps is not None else None
-        bar = tqdm(total=total, initial=c["env_steps"], unit="step", unit_scale=True,
-                   dynamic_ncols=True, desc=f"mcddpg {mission.name}")
-    t0 = time.perf_counter() - c["wall"]
-    sps_mark = (c["env_steps"], c["wall"])
-    recent = {"succ": math.nan, "ret": math.nan}
+    run.start()
     actor.train()
-    while c["env_steps"] < budget_steps and c["wall"] < budget_wall:
+    while run.running():
         with torch.no_grad():
             act = actor(torch.from_numpy(obs).to(dev)).cpu().numpy()
         act = np.clip(act + rng.normal(0.0, noise_std(), act.shape), -1.0, 1.0).astype(np.float32)
@@ -499,94 +432,24 @@ def train(args: Args, log=print) -> dict:
         buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs,
                 next_state=next_state, force=force, term=term, fail=fail,
                 done=done.astype(np.float32))
-        ep_ret += rew.mean(axis=1)
-        if done.any():
-            d = np.flatnonzero(done)
-            win["eps"] += len(d)
-            win["succ"] += int(info["success"][d].sum())
-            win["ret"] += float(ep_ret[d].sum())
-            win["len"] += float(info["steps"][d].sum())
-            ep_ret[d] = 0.0
-            c["episodes"] += len(d)
+        c["episodes"] += run.stats.record(rew, done, info)
         obs, state, force = nobs.copy(), nstate, info["force"].copy()
-        c["env_steps"] += E
-        if bar is not None:
-            bar.update(E)
+        run.advance(E)
 
-        if c["env_steps"] >= args.learning_starts:
+        learning = c["env_steps"] >= args.learning_starts
+        if learning:
             c["upd_acc"] += args.updates_per_step
             while c["upd_acc"] >= 1.0:
                 update()
                 c["upd_acc"] -= 1.0
-        c["wall"] = time.perf_counter() - t0
-
-        if c["wall"] - c["last_log_wall"] >= args.log_every_s:
-            sps = (c["env_steps"] - sps_mark[0]) / max(c["wall"] - sps_mark[1], 1e-9)
-            sps_mark = (c["env_steps"], c["wall"])
-            if win["eps"]:
-                recent = {"succ": win["succ"] / win["eps"], "ret": win["ret"] / win["eps"]}
-            row = {"env_steps": c["env_steps"], "wall_s": round(c["wall"], 2),
-                   "env_steps_per_s": round(sps, 1), "updates": c["updates"],
-                   "episodes": c["episodes"], "success_rate": recent["succ"],
-                   "return": recent["ret"],
-                   "ep_len": win["len"] / win["eps"] if win["eps"] else math.nan,
-                   "beta1": round(cur_beta(), 5), "ddp_beta1": round(ddp.beta1, 5),
-                   "critic_loss": last["loss_c"],
-                   "q_mean": last["q"], "grad_c1": last["g1"], "grad_c2": last["g2"],
-                   "noise": round(noise_std(), 4)}
-            csv_row("progress.csv", prog_cols, row)
-            win.update(succ=0, eps=0, ret=0.0, len=0.0)
-            c["last_log_wall"] = c["wall"]
-            if bar is not None:
-                bar.set_postfix_str(f"{sps:,.0f} st/s eps {c['episodes']} succ "
-                                    f"{recent['succ']:.2f} ret {recent['ret']:.2f} "
-                                    f"β₁ {cur_beta():.2f}")
-
-        last_chunk = not (c["env_steps"] < budget_steps and c["wall"] < budget_wall)
-        if c["env_steps"] >= args.learning_starts and (
-                c["wall"] - c["last_eval_wall"] >= args.eval_every_s or last_chunk):
-            figs = evaluate_now()
-            c["last_eval_wall"] = c["wall"]
-            csv_row("eval.csv", eval_cols, {
-                "env_steps": c["env_steps"], "wall_s": round(c["wall"], 2),
-                "episodes": figs["episodes"], "success_rate": figs["success_rate"],
-                "ci_low": figs["success_ci95"][0], "ci_high": figs["success_ci95"][1],
-                "avg_step_cost": figs["avg_step_cost"], "mean_steps": figs["mean_steps"],
-                "collision_rate": figs["collision_rate"],
-                "out_of_bounds_rate": figs["out_of_bounds_rate"],
-                "timeout_rate": figs["timeout_rate"], "beta1": cur_beta()})
-            cost = figs["avg_step_cost"] if figs["avg_step_cost"] is not None else 200.0
-            score = figs["success_rate"] - 0.001 * cost
-            if score > c["best_score"]:
-                c["best_score"] = score
-                c["best_eval"] = {**figs, "env_steps": c["env_steps"],
-                                  "wall_time_s": c["wall"],
-                                  "eval_seed": EVAL_SEED_OFFSET + args.seed}
-                best_actor = {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()}
-                write_policy(best_actor, c["best_eval"])
-            if bar is not None:
-                bar.write(f"eval @ {c['env_steps']:,} env-steps ({c['wall'] / 60:.1f} min): "
-                          f"success {figs['success_rate']:.3f} step cost "
-                          f"{figs['avg_step_cost'] if figs['avg_step_cost'] is None else round(figs['avg_step_cost'], 1)}"
-                          f" β₁ {cur_beta():.2f}")
-        if c["wall"] - c["last_ckpt_wall"] >= args.checkpoint_every_s and not last_chunk:
-            write_resume()
-            c["last_ckpt_wall"] = c["wall"]
-    if bar is not None:
-        bar.close()
-    write_resume()
-    if best_actor is None:  # budget ended before learning started: ship what we have
-        best_actor = {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()}
-        write_policy(best_actor, None)
-    torch.save({k: v.detach().cpu() for k, v in actor.state_dict().items()},
-               run_dir / "final_actor.pt")
-    try:
-        plot_curves(run_dir)
-    except Exception as e:  # a plot must never lose a finished run
-        log(f"learning curve not drawn: {e}")
-    return {"run_dir": str(run_dir), "out": args.out, "env_steps": c["env_steps"],
-            "updates": c["updates"], "episodes": c["episodes"], "wall_s": c["wall"],
-            "best_eval": c["best_eval"], "beta1": cur_beta()}
-
+            run.advance(0)
+        run.maybe_log(lambda: {
+            "beta1": round(cur_beta(), 5), "ddp_beta1": round(ddp.beta1, 5),
+            "critic_loss": last["loss_c"], "q_mean": last["q"], "grad_c1": last["g1"],
+            "grad_c2": last["g2"], "noise": round(noise_std(), 4)},
+            lambda: f"β₁ {cur_beta():.2f}")
+        run.maybe_eval(actor, dev, learning, beta1=cur_beta())
+        run.maybe_checkpoint(write_resume)
+    return run.finish(actor, write_resume, beta1=cur_beta())
 
 ARG_FIELDS = [f.name for f in fields(Args)]

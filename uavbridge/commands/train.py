@@ -1,4 +1,4 @@
-"""``uavbridge train``: train a policy (MCDDPG) and write a checkpoint."""
+"""``uavbridge train``: train a policy (MCDDPG or a baseline) and write a checkpoint."""
 
 from __future__ import annotations
 
@@ -9,11 +9,14 @@ from uavbridge.errors import UserError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    from uavbridge.policies.algos import ALGOS
     from uavbridge.policies.mcddpg import Args
     d = Args()
-    p = sub.add_parser("train", help="train a policy (MCDDPG) and write a .pt checkpoint")
+    p = sub.add_parser("train", help="train a policy (MCDDPG or a baseline) and write a .pt "
+                       "checkpoint")
     p.add_argument("--mission", default=d.mission, help="packaged name (s1…s5) or a YAML path")
-    p.add_argument("--algo", default="mcddpg", choices=["mcddpg"])
+    p.add_argument("--algo", default="mcddpg", choices=list(ALGOS),
+                   help="; ".join(f"{k}: {v}" for k, v in ALGOS.items()))
     p.add_argument("--out", default=None, help="policy checkpoint to write "
                    "(default policies/<mission>.pt)")
     b = p.add_mutually_exclusive_group()
@@ -24,15 +27,16 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in this folder exactly, "
                    "with its own arguments (give the new total --minutes / --env-steps)")
     p.add_argument("--run-dir", help="log folder (default runs/<mission>-mcddpg-…)")
-    p.add_argument("--beta", default=d.beta, help="'ddp' (default) or a fixed Critic1 weight "
-                   "in [0, 1]: 0 = no Critic1, 1 = no Critic2")
+    p.add_argument("--beta", default=None, help="mcddpg only: 'ddp' (default) or a fixed "
+                   "Critic1 weight in [0, 1]: 0 = no Critic1, 1 = no Critic2")
     p.add_argument("--device", default=d.device, help="torch device: cpu or cuda")
     p.add_argument("--threads", type=int, default=d.threads, help="torch CPU threads")
     p.add_argument("--eval-every", type=float, default=d.eval_every_s, dest="eval_every_s",
                    help="seconds between evaluations")
     p.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override any field of policies/mcddpg.py:Args (repeatable)")
+                   help="override any field of the algorithm's Args (policies/<algo>.py; "
+                   "repeatable)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     return p
@@ -55,7 +59,7 @@ def _coerce(cur, text: str):
 
 def run(args: argparse.Namespace) -> int:
     from uavbridge.mission import load_mission
-    from uavbridge.policies.mcddpg import ARG_FIELDS, Args, train
+    from uavbridge.policies.algos import algo_module
 
     if args.minutes is None and args.env_steps is None:
         raise UserError("give a budget: --minutes M or --env-steps N")
@@ -63,23 +67,33 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--envs must be ≥ 1, got {args.envs}")
     if args.resume:
         return _resume(args)
+    mod = algo_module(args.algo)
+    if args.beta is not None and args.algo != "mcddpg":
+        raise UserError(f"--beta is MCDDPG's critic weight; --algo {args.algo} has none")
     mission = load_mission(args.mission)  # fail early on a bad mission
-    a = Args(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
-             env_steps=args.env_steps, beta=args.beta, device=args.device,
-             threads=args.threads, eval_every_s=args.eval_every_s,
-             eval_episodes=args.eval_episodes,
-             out=args.out or f"policies/{mission.name}.pt", run_dir=args.run_dir,
-             resume=args.resume, progress=not args.no_progress)
-    for kv in args.set:
-        k, _, v = kv.partition("=")
+    common = dict(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
+                  env_steps=args.env_steps, device=args.device, threads=args.threads,
+                  eval_every_s=args.eval_every_s, eval_episodes=args.eval_episodes,
+                  out=args.out or f"policies/{mission.name}.pt", run_dir=args.run_dir,
+                  resume=None, progress=not args.no_progress)
+    if args.beta is not None:
+        common["beta"] = args.beta
+    a = mod.Args(**{k: v for k, v in common.items() if k in mod.ARG_FIELDS})
+    apply_sets(a, mod.ARG_FIELDS, args.set)
+    return _report(mod.train(a), args)
+
+
+def apply_sets(a, fields: list[str], sets: list[str]) -> None:
+    """``--set FIELD=VALUE`` onto the dataclass ``a``, each value coerced to the field's type."""
+    for kv in sets:
+        k, eq, v = kv.partition("=")
         k = k.strip().replace("-", "_")
-        if k not in ARG_FIELDS or not _:
-            raise UserError(f"--set {kv}: unknown field (fields: {', '.join(ARG_FIELDS)})")
+        if k not in fields or not eq:
+            raise UserError(f"--set {kv}: unknown field (fields: {', '.join(fields)})")
         try:
             setattr(a, k, _coerce(getattr(a, k), v.strip()))
         except ValueError:
             raise UserError(f"--set {kv}: bad value") from None
-    return _report(train(a), args)
 
 
 def _resume(args: argparse.Namespace) -> int:
@@ -88,7 +102,7 @@ def _resume(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from uavbridge.errors import CheckpointError
-    from uavbridge.policies.mcddpg import ARG_FIELDS, Args, train
+    from uavbridge.policies.algos import algo_module
 
     run_dir = Path(args.resume)
     try:
@@ -105,13 +119,17 @@ def _resume(args: argparse.Namespace) -> int:
         if not isinstance(saved, dict):
             raise CheckpointError(f"{run_dir}: not a training run folder (args.json: "
                                   f"{getattr(e, 'strerror', None) or e})") from None
-    a = Args(**{k: v for k, v in saved.items() if k in ARG_FIELDS})
+    algo = saved.get("algo", "mcddpg")  # runs from before other learners existed
+    if args.algo != "mcddpg" and args.algo != algo:
+        raise CheckpointError(f"{run_dir}: a {algo} run, not --algo {args.algo}")
+    mod = algo_module(algo)
+    a = mod.Args(**{k: v for k, v in saved.items() if k in mod.ARG_FIELDS})
     a.minutes, a.env_steps = args.minutes, args.env_steps
     a.resume, a.run_dir, a.progress, a.device = str(run_dir), str(run_dir), \
         not args.no_progress, args.device
     if args.out:
         a.out = args.out
-    return _report(train(a), args)
+    return _report(mod.train(a), args)
 
 
 def _report(summary: dict, args: argparse.Namespace) -> int:
