@@ -111,6 +111,16 @@ class Args:
     """DDP mode only: β₁ never above this. DDP gives the weight to the critic whose loss
     gradient changes most — on s4 that is a Critic1 still far from right (β₁ → 0.75), and
     the actor, no longer held by the field, collides (0.97 collisions at 11 min)"""
+    beta_cap_final: float | None = None
+    """DDP mode only: if set, the cap rises linearly from ``beta_cap`` to this between the
+    budget fractions ``cap_ramp`` (a Critic1 trained for a while can be given more say;
+    on s4 the capped policy inherits the field's slow formation phase)"""
+    cap_ramp: list[float] = field(default_factory=lambda: [0.5, 0.9])
+    """budget fractions (of --minutes or --env-steps, whichever is further along) where the
+    cap's rise to ``beta_cap_final`` starts and ends"""
+    lr_final: float = 1.0
+    """both learning rates fall linearly to this fraction of their value at the budget's
+    end (1 = constant, the paper's setting): the late, noisy evaluations settle"""
     ddp_fast: float = 0.05
     """DDP: EMA rate of the fast average of each loss-gradient norm"""
     ddp_slow: float = 0.005
@@ -270,6 +280,12 @@ def train(args: Args, log=print) -> dict:
     if not 0.0 <= args.beta_floor <= args.beta_cap <= 1.0:
         raise UserError(f"--set beta_floor={args.beta_floor} beta_cap={args.beta_cap}: need "
                         "0 ≤ beta_floor ≤ beta_cap ≤ 1")
+    if args.beta_cap_final is not None and not args.beta_floor <= args.beta_cap_final <= 1.0:
+        raise UserError(f"--set beta_cap_final={args.beta_cap_final}: need beta_floor ≤ it ≤ 1")
+    if len(args.cap_ramp) != 2 or not 0.0 <= args.cap_ramp[0] < args.cap_ramp[1] <= 1.0:
+        raise UserError(f"--set cap_ramp={args.cap_ramp}: need two fractions 0 ≤ a < b ≤ 1")
+    if not 0.0 < args.lr_final <= 1.0:
+        raise UserError(f"--set lr_final={args.lr_final}: need 0 < lr_final ≤ 1")
     critic2 = CRITIC2[args.critic2]
     if args.minutes is None and args.env_steps is None:
         raise UserError("give a budget: --minutes or --env-steps")
@@ -346,7 +362,19 @@ def train(args: Args, log=print) -> dict:
         if beta_fixed is not None:
             return beta_fixed
         ramp = min(1.0, c["env_steps"] / max(args.beta_warmup, 1))
-        return ramp * min(max(ddp.beta1, args.beta_floor), args.beta_cap)
+        cap = args.beta_cap
+        if args.beta_cap_final is not None:
+            a, b = args.cap_ramp
+            w = min(max((run.fraction() - a) / (b - a), 0.0), 1.0)
+            cap += w * (args.beta_cap_final - args.beta_cap)
+        return ramp * min(max(ddp.beta1, args.beta_floor), cap)
+
+    def set_lr() -> None:
+        if args.lr_final < 1.0:
+            f = 1.0 - run.fraction() * (1.0 - args.lr_final)
+            for opt, lr in ((opt_a, args.lr_actor), (opt_c, args.lr_critic)):
+                for g in opt.param_groups:
+                    g["lr"] = lr * f
 
     def noise_std() -> float:
         fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)
@@ -438,6 +466,7 @@ def train(args: Args, log=print) -> dict:
 
         learning = c["env_steps"] >= args.learning_starts
         if learning:
+            set_lr()
             c["upd_acc"] += args.updates_per_step
             while c["upd_acc"] >= 1.0:
                 update()

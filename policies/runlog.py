@@ -155,6 +155,11 @@ class Run:
         c = self.counters
         return c["env_steps"] < self.budget_steps and c["wall"] < self.budget_wall
 
+    def fraction(self) -> float:
+        """How far along the budget is, 0…1 (the further of env-steps and wall-clock)."""
+        c = self.counters
+        return min(1.0, max(c["env_steps"] / self.budget_steps, c["wall"] / self.budget_wall))
+
     def advance(self, env_steps: int) -> None:
         """Count ``env_steps`` more and read the clock."""
         c = self.counters

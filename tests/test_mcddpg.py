@@ -239,3 +239,27 @@ def test_beta_floor_and_cap_bound_the_ddp_weight(tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
     used = [float(r["beta1"]) for r in rows if float(r["env_steps"]) >= 64]
     assert used and all(0.3 - 1e-9 <= b <= 0.4 + 1e-9 for b in used)
+
+
+def test_beta_cap_ramp_and_lr_decay_follow_the_budget(tmp_path):
+    # DDP starts β₁ at 0.5: capped at 0.2 early, free once the cap has risen past it
+    a = small_args(tmp_path, beta_warmup=1, beta_cap=0.2, beta_cap_final=0.9,
+                   cap_ramp=[0.25, 0.5], lr_final=0.1, env_steps=1024)
+    train(a, log=lambda *x: None)
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    frac_beta = [(float(r["env_steps"]) / 1024, float(r["beta1"])) for r in rows]
+    early = [b for f, b in frac_beta if 0.07 <= f <= 0.25]
+    late = [b for f, b in frac_beta if f >= 0.6]
+    assert early and all(b == pytest.approx(0.2) for b in early)
+    assert late and all(0.3 < b <= 0.9 for b in late)
+    R = torch.load(tmp_path / "run" / "resume.pt", weights_only=True)
+    lr_end = R["opt_a"]["param_groups"][0]["lr"]
+    assert lr_end == pytest.approx(a.lr_actor * 0.1, rel=0.05)
+
+
+def test_cap_ramp_and_lr_final_checked(tmp_path):
+    from uavbridge.errors import UserError
+    for kw in ({"beta_cap_final": 1.5}, {"cap_ramp": [0.8, 0.2]}, {"lr_final": 0.0},
+               {"beta_floor": 0.5, "beta_cap_final": 0.3}):
+        with pytest.raises(UserError):
+            train(small_args(tmp_path, **kw))

@@ -52,8 +52,9 @@ def _coerce(cur, text: str):
             return float(text)
         except ValueError:
             return text
-    if isinstance(cur, list):
-        return [int(x) for x in text.split(",") if x]
+    if isinstance(cur, list):  # element type from the default's (ints for layer sizes)
+        conv = float if any(isinstance(x, float) for x in cur) else int
+        return [conv(x) for x in text.split(",") if x]
     return text
 
 
