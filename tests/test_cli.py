@@ -36,3 +36,15 @@ def test_user_errors_exit_2_without_traceback(tmp_path):
         r = run(*args)
         assert r.returncode == 2, (args, r.stderr)
         assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_closed_output_pipe_is_quiet():
+    """`uavbridge sim … | head -0`: the reader is gone before the report is written."""
+    p = subprocess.Popen([sys.executable, "-m", "uavbridge.cli", "sim", "--mission", "s3",
+                          "--policy", "random", "--episodes", "4"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    rc = p.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+    assert rc == 141

@@ -1,7 +1,7 @@
 """``uavbridge`` command line: one subcommand per module in ``uavbridge/commands``.
 
 Expected failures (:class:`~uavbridge.errors.UserError`) print one line to stderr and exit
-with code 2, no traceback; Ctrl-C exits 130.
+with code 2, no traceback; Ctrl-C exits 130; a closed output pipe exits 141 silently.
 """
 
 from __future__ import annotations
@@ -30,13 +30,21 @@ def main(argv: list[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        rc = int(args._run(args) or 0)
+        sys.stdout.flush()  # inside the try: a closed pipe surfaces here, not at exit
+        return rc
     except UserError as e:
         print(f"uavbridge {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"uavbridge {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`uavbridge eval … | head`): quiet, like any Unix filter.
+        # Point stdout at devnull so the interpreter's final flush does not raise again.
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":
