@@ -21,6 +21,8 @@ from uavbridge.errors import UserError
 
 ALGOS: dict[str, str] = {
     "mcddpg": "MCDDPG: DDPG with an MLP critic and the potential-field critic (ours)",
+    "mappo": "MAPPO: PPO, shared actor, centralized value V(o_i, s) (baseline)",
+    "ippo": "IPPO: PPO, shared actor, decentralized value V(o_i) (baseline)",
 }
 
 
