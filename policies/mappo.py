@@ -10,8 +10,8 @@ which is this loop with a decentralized value net V(o_i)).
   sample's. The shipped checkpoint is the mean, 81 → 256 → 256 → 2 tanh, MCDDPG's format.
 * **Value** V(o_i, s) per UAV: own observation + the env's global state (MAPPO's
   agent-specific global state), one network for all UAVs, trained on that UAV's own reward
-  (as MCDDPG's Critic1). Its input is ``81 + state_dim`` wide: 113 for s3 (3 UAVs), 130 for
-  s4 (6 UAVs): it grows with N like Critic1's (only the actor ships).
+  (as MCDDPG's Critic1). Its input is ``81 + state_dim`` wide: 113 for s3 (3 UAVs), 136 for
+  s4 (6), 159 for s5 (9): it grows with N like Critic1's (only the actor ships).
 * **Rollouts**: ``envs`` parallel envs × ``rollout`` steps, GAE(λ) per UAV, advantages
   normalized over the batch, value targets normalized by :class:`ValueNorm`, clipped
   surrogate, optional value clipping, entropy bonus, grad-norm clipping, ``epochs`` ×
@@ -23,8 +23,36 @@ which is this loop with a decentralized value net V(o_i)).
   less than ``envs × rollout`` env-steps); ``resume.pt`` is written between rollouts only,
   so ``train --resume`` continues bit for bit.
 
-How tuned (s3, ``--threads 1``, 3-minute runs on the shared 2-core machine): see the
-table at the end of this docstring.
+How tuned — as MCDDPG was: short runs on s3 (``--minutes 3 --threads 1``, the 2-core
+machine shared with other trainings, so env-steps/s vary ±40 %), one knob at a time, read
+off the periodic evaluations (200 episodes, seed 10 000). Three minutes is 0.25–0.7 M
+env-steps, before any PPO setting succeeds (MCDDPG needs 2–6 M on s3; PPO is no more
+sample-efficient), so the evaluations' failure mix at 3 minutes decided: the fewer
+collisions / leaving the bounds, the further the policy got. Final evaluation of each run:
+
+=====================================================  ======  =======  =====  ====  =======
+run (MAPPO unless said; changes from the one above)     M st.   st./s    col.   oob   timeout
+=====================================================  ======  =======  =====  ====  =======
+1 lr 5e-4, 5 epochs × 4 minibatches, no fail_value      0.48   2 300    0.07   0.95  0.00
+2 + fail_value                                          0.60   3 250    0.26   0.01  0.74
+3 + epochs 10                                           0.25   1 500    0.69   0.00  0.31
+4 epochs 3                                              0.71   3 700    0.54   0.00  0.46
+5 epochs 5, lr 1e-3 (actor and value)                   0.43   2 300    0.23   0.04  0.74
+6 + ent_coef 0.01 (default)                             0.55   2 800    0.28   0.01  0.72
+7 IPPO, run 6's settings (default)                      0.70   3 600    0.16   0.00  0.84
+8 s4 (6 UAVs, 2 targets), run 6's settings               0.32   2 000    0.84   0.16  0.00
+=====================================================  ======  =======  =====  ====  =======
+
+Success stayed 0–0.015 in every evaluation of every run (s4: 0, episodes still ending in
+collisions after 46 steps on average). Read: without ``fail_value`` PPO learns to crash;
+5 epochs beat 3 and 10 per wall-clock second (10 learns a little more per sample at half
+the speed); lr 1e-3 reached run 2's failure mix in ~30 % fewer env-steps (one seed each:
+noisy); the entropy bonus is neutral at 3 minutes (kept: MAPPO's default, σ stays ≈ 0.5).
+A fair comparison with MCDDPG needs the same (longer) budget: these 3-minute runs only
+rank settings, they say nothing of where PPO ends.
+Untuned (the references' values): γ 0.99 (MCDDPG's), λ 0.95, clip 0.2, grad-norm 0.5,
+rollout 32 × 256 envs, σ₀ = e^−0.5, value clipping off (Andrychowicz et al. 2021 found it
+hurts), ValueNorm β 0.995.
 """
 
 from __future__ import annotations
@@ -72,10 +100,10 @@ class Args:
     """passes over each rollout's batch"""
     minibatches: int = 4
     """minibatches per pass"""
-    lr_actor: float = 5e-4
-    """actor Adam learning rate (MAPPO's MPE setting: 7e-4)"""
-    lr_critic: float = 5e-4
-    """value Adam learning rate"""
+    lr_actor: float = 1e-3
+    """actor Adam learning rate (MAPPO's MPE setting: 7e-4; tuned: 1e-3 beat 5e-4)"""
+    lr_critic: float = 1e-3
+    """value Adam learning rate (as the actor's)"""
     lr_anneal_steps: int = 0
     """decay both learning rates linearly to 0 over this many env-steps (0: constant); a
     fixed horizon, not the budget, so a resumed run anneals as an unsplit one"""
@@ -87,8 +115,9 @@ class Args:
     """PPO ratio clip ε (also the value clip, as MAPPO)"""
     clip_vloss: bool = False
     """clip the value update around the rollout's values (MAPPO: on; CleanRL: on)"""
-    ent_coef: float = 0.0
-    """entropy bonus weight (MAPPO MPE: 0.01; CleanRL continuous: 0)"""
+    ent_coef: float = 0.01
+    """entropy bonus weight (MAPPO MPE: 0.01; CleanRL continuous: 0): keeps σ ≈ 0.5 where
+    0 lets it fall to 0.4 in 3 minutes, for finding the formation later"""
     log_std_init: float = -0.5
     """initial log σ of the action noise (σ ≈ 0.61; the action box is [−1, 1])"""
     max_grad_norm: float = 0.5
@@ -103,10 +132,11 @@ class Args:
     """normalize advantages over each rollout's batch"""
     ortho_init: bool = True
     """orthogonal init (gain √2; actor output 0.01, value output 1), as CleanRL and MAPPO"""
-    fail_value: bool = False
+    fail_value: bool = True
     """value a failed episode's end (collision, out of bounds) as paying the step reward
-    forever, r_step / (1 − γ), instead of 0 (MCDDPG's option of the same name: otherwise
-    crashing early beats the step penalty while success is rare)"""
+    forever, r_step / (1 − γ), instead of 0 (MCDDPG's option of the same name, on in its
+    s3/s4 recipes). The env's reward is unchanged; off, PPO learns to leave the bounds
+    within ~12 steps (crashing beats the step penalty while success is rare)"""
     eval_every_s: float = 60.0
     """seconds of training between deterministic evaluations of the actor mean (each at the
     end of a rollout's update)"""
