@@ -21,6 +21,9 @@ from uavbridge.errors import UserError
 
 ALGOS: dict[str, str] = {
     "mcddpg": "MCDDPG: DDPG with an MLP critic and the potential-field critic (ours)",
+    "maddpg": "MADDPG: DDPG with centralized per-agent critics (shared weights)",
+    "masac": "MASAC: SAC with twin centralized per-agent critics, automatic entropy tuning",
+    "isac": "ISAC: independent SAC learners (critics on own obs and action), shared weights",
 }
 
 

@@ -1,5 +1,7 @@
-"""Pieces shared by the learning algorithms: MLPs, a replay buffer, env snapshots, the
-checkpoint format and the evaluation glue.
+"""Pieces shared by the learning algorithms: MLPs, the centralized critics' input, a replay
+buffer, env snapshots, the checkpoint format, the evaluation glue, and the plumbing the
+off-policy baselines (MADDPG, MASAC, ISAC) share: their common arguments, storing a step,
+n-step TD targets and exact resume.
 
 Checkpoint format (a ``.pt`` written by :func:`save_checkpoint`, read back with
 ``torch.load(weights_only=True)`` only — no arbitrary unpickling)::
@@ -16,8 +18,10 @@ Checkpoint format (a ``.pt`` written by :func:`save_checkpoint`, read back with
 from __future__ import annotations
 
 import datetime as _dt
+import json
 import math
 import subprocess
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +29,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from uavbridge.errors import CheckpointError
-from uavbridge.mission import Mission
+from uavbridge.errors import CheckpointError, UserError
+from uavbridge.mission import Mission, load_mission
 from uavbridge.sim.obs_spec import OBS_DIM, spec_dict
 
 FORMAT = "uavbridge-policy"
@@ -66,6 +70,24 @@ def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     with torch.no_grad():
         for t, s in zip(target.parameters(), source.parameters()):
             t.lerp_(s, tau)
+
+
+# -- centralized critics (MCDDPG's Critic1, MADDPG, MASAC) ---------------------------------
+def cyclic_perm(n: int) -> torch.Tensor:
+    """``perm[i] = [i, i+1, …, i−1] mod n``: agent i's own action first."""
+    return (torch.arange(n)[:, None] + torch.arange(n)[None, :]) % n
+
+
+def critic_input(obs: torch.Tensor, state: torch.Tensor, act: torch.Tensor,
+                 perm: torch.Tensor, own_act: torch.Tensor | None = None) -> torch.Tensor:
+    """[B, N, O + S + 2N]: per agent own obs, global state, own action, others' actions.
+    ``own_act`` (if given) replaces the own-action slot, so gradients flow only there."""
+    B, N, _ = obs.shape
+    rolled = act[:, perm]                       # [B, N, N, 2], own first
+    if own_act is not None:
+        rolled = torch.cat([own_act[:, :, None], rolled[:, :, 1:]], dim=2)
+    return torch.cat([obs, state[:, None].expand(B, N, state.shape[-1]),
+                      rolled.reshape(B, N, 2 * N)], dim=-1)
 
 
 # -- replay buffer ------------------------------------------------------------------------
@@ -315,3 +337,222 @@ def eval_figures(res) -> dict:
     d = res.summary()
     d["success_ci95"] = list(d["success_ci95"])
     return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
+
+
+# -- off-policy plumbing (MADDPG, MASAC, ISAC) ----------------------------------------------
+@dataclass
+class OffPolicyArgs:
+    """The arguments MADDPG, MASAC and ISAC share: those every learner has
+    (``policies/algos.py``) and the replay / TD-target settings, with MCDDPG's defaults
+    (``policies/mcddpg.py`` documents where they come from). Each learner's ``Args``
+    extends it."""
+
+    mission: str = "s3"
+    """packaged mission name (s1…s5) or a YAML path"""
+    seed: int = 0
+    """training seed: torch init, exploration, replay sampling and the training envs' seed"""
+    envs: int = 256
+    """parallel training envs"""
+    minutes: float | None = None
+    """wall-clock budget (total over resumes); training stops at whichever budget ends first"""
+    env_steps: int | None = None
+    """env-step budget (total over resumes); one env-step = one env advanced one step"""
+    device: str = "cpu"
+    """torch device for the networks (cpu, cuda); the env and the replay buffer stay on the CPU"""
+    threads: int = 1
+    """torch and numba CPU threads (1: more spin-wait on a shared 2-core machine)"""
+    actor_hidden: list[int] = field(default_factory=lambda: [256, 256])
+    """actor MLP hidden sizes (MCDDPG's)"""
+    critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
+    """critic MLP hidden sizes (MCDDPG's Critic1's)"""
+    lr_actor: float = 1e-3
+    """actor Adam learning rate"""
+    lr_critic: float = 1e-3
+    """critic Adam learning rate"""
+    gamma: float = 0.99
+    """discount γ"""
+    tau: float = 0.005
+    """soft target update rate"""
+    buffer_size: int = 300_000
+    """replay capacity in UAV-transitions; env-transitions = this / N"""
+    batch_size: int = 1024
+    """UAV-samples per update: batch_size // N env-transitions of N UAVs each"""
+    updates_per_step: float = 1.0
+    """gradient updates per vectorized env step (of `envs` env-steps)"""
+    learning_starts: int = 20_000
+    """env-steps collected before the first update"""
+    nstep: int = 1
+    """n-step TD targets: up to n rewards of the same env summed before bootstrapping,
+    stopping at an episode's end (docs/mcddpg.md, "nstep"); 1 = one-step"""
+    fail_value: bool = False
+    """value a failed episode's end (collision, out of bounds) as paying the step reward
+    forever, r_step / (1 − γ), instead of 0, so crashing never beats flying on
+    (docs/mcddpg.md, "fail_value")"""
+    max_grad_norm: float = 10.0
+    """gradient-norm clipping of every network's update"""
+    eval_every_s: float = 60.0
+    """seconds of training between deterministic evaluations"""
+    eval_episodes: int = 200
+    """episodes per evaluation (env seed 10_000 + seed: never used in training)"""
+    checkpoint_every_s: float = 300.0
+    """seconds between resume checkpoints (runs/<name>/resume.pt); also written at the end"""
+    log_every_s: float = 10.0
+    """seconds between CSV rows"""
+    out: str = "runs/policy.pt"
+    """where to write the policy checkpoint (the best evaluation's deterministic actor)"""
+    run_dir: str | None = None
+    """log/resume folder; default runs/<mission>-<algo>-s<seed>-<UTC time>"""
+    resume: str | None = None
+    """a run folder to continue from (its resume.pt): same args, exact continuation"""
+    progress: bool = True
+    """show a tqdm progress bar"""
+
+    def prepare(self) -> tuple[torch.device, Mission, np.random.Generator]:
+        """Check the arguments, set the threads and seed torch; → (device, mission, numpy
+        RNG for exploration and replay sampling)."""
+        from uavbridge.policies.runlog import set_threads  # runlog imports this module
+        if self.minutes is None and self.env_steps is None:
+            raise UserError("give a budget: --minutes or --env-steps")
+        if self.nstep < 1:
+            raise UserError(f"--set nstep={self.nstep}: must be ≥ 1")
+        set_threads(self.threads)
+        dev = torch.device(self.device)
+        if dev.type == "cuda" and not torch.cuda.is_available():
+            raise UserError("--device cuda: no CUDA device available")
+        mission = load_mission(self.mission)
+        torch.manual_seed(self.seed)
+        return dev, mission, np.random.default_rng(self.seed)
+
+
+def store_step(env, buf: ReplayBuffer, obs: np.ndarray, state: np.ndarray, act: np.ndarray):
+    """Step ``env`` with ``act`` and store the transitions in ``buf``; → (next obs, next
+    global state, reward, done, info), the arrays copied. A finished env's stored next obs
+    is its final one (the env has already reset it); its next global state is the pre-step
+    one, as the env exposes no final state (it only enters truncated transitions' targets:
+    terminal ones do not bootstrap). ``term`` = done ∧ ¬truncated, ``fail`` = collision or
+    out of bounds."""
+    nobs, rew, done, info = env.step(act)
+    nstate = env.state()
+    next_obs, next_state = nobs.copy(), nstate.copy()
+    if done.any():
+        next_obs[done] = info["final_obs"][done]
+        next_state[done] = state[done]
+    buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs, next_state=next_state,
+            term=(done & ~info["truncated"]).astype(np.float32),
+            fail=(done & (info["collision"] | info["out_of_bounds"])).astype(np.float32),
+            done=done.astype(np.float32))
+    return nobs.copy(), nstate.copy(), rew, done, info
+
+
+def env_step_and_learn(run, args: OffPolicyArgs, env, buf: ReplayBuffer, obs: np.ndarray,
+                       state: np.ndarray, act: np.ndarray, update) -> tuple:
+    """One step of an off-policy loop: step the env, store the transitions
+    (:func:`store_step`), count the env-steps and episodes on ``run``, then — once
+    ``args.learning_starts`` env-steps (and enough for an n-step return) are stored — call
+    ``update()`` ``args.updates_per_step`` times per vectorized step (a fractional rate
+    carries over in ``run.counters["upd_acc"]``); → (next obs, next global state, learning)."""
+    c = run.counters
+    obs, state, rew, done, info = store_step(env, buf, obs, state, act)
+    c["episodes"] += run.stats.record(rew, done, info)
+    run.advance(env.num_envs)
+    learning = c["env_steps"] >= max(args.learning_starts, args.nstep * env.num_envs)
+    if learning:
+        c["upd_acc"] = c.get("upd_acc", 0.0) + args.updates_per_step
+        while c["upd_acc"] >= 1.0:
+            update()
+            c["upd_acc"] -= 1.0
+        run.advance(0)
+    return obs, state, learning
+
+
+def sample_batch(buf: ReplayBuffer, n: int, nstep: int, gamma: float,
+                 rng: np.random.Generator, device: torch.device) -> dict[str, torch.Tensor]:
+    """``n`` env-transitions, n-step if ``nstep > 1``; ``disc`` [n] is the bootstrap
+    discount γ^m either way."""
+    if nstep > 1:
+        return buf.sample_nstep(n, nstep, gamma, rng, device)
+    b = buf.sample(n, rng, device)
+    b["disc"] = torch.full((n,), gamma, device=device)
+    return b
+
+
+def td_target(b: dict[str, torch.Tensor], q_next: torch.Tensor,
+              fail_value: float | None) -> torch.Tensor:
+    """``y = r + γ^m (1 − term) q_next`` per UAV ([B, N]); with ``fail_value`` (the value
+    of paying the step reward forever) a failed episode's end bootstraps from it instead
+    of 0."""
+    boot = (b["disc"] * (1.0 - b["term"]))[:, None] * q_next
+    y = b["rew"] + boot
+    if fail_value is not None:
+        y = y + (b["disc"] * fail_value * b["fail"])[:, None]
+    return y
+
+
+RESUME_SAME = ("mission", "seed", "envs", "actor_hidden", "critic_hidden", "buffer_size",
+               "batch_size")
+"""Arguments a resumed off-policy run must share with the run it continues."""
+
+
+def read_resume(args: OffPolicyArgs, mission: Mission, same: tuple[str, ...] = RESUME_SAME
+                ) -> dict:
+    """``<args.resume>/resume.pt``, checked against ``args`` and ``mission``."""
+    path = Path(args.resume) / "resume.pt"
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no resume checkpoint in that run folder")
+    try:
+        R = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:
+        why = str(e).strip().splitlines()[0][:120] if str(e).strip() else type(e).__name__
+        raise CheckpointError(f"{path}: not a readable resume checkpoint ({why})") from None
+    for k in same:
+        if R["args"][k] != getattr(args, k):
+            raise CheckpointError(f"{path}: --{k.replace('_', '-')} {getattr(args, k)!r} "
+                                  f"differs from the run's {R['args'][k]!r}")
+    if R["mission_hash"] != mission.content_hash:
+        raise CheckpointError(f"{path}: mission '{mission.name}' changed since the run began")
+    return R
+
+
+def training_state(args: OffPolicyArgs, mission: Mission, parts: dict, buf: ReplayBuffer,
+                   env, rng: np.random.Generator, run, **arrays: np.ndarray) -> dict:
+    """Everything an exact resume needs: ``parts`` (networks, optimizers — anything with a
+    ``state_dict`` —, plain tensors such as SAC's log α, and ``torch.Generator``s), the
+    buffer, the env, the numpy and the global torch RNG, the run's counters and the loop's
+    current ``arrays`` (obs, global state)."""
+    def state(p):
+        if isinstance(p, torch.Tensor):
+            return p.detach().clone()
+        return p.get_state() if isinstance(p, torch.Generator) else p.state_dict()
+    return {"args": asdict(args), "mission_hash": mission.content_hash,
+            **{k: state(p) for k, p in parts.items()},
+            "buffer": buf.state_dict(), "env": env_snapshot(env),
+            "rng": json.dumps(rng.bit_generator.state), "torch_rng": torch.get_rng_state(),
+            **run.state_dict(), **{k: torch.from_numpy(v.copy()) for k, v in arrays.items()}}
+
+
+def restore_training_state(R: dict, parts: dict, buf: ReplayBuffer, env,
+                           rng: np.random.Generator, run) -> tuple[np.ndarray, np.ndarray]:
+    """The inverse of :func:`training_state`; → the loop's (obs, global state)."""
+    with torch.no_grad():
+        for k, p in parts.items():
+            if isinstance(p, torch.Tensor):
+                p.copy_(R[k])
+            elif isinstance(p, torch.Generator):
+                p.set_state(R[k])
+            else:
+                p.load_state_dict(R[k])
+    buf.load_state_dict(R["buffer"])
+    env_restore(env, R["env"])
+    rng.bit_generator.state = json.loads(R["rng"])
+    torch.set_rng_state(R["torch_rng"])
+    run.load_state_dict(R)
+    return R["obs"].numpy().copy(), R["state"].numpy().copy()
+
+
+def start_or_resume(args: OffPolicyArgs, mission: Mission, parts: dict, buf: ReplayBuffer,
+                    env, rng: np.random.Generator, run) -> tuple[np.ndarray, np.ndarray]:
+    """A fresh start (reset every env) or, with ``args.resume``, the saved run restored
+    (:func:`read_resume`, :func:`restore_training_state`); → the loop's (obs, global state)."""
+    if args.resume:
+        return restore_training_state(read_resume(args, mission), parts, buf, env, rng, run)
+    return env.reset().copy(), env.state()

@@ -30,7 +30,8 @@ from torch import nn
 from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import Mission, load_mission
 from uavbridge.policies.common import (
-    ReplayBuffer, actor_net, env_restore, env_snapshot, mlp, soft_update,
+    ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore, env_snapshot, mlp,
+    soft_update,
 )
 from uavbridge.policies.runlog import Run, set_threads
 from uavbridge.sim.apf import q_f
@@ -212,23 +213,6 @@ def q_f_velocity(force: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
 
 
 CRITIC2 = {"eq15": q_f, "velocity": q_f_velocity}
-
-
-def cyclic_perm(n: int) -> torch.Tensor:
-    """``perm[i] = [i, i+1, …, i−1] mod n``: agent i's own action first."""
-    return (torch.arange(n)[:, None] + torch.arange(n)[None, :]) % n
-
-
-def critic_input(obs: torch.Tensor, state: torch.Tensor, act: torch.Tensor,
-                 perm: torch.Tensor, own_act: torch.Tensor | None = None) -> torch.Tensor:
-    """[B, N, O + S + 2N]: per agent own obs, global state, own action, others' actions.
-    ``own_act`` (if given) replaces the own-action slot, so gradients flow only there."""
-    B, N, _ = obs.shape
-    rolled = act[:, perm]                       # [B, N, N, 2], own first
-    if own_act is not None:
-        rolled = torch.cat([own_act[:, :, None], rolled[:, :, 1:]], dim=2)
-    return torch.cat([obs, state[:, None].expand(B, N, state.shape[-1]),
-                      rolled.reshape(B, N, 2 * N)], dim=-1)
 
 
 def actor_action_grad(g1: torch.Tensor | None, g2: torch.Tensor | None, beta1: float,
