@@ -23,6 +23,9 @@ ALGOS: dict[str, str] = {
     "mcddpg": "MCDDPG: DDPG with an MLP critic and the potential-field critic (ours)",
     "mappo": "MAPPO: PPO, shared actor, centralized value V(o_i, s) (baseline)",
     "ippo": "IPPO: PPO, shared actor, decentralized value V(o_i) (baseline)",
+    "maddpg": "MADDPG: DDPG with centralized per-agent critics (shared weights)",
+    "masac": "MASAC: SAC with twin centralized per-agent critics, automatic entropy tuning",
+    "isac": "ISAC: independent SAC learners (critics on own obs and action), shared weights",
 }
 
 
