@@ -19,7 +19,8 @@ if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
     pip install -q torch --index-url https://download.pytorch.org/whl/cpu
   fi
 fi
-pip install -q -e ".[test]"
+# sweep: ray, so tests/test_compare.py runs compare's Ray backend (about 80 MB of wheels).
+pip install -q -e ".[test,sweep]"
 # SITL test clients (tests/sitl/test_clients.py). MAVProxy without --no-deps would pull its
 # GUI stack (wxPython, opencv, matplotlib pins); headless it needs only pyserial besides
 # pymavlink. MAVSDK 4.x ships libcmavsdk (ctypes), no mavsdk_server.

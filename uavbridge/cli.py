@@ -12,7 +12,7 @@ import sys
 
 # Each module exposes ``add_parser(subparsers)`` and ``run(args) -> int``.
 
-COMMANDS = ["sim", "train", "eval", "sitl", "fly", "replay", "demo"]
+COMMANDS = ["sim", "train", "eval", "sitl", "fly", "replay", "demo", "compare"]
 
 
 def build_parser() -> argparse.ArgumentParser:

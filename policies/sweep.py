@@ -1,0 +1,315 @@
+"""``uavbridge compare``'s engine: the cells of a sweep, training and evaluating one cell, and
+the two backends that run them — Ray (one task per cell) or local processes.
+
+A **cell** is one (mission, algo, seed[, β variant]) run. Its ``spec`` (a JSON dict, what a
+worker receives) holds the learner's full ``Args`` (``env_steps`` = the sweep's budget,
+``progress=False``, its own ``run_dir`` and checkpoint path) and the held-out evaluation
+(episodes, env seed: the same for every cell). A worker trains with the learner's
+``train``, loads the shipped checkpoint exactly as ``uavbridge eval`` does and evaluates
+it; the result is a JSON dict (``status`` ``ok`` or ``error``). Files of a sweep folder::
+
+    cells/<cell>.pt      the cell's policy checkpoint (the learner's model selection)
+    cells/<cell>.json    its result, written atomically once it is done: a re-run skips it
+    runs/<cell>/         the learner's run folder (args.json, progress.csv, eval.csv, …)
+                         plus cell.log (the local backend's worker output)
+
+A cell killed half-way continues from its run folder's ``resume.pt`` (written every
+``checkpoint_every_s`` and at the end) when the sweep is started again with the same
+arguments.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Callable
+
+PAPER_MCDDPG = {"s3": {"success_rate": 0.97, "avg_step_cost": 56.3},
+                "s4": {"success_rate": 0.86, "avg_step_cost": 62.2},
+                "s5": {"success_rate": 0.73, "avg_step_cost": 75.9}}
+"""The paper's Table V, MCDDPG row."""
+
+SWEEP_FIELDS = ("mission", "seed", "env_steps", "minutes", "out", "run_dir", "resume",
+                "progress", "threads", "device")
+"""Args fields ``compare`` sets itself (``--set`` may not)."""
+
+NOT_CONFIG = ("out", "run_dir", "resume", "progress", "device", "threads")
+"""Args fields that do not change what a cell computes: a finished cell still counts as
+done when only these differ (another --out path, another device)."""
+
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "NUMBA_NUM_THREADS": "1"}
+TOKEN_FILE = ".sweep-token"
+
+Spec = dict[str, Any]
+Result = dict[str, Any]
+
+
+def cell_name(mission: str, algo: str, seed: int, beta: str | None = None) -> str:
+    return "-".join([mission, algo] + ([f"beta{beta}"] if beta is not None else [])
+                    + [f"s{seed}"])
+
+
+def make_spec(out: Path, mission: str, algo: str, seed: int, args: Any, eval_episodes: int,
+              eval_seed: int, beta: str | None = None) -> Spec:
+    """The spec of one cell; ``args`` is the learner's ``Args`` (its paths are set here)."""
+    name = cell_name(mission, algo, seed, beta)
+    out = out.resolve()
+    args.run_dir = str(out / "runs" / name)
+    args.out = str(out / "cells" / f"{name}.pt")
+    args.resume, args.progress = None, False
+    return {"cell": name, "mission": mission, "algo": algo, "seed": seed, "beta": beta,
+            "args": asdict(args), "eval": {"episodes": eval_episodes, "seed": eval_seed},
+            "out_dir": str(out)}
+
+
+def config_of(d: dict) -> dict:
+    """What must match for a stored result to stand for a spec (or vice versa)."""
+    return {"algo": d["algo"], "eval": d["eval"],
+            "args": {k: v for k, v in d["args"].items() if k not in NOT_CONFIG}}
+
+
+def result_path(spec: Spec) -> Path:
+    return Path(spec["out_dir"]) / "cells" / f"{spec['cell']}.json"
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Atomically: a temp file beside it, then a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(obj, indent=1))
+    tmp.replace(path)
+
+
+def record(spec: Spec, res: Result) -> None:
+    """Store a finished cell's result (``cells/<cell>.json``) and drop its ``resume.pt``
+    (the replay buffer: hundreds of MB, only needed to continue a killed cell)."""
+    if res.get("status") != "ok":
+        return
+    write_json(result_path(spec), res)
+    (Path(spec["args"]["run_dir"]) / "resume.pt").unlink(missing_ok=True)
+
+
+def stored_result(spec: Spec) -> Result | None:
+    """The finished result of this cell, if one is stored; a stored result of another
+    configuration raises ``ValueError`` with the first field that differs."""
+    p = result_path(spec)
+    try:
+        res = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+    if res.get("status") != "ok":
+        return None
+    have, want = config_of(res), config_of(spec)
+    if have != want:
+        ha, wa = have.pop("args"), want.pop("args")
+        diff = [f"{k}={ha.get(k)!r} (now {wa.get(k)!r})" for k in sorted(set(ha) | set(wa))
+                if ha.get(k) != wa.get(k)]
+        diff += [f"{k}={have[k]!r} (now {want[k]!r})" for k in want if have.get(k) != want[k]]
+        raise ValueError(f"{p} was run with {', '.join(diff[:3])}")
+    return res
+
+
+# -- one cell ------------------------------------------------------------------------------
+def _one_line(e: BaseException) -> str:
+    msg = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {msg[0][:300]}" if msg else type(e).__name__
+
+
+def _can_resume(run_dir: Path, args: dict, algo: str) -> bool:
+    """The run folder holds a resume.pt of exactly this configuration."""
+    try:
+        saved = json.loads((run_dir / "args.json").read_text())
+    except (OSError, ValueError):
+        return False
+    if not (run_dir / "resume.pt").is_file() or saved.get("algo") != algo:
+        return False
+    keep = [k for k in args if k not in NOT_CONFIG]
+    return all(saved.get(k) == args[k] for k in keep)
+
+
+def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
+    """Train and evaluate one cell; never raises (a failure is a ``status: error`` result)."""
+    t0 = time.perf_counter()
+    base = {k: spec[k] for k in ("cell", "mission", "algo", "seed", "beta", "args", "eval")}
+    base["host"] = socket.gethostname()
+    phase = "setup"
+    try:
+        from uavbridge.mission import load_mission
+        from uavbridge.policies.algos import algo_module
+        from uavbridge.policies.common import eval_figures, load_policy, torch_policy
+        from uavbridge.sim.rollout import evaluate
+
+        mod = algo_module(spec["algo"])
+        a = mod.Args(**spec["args"])
+        run_dir = Path(a.run_dir)
+        resumed = _can_resume(run_dir, spec["args"], spec["algo"])
+        if resumed:
+            a.resume = str(run_dir)
+            log(f"{spec['cell']}: continuing from {run_dir / 'resume.pt'}")
+        phase = "training"
+        summary = mod.train(a, log=log)
+        t1 = time.perf_counter()
+        phase = "evaluation"
+        mission = load_mission(a.mission)
+        actor, meta = load_policy(a.out, mission, device=a.device)
+        res = evaluate(mission, torch_policy(actor, a.device), spec["eval"]["episodes"],
+                       spec["eval"]["seed"])
+        t2 = time.perf_counter()
+        return {**base, "status": "ok", "resumed": resumed, "train": summary,
+                "heldout": eval_figures(res), "train_wall_s": t1 - t0, "eval_wall_s": t2 - t1,
+                "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    except BaseException as e:  # noqa: BLE001 — a cell's failure must not end the sweep
+        if isinstance(e, KeyboardInterrupt):
+            raise
+        return {**base, "status": "error", "error": f"{phase}: {_one_line(e)}",
+                "traceback": traceback.format_exc(), "wall_s": time.perf_counter() - t0}
+
+
+def _cell_main(spec_path: str) -> int:
+    """``python -m uavbridge.policies.sweep SPEC.json``: the local backend's worker."""
+    spec = json.loads(Path(spec_path).read_text())
+    res = run_cell(spec)
+    if res["status"] == "error":
+        print(res["traceback"], file=sys.stderr)
+    write_json(Path(spec_path).with_suffix(".out.json"), res)
+    return 0
+
+
+# -- backends ----------------------------------------------------------------------------
+OnDone = Callable[[Spec, Result], None]
+
+
+def run_local(specs: list[Spec], workers: int, on_done: OnDone) -> None:
+    """Each cell in its own ``python`` process, ``workers`` at a time. A crashed process
+    (segfault, out of memory) is that cell's error, not the sweep's."""
+    pending, running = list(specs), {}
+    env = {**os.environ, **THREAD_ENV}
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                spec = pending.pop(0)
+                run_dir = Path(spec["args"]["run_dir"])
+                run_dir.mkdir(parents=True, exist_ok=True)
+                sp = Path(spec["out_dir"]) / "cells" / f".{spec['cell']}.spec.json"
+                write_json(sp, spec)
+                sp.with_suffix(".out.json").unlink(missing_ok=True)
+                logf = (run_dir / "cell.log").open("w")
+                p = subprocess.Popen([sys.executable, "-m", "uavbridge.policies.sweep", str(sp)],
+                                     stdout=logf, stderr=subprocess.STDOUT, env=env,
+                                     start_new_session=True)
+                running[p] = (spec, sp, logf)
+            time.sleep(0.25)
+            for p in [p for p in running if p.poll() is not None]:
+                spec, sp, logf = running.pop(p)
+                logf.close()
+                outp = sp.with_suffix(".out.json")
+                try:
+                    res = json.loads(outp.read_text())
+                except (OSError, ValueError):
+                    res = {"cell": spec["cell"], "status": "error",
+                           "error": f"worker process exited with code {p.returncode} "
+                                    f"(log: {Path(spec['args']['run_dir']) / 'cell.log'})"}
+                outp.unlink(missing_ok=True)
+                sp.unlink(missing_ok=True)
+                on_done(spec, res)
+    finally:
+        for p, (_, _, logf) in running.items():  # interrupted: stop the cells still running
+            try:
+                os.killpg(p.pid, 15)
+                p.wait(timeout=10)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                p.kill()
+            logf.close()
+
+
+def _ray_cell(spec: Spec) -> Result:
+    """A Ray task. On a node that does not see the sweep folder (a cluster without shared
+    storage) the cell runs in a temp folder and sends back its small files."""
+    os.environ.update(THREAD_ENV)
+    out = Path(spec["out_dir"])
+    try:
+        shared = (out / TOKEN_FILE).read_text() == spec["token"]
+    except OSError:
+        shared = False
+    if shared:
+        return run_cell(spec)
+    with tempfile.TemporaryDirectory(prefix="uavbridge-cell-") as tmp:
+        local = json.loads(json.dumps(spec))
+        local["out_dir"] = tmp
+        for k in ("run_dir", "out"):
+            local["args"][k] = spec["args"][k].replace(str(out), tmp, 1)
+        res = run_cell(local)
+        res["args"] = spec["args"]
+        files = {}
+        for p in Path(tmp).rglob("*"):
+            if p.is_file() and p.name != "resume.pt" and p.stat().st_size < 64 << 20:
+                files[str(p.relative_to(tmp))] = p.read_bytes()
+        res["_files"] = files
+        return res
+
+
+def ray_available() -> bool:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | None = None,
+            threads: int = 1, gpus_per_cell: float = 0.0) -> None:
+    """One Ray task per cell (``num_cpus=threads``, ``num_gpus=gpus_per_cell``). Without
+    ``address``: an in-process local Ray instance of ``workers`` CPUs that advertises only
+    127.0.0.1, no dashboard; it is shut down at the end, whatever happens."""
+    import logging
+
+    import ray
+
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
+                              logging_level=logging.WARNING,
+                              runtime_env={"env_vars": dict(THREAD_ENV)})
+    if address:
+        ray.init(address=address, **kw)
+    else:
+        ray.init(num_cpus=workers, _node_ip_address="127.0.0.1", **kw)
+    try:
+        token = secrets.token_hex(8)
+        for d in {s["out_dir"] for s in specs}:
+            (Path(d) / TOKEN_FILE).write_text(token)
+        task = ray.remote(num_cpus=threads, num_gpus=gpus_per_cell, max_retries=0)(_ray_cell)
+        refs = {task.remote({**s, "token": token}): s for s in specs}
+        while refs:
+            done, _ = ray.wait(list(refs), num_returns=1)
+            for r in done:
+                spec = refs.pop(r)
+                try:
+                    res = ray.get(r)
+                except Exception as e:  # the worker died (RayTaskError, WorkerCrashedError…)
+                    res = {"cell": spec["cell"], "status": "error",
+                           "error": f"ray task: {_one_line(e)}"}
+                for rel, data in (res.pop("_files", None) or {}).items():
+                    dst = Path(spec["out_dir"]) / rel
+                    dst.parent.mkdir(parents=True, exist_ok=True)
+                    tmp = dst.with_name(f".{dst.name}.tmp")
+                    tmp.write_bytes(data)
+                    tmp.replace(dst)
+                on_done(spec, res)
+    finally:
+        ray.shutdown()
+        for d in {s["out_dir"] for s in specs}:
+            (Path(d) / TOKEN_FILE).unlink(missing_ok=True)
+
+
+if __name__ == "__main__":
+    sys.exit(_cell_main(sys.argv[1]))

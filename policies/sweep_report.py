@@ -1,0 +1,302 @@
+"""What ``uavbridge compare`` writes from its cells' results: the Table V analogue, the
+β ablation, the time to the paper's success, learning curves, and ``results.json``.
+
+Figures are means ± sample standard deviations (n − 1) over the seeds of a group; the step
+cost is the mean steps of the successful episodes, so a seed with no success has none (the
+table says over how many seeds the cost is averaged when that is fewer than all).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uavbridge.policies.sweep import PAPER_MCDDPG, write_json
+
+BETA_LABEL = {"ddp": "DDP (Eq. 32)", "0": "0 (no Critic1)", "1": "1 (no Critic2)"}
+
+
+def beta_label(beta: str) -> str:
+    return BETA_LABEL.get(beta, f"fixed {beta}")
+
+
+# -- numbers ------------------------------------------------------------------------------
+def _mean_std(xs: list[float]) -> tuple[float, float] | None:
+    if not xs:
+        return None
+    a = np.asarray(xs, np.float64)
+    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0
+
+
+def group_figures(results: list[dict]) -> dict:
+    """Mean ± std of held-out success and step cost over the ok results of one group."""
+    ok = [r for r in results if r.get("status") == "ok"]
+    succ = [r["heldout"]["success_rate"] for r in ok]
+    cost = [r["heldout"]["avg_step_cost"] for r in ok
+            if r["heldout"]["avg_step_cost"] is not None]
+    return {"seeds": len(ok), "failed": len(results) - len(ok), "success": _mean_std(succ),
+            "step_cost": _mean_std(cost), "cost_seeds": len(cost),
+            "train_min": _mean_std([r["train_wall_s"] / 60 for r in ok])}
+
+
+def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
+    """env_steps, wall_s, success_rate of a run's periodic evaluations (empty if none)."""
+    p = Path(run_dir) / "eval.csv"
+    try:
+        with p.open() as fh:
+            rows = list(csv.DictReader(fh))
+    except OSError:
+        rows = []
+    return {k: np.array([float(r[k]) for r in rows if r.get(k) not in (None, "")])
+            for k in ("env_steps", "wall_s", "success_rate")}
+
+
+def first_reach(curve: dict[str, np.ndarray], target: float) -> tuple[float, float] | None:
+    """(env-steps, wall-clock s) of the first periodic evaluation with success ≥ target."""
+    hit = np.flatnonzero(curve["success_rate"] >= target - 1e-12)
+    if not len(hit):
+        return None
+    return float(curve["env_steps"][hit[0]]), float(curve["wall_s"][hit[0]])
+
+
+def time_to_target(results: list[dict], target: float) -> dict:
+    reach = [first_reach(read_eval_csv(r["train"]["run_dir"]), target)
+             for r in results if r.get("status") == "ok"]
+    hit = [x for x in reach if x is not None]
+    return {"target": target, "seeds": len(reach), "reached": len(hit),
+            "env_steps": _mean_std([x[0] for x in hit]), "wall_s": _mean_std([x[1] for x in hit])}
+
+
+# -- markdown -----------------------------------------------------------------------------
+def _pm(ms: tuple[float, float] | None, fmt: str) -> str:
+    return "n/a" if ms is None else f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}"
+
+
+def _cost(g: dict) -> str:
+    s = _pm(g["step_cost"], ".1f")
+    return s if g["step_cost"] is None or g["cost_seeds"] == g["seeds"] else \
+        f"{s} ({g['cost_seeds']}/{g['seeds']} seeds)"
+
+
+def _steps(x: float) -> str:
+    return f"{x / 1e6:.2f} M" if x >= 1e5 else f"{x:,.0f}"
+
+
+def figures_table(rows: list[tuple[str, dict[str, dict]]], missions: list[str],
+                  first_col: str) -> list[str]:
+    """One row per group label, for each mission success and step cost (mean ± std)."""
+    head = f"| {first_col} | " + " | ".join(f"{m} success | {m} step cost" for m in missions)
+    lines = [head + " |", "|" + " --- |" * (1 + 2 * len(missions))]
+    for label, per_m in rows:
+        cells = []
+        for m in missions:
+            g = per_m.get(m)
+            if g is None or not g["seeds"]:
+                cells += ["—" if g is None else f"failed ({g['failed']})", "—"]
+                continue
+            note = f" ({g['failed']} failed)" if g["failed"] else ""
+            cells += [_pm(g["success"], ".3f") + note, _cost(g)]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def paper_row(missions: list[str]) -> str:
+    cells = []
+    for m in missions:
+        p = PAPER_MCDDPG.get(m)
+        cells += ["—", "—"] if p is None else [f"{p['success_rate']:.2f}",
+                                               f"{p['avg_step_cost']:.1f}"]
+    return "| MCDDPG (paper, Table V) | " + " | ".join(cells) + " |"
+
+
+def differs_table(main: dict[str, dict[str, dict]], missions: list[str]) -> list[str]:
+    """Ours vs the paper's MCDDPG, per mission."""
+    lines = ["| mission | success: ours | paper | ours − paper | step cost: ours | paper "
+             "| ours − paper |", "|" + " --- |" * 7]
+    for m in missions:
+        g, p = main.get("mcddpg", {}).get(m), PAPER_MCDDPG.get(m)
+        if g is None or p is None or not g["seeds"]:
+            continue
+        s, c = g["success"], g["step_cost"]
+        lines.append(f"| {m} | {_pm(s, '.3f')} | {p['success_rate']:.2f} | "
+                     f"{s[0] - p['success_rate']:+.3f} | {_pm(c, '.1f')} | "
+                     f"{p['avg_step_cost']:.1f} | "
+                     + ("n/a" if c is None else f"{c[0] - p['avg_step_cost']:+.1f}") + " |")
+    return lines if len(lines) > 2 else []
+
+
+def ttt_table(ttt: dict[str, dict[str, dict]], missions: list[str], algos: list[str]
+              ) -> list[str]:
+    lines = ["| mission | target (paper MCDDPG success) | algo | seeds reached | env-steps "
+             "| wall-clock (min) |", "|" + " --- |" * 6]
+    for m in missions:
+        for a in algos:
+            t = ttt.get(m, {}).get(a)
+            if t is None:
+                continue
+            if not t["reached"]:
+                lines.append(f"| {m} | {t['target']:.2f} | {a} | 0/{t['seeds']} | not reached "
+                             "| not reached |")
+                continue
+            es, ws = t["env_steps"], t["wall_s"]
+            lines.append(f"| {m} | {t['target']:.2f} | {a} | {t['reached']}/{t['seeds']} | "
+                         f"{_steps(es[0])} ± {_steps(es[1])} | "
+                         f"{ws[0] / 60:.1f} ± {ws[1] / 60:.1f} |")
+    return lines
+
+
+def fastest_lines(main: dict, ttt: dict, missions: list[str]) -> list[str]:
+    """Per mission: MCDDPG's time to the paper's success vs the best baseline's (the
+    baseline with the highest held-out success at the budget)."""
+    out = []
+    for m in missions:
+        if m not in ttt or "mcddpg" not in ttt[m]:
+            continue
+        base = [(g["success"][0], a) for a, per in main.items() if a != "mcddpg"
+                for mm, g in per.items() if mm == m and g["success"] is not None]
+
+        def say(a: str) -> str:
+            t = ttt[m][a]
+            if not t["reached"]:
+                return f"{a}: not reached (0/{t['seeds']} seeds)"
+            return (f"{a}: {_steps(t['env_steps'][0])} env-steps, "
+                    f"{t['wall_s'][0] / 60:.1f} min ({t['reached']}/{t['seeds']} seeds)")
+        line = f"- {m} (target {ttt[m]['mcddpg']['target']:.2f}): {say('mcddpg')}"
+        if base:
+            best = max(base)[1]
+            line += f"; best baseline {say(best)}"
+        out.append(line)
+    return out
+
+
+# -- plots --------------------------------------------------------------------------------
+def _mean_curve(curves: list[dict], key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                       np.ndarray] | None:
+    """Mean, min and max over seeds on the x-range all seeds cover (x = ``key``)."""
+    curves = [c for c in curves if len(c[key])]
+    if not curves:
+        return None
+    x_end = min(c[key].max() for c in curves)
+    xs = np.unique(np.concatenate([c[key][c[key] <= x_end] for c in curves]))
+    ys = np.stack([np.interp(xs, c[key], c["success_rate"]) for c in curves])
+    return xs, ys.mean(0), ys.min(0), ys.max(0)
+
+
+def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
+                target: float | None) -> None:
+    """Success vs env-steps and vs wall-clock, one line per group (mean over seeds, band:
+    min–max over seeds), from each run's eval.csv."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
+    for label, results in groups.items():
+        curves = [read_eval_csv(r["train"]["run_dir"]) for r in results
+                  if r.get("status") == "ok"]
+        for a, key, scale in ((ax[0], "env_steps", 1e6), (ax[1], "wall_s", 60.0)):
+            mc = _mean_curve(curves, key)
+            if mc is None:
+                continue
+            xs, mean, lo, hi = mc
+            line, = a.plot(xs / scale, mean, "o-" if len(xs) < 4 else "-", ms=3,
+                           label=f"{label} (n={len(curves)})")
+            a.fill_between(xs / scale, lo, hi, color=line.get_color(), alpha=0.15)
+    for a, xl in ((ax[0], "env-steps (M)"), (ax[1], "wall-clock per cell (min)")):
+        if target is not None:
+            a.axhline(target, ls="--", c="k", lw=0.8, label=f"paper MCDDPG {target:.2f}")
+        a.set(xlabel=xl, ylabel="success rate (periodic eval)", ylim=(0, 1.02))
+        a.set_xlim(left=0)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+# -- the whole report ---------------------------------------------------------------------
+def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> list[Path]:
+    """Every file of the report from ``plan`` (what compare built: missions, algos, seeds,
+    budget, groups of cell names) and ``results`` (cell name → result)."""
+    missions, algos = plan["missions"], plan["algos"]
+    written: list[Path] = []
+
+    def res_of(names: list[str]) -> list[dict]:
+        return [results[n] for n in names if n in results]
+
+    main = {a: {m: group_figures(res_of(plan["main"][m][a])) for m in missions} for a in algos}
+    ttt = {m: {a: time_to_target(res_of(plan["main"][m][a]), PAPER_MCDDPG[m]["success_rate"])
+               for a in algos} for m in missions if m in PAPER_MCDDPG}
+    head = [f"Budget: {plan['env_steps']:,} env-steps per cell; held-out evaluation: "
+            f"{plan['eval_episodes']} episodes, env seed {plan['eval_seed']} (the same "
+            f"episodes for every cell); seeds {', '.join(map(str, plan['seeds']))}; mean ± "
+            "std over seeds. Step cost: mean steps of the successful episodes.", ""]
+    md = ["# Table V analogue (`uavbridge compare`)", "", *head,
+          *figures_table([(a, main[a]) for a in algos], missions, "algo"), paper_row(missions)]
+    diff = differs_table(main, missions)
+    if diff:
+        md += ["", "## MCDDPG: differs from the paper", "", *diff]
+    if ttt:
+        md += ["", "## Time to the paper's MCDDPG success", "",
+               "First periodic evaluation (during training, 200 episodes by default) with "
+               "success ≥ the paper's MCDDPG success; mean ± std over the seeds that reached "
+               "it. Wall-clock is each cell's own training time.", "",
+               *ttt_table(ttt, [m for m in missions if m in ttt], algos), "",
+               *fastest_lines(main, ttt, [m for m in missions if m in ttt])]
+    if plan.get("settings"):
+        md += ["", "Settings: " + ", ".join(f"`{s}`" for s in plan["settings"])]
+    (out / "table.md").write_text("\n".join(md) + "\n")
+    written.append(out / "table.md")
+    for m in missions:
+        p = out / f"curves_{m}.png"
+        try:
+            plot_groups({a: res_of(plan["main"][m][a]) for a in algos},
+                        f"{m}: success during training ({plan['env_steps']:,} env-steps)", p,
+                        PAPER_MCDDPG.get(m, {}).get("success_rate"))
+            written.append(p)
+        except Exception as e:  # a plot must never lose a sweep
+            log(f"{p}: not drawn ({e})")
+    abl = None
+    if plan.get("ablation"):
+        am, betas = plan["ablation_missions"], plan["betas"]
+        abl = {b: {m: group_figures(res_of(plan["ablation"][m][b])) for m in am}
+               for b in betas}
+        md = ["# MCDDPG β ablation (Fig. 14–15 analogue)", "", *head,
+              "β₁ is Critic1's weight in the actor update (β₂ = 1 − β₁).", "",
+              *figures_table([(beta_label(b), abl[b]) for b in betas], am, "β₁")]
+        (out / "ablation.md").write_text("\n".join(md) + "\n")
+        written.append(out / "ablation.md")
+        for m in am:
+            p = out / f"ablation_{m}.png"
+            try:
+                plot_groups({beta_label(b): res_of(plan["ablation"][m][b]) for b in betas},
+                            f"{m}: MCDDPG β ablation", p,
+                            PAPER_MCDDPG.get(m, {}).get("success_rate"))
+                written.append(p)
+            except Exception as e:
+                log(f"{p}: not drawn ({e})")
+    write_json(out / "results.json", {
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "plan": plan, "paper_mcddpg": PAPER_MCDDPG, "summary": _jsonable(main),
+        "ablation": _jsonable(abl), "time_to_target": _jsonable(ttt),
+        "cells": [results[n] for n in plan["cells"] if n in results]})
+    written.insert(1, out / "results.json")
+    return written
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, tuple):
+        return {"mean": x[0], "std": x[1]}
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x

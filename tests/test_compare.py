@@ -1,0 +1,138 @@
+"""``uavbridge compare``: tiny sweeps (a few hundred env-steps, 32-unit networks) through the
+Ray backend on a local Ray instance and through local processes; resume; bad input."""
+
+import json
+
+import pytest
+
+from uavbridge.cli import main
+
+TINY = ["--env-steps", "384", "--eval-episodes", "16", "--eval-every", "1",
+        "--set", "envs=8", "--set", "mcddpg.actor_hidden=32,32",
+        "--set", "mcddpg.critic_hidden=32,32", "--set", "mcddpg.buffer_size=3000",
+        "--set", "mcddpg.batch_size=48", "--set", "mcddpg.learning_starts=64",
+        "--set", "eval_episodes=8"]
+
+
+def compare_here(capsys, *args):
+    """The driver in this process (the local backend's cells still run in their own)."""
+    rc = main(["compare", *args, *TINY])
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def cell_lines(stdout):
+    return [ln for ln in stdout.splitlines() if ln.startswith("[")]
+
+
+def test_ray_backend_tiny_sweep(tmp_path, capsys):
+    """Two cells (MCDDPG β = DDP and β = 0.5 on s3) as two Ray tasks on a local instance."""
+    pytest.importorskip("ray")
+    from uavbridge.mission import load_mission
+    from uavbridge.policies.common import load_policy, torch_policy
+    from uavbridge.sim.rollout import evaluate
+
+    out = tmp_path / "sweep"
+    rc, stdout, err = compare_here(capsys, "--missions", "s3", "--algos", "mcddpg", "--seeds",
+                                   "1", "--betas", "ddp,0.5", "--ablation-missions", "s3",
+                                   "--backend", "ray", "--workers", "2", "--out", str(out))
+    assert rc == 0, stdout + err
+    assert "2 to run on ray" in stdout and len(cell_lines(stdout)) == 2
+    res = json.loads((out / "results.json").read_text())
+    cells = {c["cell"]: c for c in res["cells"]}
+    assert set(cells) == {"s3-mcddpg-s0", "s3-mcddpg-beta0.5-s0"}
+    assert all(c["status"] == "ok" and c["train"]["env_steps"] >= 384 for c in cells.values())
+    assert res["plan"]["ablation"]["s3"] == {"ddp": ["s3-mcddpg-s0"],
+                                             "0.5": ["s3-mcddpg-beta0.5-s0"]}
+    table = (out / "table.md").read_text()
+    assert "| mcddpg |" in table and "MCDDPG (paper, Table V) | 0.97 | 56.3" in table
+    assert "384 env-steps" in table and "not reached" in table
+    abl = (out / "ablation.md").read_text()
+    assert "| DDP (Eq. 32) |" in abl and "| fixed 0.5 |" in abl
+    for png in ("curves_s3.png", "ablation_s3.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the held-out figures are what `uavbridge eval` measures on the cell's checkpoint
+    m = load_mission("s3")
+    actor, _ = load_policy(out / "cells" / "s3-mcddpg-beta0.5-s0.pt", m)
+    again = evaluate(m, torch_policy(actor), 16, 7).summary()
+    assert again["success_rate"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["success_rate"]
+    assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
+    assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
+
+
+def test_local_backend_resume_and_changed_config(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    args = ["--missions", "s3", "--algos", "mcddpg", "--seeds", "2", "--backend", "local",
+            "--workers", "2", "--out", str(out)]
+    rc, stdout, err = compare_here(capsys, *args)
+    assert rc == 0, stdout + err
+    assert len(cell_lines(stdout)) == 2 and "2/2 cells ok" in stdout
+    first = json.loads((out / "results.json").read_text())
+    assert [c["seed"] for c in first["cells"]] == [0, 1]
+    assert "| mcddpg | " in (out / "table.md").read_text()
+    assert (out / "runs" / "s3-mcddpg-s1" / "eval.csv").is_file()
+
+    # a killed sweep: one cell done, one not → only that one trains again
+    (out / "cells" / "s3-mcddpg-s1.json").unlink()
+    rc, stdout, err = compare_here(capsys, *args)
+    assert rc == 0, stdout + err
+    assert "1 done before, 1 to run" in stdout
+    assert [ln.split()[1] for ln in cell_lines(stdout)] == ["s3-mcddpg-s1"]
+    again = json.loads((out / "results.json").read_text())
+    assert again["cells"][0] == first["cells"][0]
+
+    # the same folder with another budget is refused, not mixed
+    rc = main(["compare", *args, *TINY[:1], "400", *TINY[2:]])
+    err = capsys.readouterr().err
+    assert rc == 2 and "env_steps=384 (now 400)" in err, err
+
+
+def test_failed_cell_is_a_line_not_a_lost_sweep(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    rc, stdout, err = compare_here(capsys, "--missions", "s3", "--algos", "mcddpg", "--seeds",
+                                   "1", "--backend", "local", "--out", str(out),
+                                   "--set", "mcddpg.critic2=bogus")
+    assert rc == 1, stdout + err
+    (line,) = cell_lines(stdout)
+    assert "s3-mcddpg-s0" in line and "FAILED: training: UserError" in line
+    res = json.loads((out / "results.json").read_text())
+    assert res["cells"][0]["status"] == "error"
+    assert not (out / "cells" / "s3-mcddpg-s0.json").exists()  # a re-run tries it again
+    assert "failed (1)" in (out / "table.md").read_text()
+
+
+@pytest.mark.parametrize("extra, msg", [
+    (["--algos", "mcddpg,nope"], "--algos: unknown nope"),
+    (["--missions", "s3,nowhere"], "no such mission"),
+    (["--seeds", "0"], "--seeds 0"),
+    (["--seeds", "0,7"], "--eval-seed 7"),
+    (["--betas", "ddp,1.5"], "outside [0, 1]"),
+    (["--set", "mission=s4"], "compare sets mission"),
+    (["--set", "mcddpg.no_such=1"], "unknown field"),
+    (["--set", "mappo.lr=1"], "not an algo of this sweep"),
+    (["--ray-address", "127.0.0.1:1", "--backend", "local"], "--ray-address"),
+])
+def test_bad_input_exits_2_with_one_line(extra, msg, capsys, tmp_path):
+    rc = main(["compare", "--algos", "mcddpg", "--env-steps", "100", "--out",
+               str(tmp_path), *extra])
+    err = capsys.readouterr().err
+    assert rc == 2 and msg in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "plan.json").exists()
+
+
+def test_ray_requested_but_not_installed(monkeypatch, capsys, tmp_path):
+    import uavbridge.policies.sweep as sweep
+    monkeypatch.setattr(sweep, "ray_available", lambda: False)
+    rc = main(["compare", "--backend", "ray", "--env-steps", "100", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "ray is not installed" in err and len(err.strip().splitlines()) == 1
+
+
+def test_dry_run_lists_cells_and_dedups_the_ddp_variant(capsys, tmp_path):
+    rc = main(["compare", "--missions", "s3", "--algos", "mcddpg", "--seeds", "2",
+               "--ablations", "--env-steps", "100", "--out", str(tmp_path), "--dry-run"])
+    out = capsys.readouterr().out
+    cells = [ln.split()[0] for ln in out.splitlines()[1:]]
+    assert rc == 0 and len(cells) == 2 + 2 * (5 + 6) and "s3-mcddpg-s0" in cells
+    assert "s3-mcddpg-betaddp-s0" not in cells and "s4-mcddpg-beta0-s1" in cells
+    assert not (tmp_path / "plan.json").exists()
