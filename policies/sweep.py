@@ -46,8 +46,15 @@ NOT_CONFIG = ("out", "run_dir", "resume", "progress", "device", "threads")
 """Args fields that do not change what a cell computes: a finished cell still counts as
 done when only these differ (another --out path, another device)."""
 
-THREAD_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-              "NUMBA_NUM_THREADS": "1"}
+
+
+def thread_env(threads: int) -> dict[str, str]:
+    """A cell's native thread pools sized to its CPU share (no oversubscription)."""
+    n = str(max(1, threads))
+    return {"OMP_NUM_THREADS": n, "MKL_NUM_THREADS": n, "OPENBLAS_NUM_THREADS": n,
+            "NUMBA_NUM_THREADS": n}
+
+
 TOKEN_FILE = ".sweep-token"
 
 Spec = dict[str, Any]
@@ -59,22 +66,23 @@ def cell_name(mission: str, algo: str, seed: int, beta: str | None = None) -> st
                     + [f"s{seed}"])
 
 
-def make_spec(out: Path, mission: str, algo: str, seed: int, args: Any, eval_episodes: int,
-              eval_seed: int, beta: str | None = None) -> Spec:
+def make_spec(out: Path, mission: str, mission_hash: str, algo: str, seed: int, args: Any,
+              eval_episodes: int, eval_seed: int, beta: str | None = None) -> Spec:
     """The spec of one cell; ``args`` is the learner's ``Args`` (its paths are set here)."""
     name = cell_name(mission, algo, seed, beta)
     out = out.resolve()
     args.run_dir = str(out / "runs" / name)
     args.out = str(out / "cells" / f"{name}.pt")
     args.resume, args.progress = None, False
-    return {"cell": name, "mission": mission, "algo": algo, "seed": seed, "beta": beta,
+    return {"cell": name, "mission": mission, "mission_hash": mission_hash, "algo": algo,
+            "seed": seed, "beta": beta,
             "args": asdict(args), "eval": {"episodes": eval_episodes, "seed": eval_seed},
             "out_dir": str(out)}
 
 
 def config_of(d: dict) -> dict:
     """What must match for a stored result to stand for a spec (or vice versa)."""
-    return {"algo": d["algo"], "eval": d["eval"],
+    return {"algo": d["algo"], "eval": d["eval"], "mission_hash": d.get("mission_hash"),
             "args": {k: v for k, v in d["args"].items() if k not in NOT_CONFIG}}
 
 
@@ -140,7 +148,8 @@ def _can_resume(run_dir: Path, args: dict, algo: str) -> bool:
 def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
     """Train and evaluate one cell; never raises (a failure is a ``status: error`` result)."""
     t0 = time.perf_counter()
-    base = {k: spec[k] for k in ("cell", "mission", "algo", "seed", "beta", "args", "eval")}
+    base = {k: spec[k] for k in ("cell", "mission", "mission_hash", "algo", "seed", "beta",
+                                 "args", "eval")}
     base["host"] = socket.gethostname()
     phase = "setup"
     try:
@@ -193,7 +202,7 @@ def run_local(specs: list[Spec], workers: int, on_done: OnDone) -> None:
     """Each cell in its own ``python`` process, ``workers`` at a time. A crashed process
     (segfault, out of memory) is that cell's error, not the sweep's."""
     pending, running = list(specs), {}
-    env = {**os.environ, **THREAD_ENV}
+    env = {**os.environ, **thread_env(specs[0]["args"]["threads"] if specs else 1)}
     try:
         while pending or running:
             while pending and len(running) < workers:
@@ -235,7 +244,6 @@ def run_local(specs: list[Spec], workers: int, on_done: OnDone) -> None:
 def _ray_cell(spec: Spec) -> Result:
     """A Ray task. On a node that does not see the sweep folder (a cluster without shared
     storage) the cell runs in a temp folder and sends back its small files."""
-    os.environ.update(THREAD_ENV)
     out = Path(spec["out_dir"])
     try:
         shared = (out / TOKEN_FILE).read_text() == spec["token"]
@@ -250,6 +258,8 @@ def _ray_cell(spec: Spec) -> Result:
             local["args"][k] = spec["args"][k].replace(str(out), tmp, 1)
         res = run_cell(local)
         res["args"] = spec["args"]
+        if "train" in res:  # where the files will be once the driver has written them
+            res["train"].update(run_dir=spec["args"]["run_dir"], out=spec["args"]["out"])
         files = {}
         for p in Path(tmp).rglob("*"):
             if p.is_file() and p.name != "resume.pt" and p.stat().st_size < 64 << 20:
@@ -278,7 +288,7 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
                               logging_level=logging.WARNING,
-                              runtime_env={"env_vars": dict(THREAD_ENV)})
+                              runtime_env={"env_vars": thread_env(threads)})
     if address:
         ray.init(address=address, **kw)
     else:

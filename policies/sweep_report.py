@@ -64,8 +64,13 @@ def first_reach(curve: dict[str, np.ndarray], target: float) -> tuple[float, flo
     return float(curve["env_steps"][hit[0]]), float(curve["wall_s"][hit[0]])
 
 
+def run_dir_of(r: dict) -> Path:
+    """A cell's run folder (its stored args: where the driver keeps it)."""
+    return Path(r["args"]["run_dir"])
+
+
 def time_to_target(results: list[dict], target: float) -> dict:
-    reach = [first_reach(read_eval_csv(r["train"]["run_dir"]), target)
+    reach = [first_reach(read_eval_csv(run_dir_of(r)), target)
              for r in results if r.get("status") == "ok"]
     hit = [x for x in reach if x is not None]
     return {"target": target, "seeds": len(reach), "reached": len(hit),
@@ -197,7 +202,7 @@ def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
 
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
     for label, results in groups.items():
-        curves = [read_eval_csv(r["train"]["run_dir"]) for r in results
+        curves = [read_eval_csv(run_dir_of(r)) for r in results
                   if r.get("status") == "ok"]
         for a, key, scale in ((ax[0], "env_steps", 1e6), (ax[1], "wall_s", 60.0)):
             mc = _mean_curve(curves, key)

@@ -11,7 +11,7 @@ TINY = ["--env-steps", "384", "--eval-episodes", "16", "--eval-every", "1",
         "--set", "envs=8", "--set", "mcddpg.actor_hidden=32,32",
         "--set", "mcddpg.critic_hidden=32,32", "--set", "mcddpg.buffer_size=3000",
         "--set", "mcddpg.batch_size=48", "--set", "mcddpg.learning_starts=64",
-        "--set", "eval_episodes=8"]
+        "--set", "eval_episodes=8", "--set", "log_every_s=0"]
 
 
 def compare_here(capsys, *args):
@@ -106,6 +106,7 @@ def test_failed_cell_is_a_line_not_a_lost_sweep(tmp_path, capsys):
     (["--missions", "s3,nowhere"], "no such mission"),
     (["--seeds", "0"], "--seeds 0"),
     (["--seeds", "0,7"], "--eval-seed 7"),
+    (["--seeds", "1", "--eval-seed", "10000"], "periodic evaluation of seed 0"),
     (["--betas", "ddp,1.5"], "outside [0, 1]"),
     (["--set", "mission=s4"], "compare sets mission"),
     (["--set", "mcddpg.no_such=1"], "unknown field"),
@@ -136,3 +137,39 @@ def test_dry_run_lists_cells_and_dedups_the_ddp_variant(capsys, tmp_path):
     assert rc == 0 and len(cells) == 2 + 2 * (5 + 6) and "s3-mcddpg-s0" in cells
     assert "s3-mcddpg-betaddp-s0" not in cells and "s4-mcddpg-beta0-s1" in cells
     assert not (tmp_path / "plan.json").exists()
+
+
+def test_ray_task_without_shared_storage_sends_its_files_back(tmp_path):
+    """On a cluster node that does not see --out, the cell runs in a temp folder and returns
+    its checkpoint and logs for the driver to write."""
+    from uavbridge.cli import build_parser
+    from uavbridge.commands.compare import build_plan
+    from uavbridge.policies.sweep import _ray_cell
+
+    out = tmp_path / "sweep"
+    args = build_parser().parse_args(["compare", "--missions", "s3", "--algos", "mcddpg",
+                                      "--seeds", "1", "--out", str(out), *TINY])
+    _, (spec,) = build_plan(args)
+    res = _ray_cell({**spec, "token": "not-this-node"})
+    assert res["status"] == "ok", res.get("traceback")
+    files = res.pop("_files")
+    assert {"cells/s3-mcddpg-s0.pt", "runs/s3-mcddpg-s0/eval.csv",
+            "runs/s3-mcddpg-s0/args.json"} <= set(files)
+    assert res["train"]["run_dir"] == spec["args"]["run_dir"] == res["args"]["run_dir"]
+    assert not out.exists()
+
+
+def test_sets_per_algo_and_per_mission(tmp_path):
+    from uavbridge.cli import build_parser
+    from uavbridge.commands.compare import build_plan
+
+    args = build_parser().parse_args([
+        "compare", "--missions", "s3,s4", "--algos", "mcddpg", "--seeds", "1", "--env-steps",
+        "100", "--out", str(tmp_path), "--set", "mcddpg.nstep=5", "--set", "envs=64",
+        "--set", "s4:mcddpg.critic2=velocity"])
+    plan, specs = build_plan(args)
+    a = {s["mission"]: s["args"] for s in specs}
+    assert a["s3"]["nstep"] == a["s4"]["nstep"] == 5 and a["s3"]["envs"] == 64
+    assert (a["s3"]["critic2"], a["s4"]["critic2"]) == ("eq15", "velocity")
+    assert a["s3"]["env_steps"] == 100 and a["s3"]["threads"] == 1 and not a["s3"]["progress"]
+    assert "s4:mcddpg.critic2=velocity" in plan["settings"]

@@ -42,9 +42,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--ablations", action="store_true", help=f"--betas {DEFAULT_BETAS}")
     p.add_argument("--ablation-missions", default="s3,s4", help="missions of the β ablation "
                    "(default s3,s4)")
-    p.add_argument("--set", action="append", default=[], metavar="[ALGO.]FIELD=VALUE",
+    p.add_argument("--set", action="append", default=[], metavar="[MISSION:][ALGO.]FIELD=VALUE",
                    help="override a learner's Args field: 'mcddpg.nstep=5' for one algo, "
-                   "'envs=128' for every algo of the sweep (repeatable)")
+                   "'envs=128' for every algo of the sweep, 's4:mcddpg.critic2=velocity' "
+                   "on one mission only (repeatable)")
     p.add_argument("--backend", choices=["auto", "ray", "local"], default="auto",
                    help="ray: one Ray task per cell; local: one process per cell; auto "
                    "(default): ray if installed")
@@ -104,17 +105,22 @@ def _betas(text: str) -> list[str]:
     return out
 
 
-def _split_sets(sets: list[str], algos: list[str], fields: dict[str, list[str]]
-                ) -> dict[str, list[str]]:
-    """``ALGO.FIELD=VALUE`` → that algo; ``FIELD=VALUE`` → every algo of the sweep."""
+def _split_sets(sets: list[str], algos: list[str], fields: dict[str, list[str]],
+                missions: list[str]) -> dict[str, list[tuple[str | None, str]]]:
+    """``[MISSION:][ALGO.]FIELD=VALUE`` → (mission or None, ``FIELD=VALUE``) per algo: with
+    ALGO for that algo, without for every algo of the sweep; with MISSION on that mission
+    only (e.g. ``s4:mcddpg.critic2=velocity``, as the shipped s4 recipe)."""
     from uavbridge.policies.sweep import SWEEP_FIELDS
-    per: dict[str, list[str]] = {a: [] for a in fields}
+    per: dict[str, list[tuple[str | None, str]]] = {a: [] for a in fields}
     for kv in sets:
         key, eq, val = kv.partition("=")
+        mission, colon, key = key.strip().rpartition(":")
         algo, dot, field = key.strip().rpartition(".")
         field = field.strip().replace("-", "_")
         if not eq:
-            raise UserError(f"--set {kv}: expected [ALGO.]FIELD=VALUE")
+            raise UserError(f"--set {kv}: expected [MISSION:][ALGO.]FIELD=VALUE")
+        if colon and mission not in missions:
+            raise UserError(f"--set {kv}: '{mission}' is not a mission of this sweep")
         if field in SWEEP_FIELDS:
             raise UserError(f"--set {kv}: compare sets {field} itself (see --missions, "
                             "--seeds, --env-steps, --out, --device, --threads)")
@@ -129,15 +135,16 @@ def _split_sets(sets: list[str], algos: list[str], fields: dict[str, list[str]]
                 raise UserError(f"--set {kv}: {', '.join(lacking)} has no field '{field}' "
                                 f"(write ALGO.{field}=… for the algos that have it)")
         for a in targets:
-            per[a].append(f"{field}={val.strip()}")
+            per[a].append((mission if colon else None, f"{field}={val.strip()}"))
     return per
 
 
 def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     """The sweep's plan (what the report groups by) and its cell specs."""
     from uavbridge.commands.train import apply_sets
-    from uavbridge.mission import load_mission
+    from uavbridge.mission import MISSIONS_DIR, load_mission, resolve_mission_path
     from uavbridge.policies.algos import ALGOS, algo_module
+    from uavbridge.policies.common import EVAL_SEED_OFFSET
     from uavbridge.policies.sweep import make_spec
 
     if args.env_steps < 1:
@@ -155,27 +162,36 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
         raise UserError(f"--eval-seed {args.eval_seed}: must be ≥ 0 and not a training seed "
                         f"({', '.join(map(str, seeds))}): the held-out episodes would be "
                         "trained on")
+    if args.eval_seed - EVAL_SEED_OFFSET in seeds:
+        raise UserError(f"--eval-seed {args.eval_seed}: the periodic evaluation of seed "
+                        f"{args.eval_seed - EVAL_SEED_OFFSET} picks its checkpoint on those "
+                        "episodes; choose another")
     betas = _betas(DEFAULT_BETAS if args.ablations else args.betas) \
         if (args.ablations or args.betas) else []
     missions = _names(args.missions, "missions")
     abl_missions = _names(args.ablation_missions, "ablation-missions") if betas else []
-    mnames = {}
+    mnames, marg, mhash = {}, {}, {}
     for m in dict.fromkeys(missions + abl_missions):
-        mnames[m] = load_mission(m).name  # a bad name fails here, before any training
+        mi = load_mission(m)  # a bad name fails here, before any training
+        mnames[m], mhash[m] = mi.name, mi.content_hash
+        p = resolve_mission_path(m)  # a YAML path made absolute: workers run elsewhere
+        marg[m] = m if p.parent == MISSIONS_DIR else str(p.resolve())
     if len(set(mnames.values())) != len(mnames):
         raise UserError("two missions of the sweep have the same name")
     used = list(dict.fromkeys(algos + (["mcddpg"] if betas else [])))
     mods = {a: algo_module(a) for a in used}
-    sets = _split_sets(args.set, used, {a: list(mods[a].ARG_FIELDS) for a in used})
+    sets = _split_sets(args.set, used, {a: list(mods[a].ARG_FIELDS) for a in used},
+                       list(mnames.values()))
 
     def make_args(algo: str, mission: str, seed: int, beta: str | None):
         mod = mods[algo]
-        common = dict(mission=mission, seed=seed, env_steps=args.env_steps, minutes=None,
+        common = dict(mission=marg[mission], seed=seed, env_steps=args.env_steps, minutes=None,
                       device=args.device, threads=args.threads, progress=False)
         if args.eval_every_s is not None:
             common["eval_every_s"] = args.eval_every_s
         a = mod.Args(**{k: v for k, v in common.items() if k in mod.ARG_FIELDS})
-        apply_sets(a, mod.ARG_FIELDS, sets[algo])
+        apply_sets(a, mod.ARG_FIELDS, [kv for only, kv in sets[algo]
+                                       if only in (None, mnames[mission])])
         if beta is not None:
             a.beta = beta
         if hasattr(a, "beta_value"):
@@ -189,8 +205,8 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     def add(algo: str, m: str, seed: int, beta: str | None) -> str:
         import json
         a = make_args(algo, m, seed, beta)
-        spec = make_spec(out, mnames[m], algo, seed, a, args.eval_episodes, args.eval_seed,
-                         beta)
+        spec = make_spec(out, mnames[m], mhash[m], algo, seed, a, args.eval_episodes,
+                         args.eval_seed, beta)
         key = json.dumps([algo, {k: v for k, v in spec["args"].items()
                                  if k not in ("out", "run_dir")}], sort_keys=True)
         if key in by_args:  # e.g. the β = ddp variant is the main MCDDPG cell
@@ -205,7 +221,8 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     plan = {"missions": [mnames[m] for m in missions], "algos": algos, "seeds": seeds,
             "env_steps": args.env_steps, "eval_episodes": args.eval_episodes,
             "eval_seed": args.eval_seed, "device": args.device,
-            "settings": [f"{a}.{s}" for a in used for s in sets[a]],
+            "settings": [f"{only + ':' if only else ''}{a}.{kv}" for a in used
+                         for only, kv in sets[a]],
             "cells": list(specs), "main": main, "ablation": ablation,
             "ablation_missions": [mnames[m] for m in abl_missions], "betas": betas}
     return plan, list(specs.values())
@@ -233,7 +250,9 @@ def _fmt_result(res: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uavbridge.policies.sweep import record, run_local, run_ray, stored_result, write_json
+    from uavbridge.policies.sweep import (
+        record, result_path, run_local, run_ray, stored_result, write_json,
+    )
     from uavbridge.policies.sweep_report import write_report
 
     backend = _backend(args)
@@ -251,6 +270,8 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"{e}: use another --out, or --rerun to train it again") from None
         if res is None:
             todo.append(spec)
+            if args.rerun and not args.dry_run:
+                result_path(spec).unlink(missing_ok=True)  # replaced, not kept if it fails
         else:
             results[spec["cell"]] = res
     width = max(len(s["cell"]) for s in specs)
@@ -259,7 +280,8 @@ def run(args: argparse.Namespace) -> int:
           f"× {len(plan['seeds'])} seeds" + (f", β ablation on "
           f"{','.join(plan['ablation_missions'])}" if plan["betas"] else "") + f") at "
           f"{args.env_steps:,} env-steps; {n - len(todo)} done before, {len(todo)} to run"
-          + (f" on {backend} ({workers} at a time)" if todo else ""), flush=True)
+          + ("" if not todo else f" on the Ray cluster at {args.ray_address}" if args.ray_address
+             else f" on {backend} ({workers} at a time)"), flush=True)
     if args.dry_run:
         for s in specs:
             print(f"  {s['cell']:<{width}}  {'done' if s['cell'] in results else 'to run'}")
