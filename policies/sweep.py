@@ -184,8 +184,24 @@ def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
                 "traceback": traceback.format_exc(), "wall_s": time.perf_counter() - t0}
 
 
+def _die_with_parent() -> None:
+    """A local worker ends when its driver does, even one killed with SIGKILL: no orphan
+    goes on writing into a run folder that the next sweep trains again."""
+    parent = int(os.environ.get("UAVBRIDGE_SWEEP_PARENT", "0"))
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if parent and os.getppid() != parent:
+        sys.exit(1)
+
+
 def _cell_main(spec_path: str) -> int:
     """``python -m uavbridge.policies.sweep SPEC.json``: the local backend's worker."""
+    _die_with_parent()
     spec = json.loads(Path(spec_path).read_text())
     res = run_cell(spec)
     if res["status"] == "error":
@@ -202,7 +218,8 @@ def run_local(specs: list[Spec], workers: int, on_done: OnDone) -> None:
     """Each cell in its own ``python`` process, ``workers`` at a time. A crashed process
     (segfault, out of memory) is that cell's error, not the sweep's."""
     pending, running = list(specs), {}
-    env = {**os.environ, **thread_env(specs[0]["args"]["threads"] if specs else 1)}
+    env = {**os.environ, **thread_env(specs[0]["args"]["threads"] if specs else 1),
+           "UAVBRIDGE_SWEEP_PARENT": str(os.getpid())}
     try:
         while pending or running:
             while pending and len(running) < workers:
@@ -212,7 +229,7 @@ def run_local(specs: list[Spec], workers: int, on_done: OnDone) -> None:
                 sp = Path(spec["out_dir"]) / "cells" / f".{spec['cell']}.spec.json"
                 write_json(sp, spec)
                 sp.with_suffix(".out.json").unlink(missing_ok=True)
-                logf = (run_dir / "cell.log").open("w")
+                logf = (run_dir / "cell.log").open("a")  # every attempt's output
                 p = subprocess.Popen([sys.executable, "-m", "uavbridge.policies.sweep", str(sp)],
                                      stdout=logf, stderr=subprocess.STDOUT, env=env,
                                      start_new_session=True)
@@ -279,8 +296,9 @@ def ray_available() -> bool:
 def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | None = None,
             threads: int = 1, gpus_per_cell: float = 0.0) -> None:
     """One Ray task per cell (``num_cpus=threads``, ``num_gpus=gpus_per_cell``). Without
-    ``address``: an in-process local Ray instance of ``workers`` CPUs that advertises only
-    127.0.0.1, no dashboard; it is shut down at the end, whatever happens."""
+    ``address``: an in-process local Ray instance of ``workers × threads`` CPUs (``workers``
+    cells at a time) that advertises only 127.0.0.1, no dashboard; it is shut down at the
+    end, whatever happens."""
     import logging
 
     import ray
@@ -292,8 +310,14 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
     if address:
         ray.init(address=address, **kw)
     else:
-        ray.init(num_cpus=workers, _node_ip_address="127.0.0.1", **kw)
+        ray.init(num_cpus=workers * threads, _node_ip_address="127.0.0.1", **kw)
     try:
+        have = ray.cluster_resources()
+        if have.get("CPU", 0) < threads or have.get("GPU", 0) < gpus_per_cell:
+            from uavbridge.errors import UserError
+            raise UserError(f"the Ray cluster has {have.get('CPU', 0):g} CPUs and "
+                            f"{have.get('GPU', 0):g} GPUs; a cell asks for {threads} CPU(s) "
+                            f"and {gpus_per_cell:g} GPU(s)")
         token = secrets.token_hex(8)
         for d in {s["out_dir"] for s in specs}:
             (Path(d) / TOKEN_FILE).write_text(token)

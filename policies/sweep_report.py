@@ -30,7 +30,7 @@ def _mean_std(xs: list[float]) -> tuple[float, float] | None:
     if not xs:
         return None
     a = np.asarray(xs, np.float64)
-    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0
+    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else math.nan  # one seed
 
 
 def group_figures(results: list[dict]) -> dict:
@@ -45,15 +45,25 @@ def group_figures(results: list[dict]) -> dict:
 
 
 def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
-    """env_steps, wall_s, success_rate of a run's periodic evaluations (empty if none)."""
-    p = Path(run_dir) / "eval.csv"
+    """env_steps, wall_s, success_rate of a run's periodic evaluations (empty if none).
+
+    A run continued from its resume.pt redoes the evaluations logged after that checkpoint:
+    a row whose env_steps do not grow drops the earlier rows it replaces."""
+    rows: list[tuple[float, float, float]] = []
     try:
-        with p.open() as fh:
-            rows = list(csv.DictReader(fh))
+        with (Path(run_dir) / "eval.csv").open() as fh:
+            for r in csv.DictReader(fh):
+                try:
+                    row = (float(r["env_steps"]), float(r["wall_s"]), float(r["success_rate"]))
+                except (KeyError, TypeError, ValueError):
+                    continue
+                while rows and rows[-1][0] >= row[0]:
+                    rows.pop()
+                rows.append(row)
     except OSError:
-        rows = []
-    return {k: np.array([float(r[k]) for r in rows if r.get(k) not in (None, "")])
-            for k in ("env_steps", "wall_s", "success_rate")}
+        pass
+    a = np.array(rows, np.float64).reshape(-1, 3)
+    return {"env_steps": a[:, 0], "wall_s": a[:, 1], "success_rate": a[:, 2]}
 
 
 def first_reach(curve: dict[str, np.ndarray], target: float) -> tuple[float, float] | None:
@@ -79,7 +89,9 @@ def time_to_target(results: list[dict], target: float) -> dict:
 
 # -- markdown -----------------------------------------------------------------------------
 def _pm(ms: tuple[float, float] | None, fmt: str) -> str:
-    return "n/a" if ms is None else f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}"
+    if ms is None:
+        return "n/a"
+    return f"{ms[0]:{fmt}} (1 seed)" if math.isnan(ms[1]) else f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}"
 
 
 def _cost(g: dict) -> str:
@@ -149,9 +161,10 @@ def ttt_table(ttt: dict[str, dict[str, dict]], missions: list[str], algos: list[
                              "| not reached |")
                 continue
             es, ws = t["env_steps"], t["wall_s"]
+            one = math.isnan(es[1])
             lines.append(f"| {m} | {t['target']:.2f} | {a} | {t['reached']}/{t['seeds']} | "
-                         f"{_steps(es[0])} ± {_steps(es[1])} | "
-                         f"{ws[0] / 60:.1f} ± {ws[1] / 60:.1f} |")
+                         f"{_steps(es[0])}" + ("" if one else f" ± {_steps(es[1])}") + " | "
+                         f"{ws[0] / 60:.1f}" + ("" if one else f" ± {ws[1] / 60:.1f}") + " |")
     return lines
 
 
@@ -301,7 +314,7 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, dict):
         return {k: _jsonable(v) for k, v in x.items()}
     if isinstance(x, tuple):
-        return {"mean": x[0], "std": x[1]}
+        return {"mean": _jsonable(x[0]), "std": _jsonable(x[1])}
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x

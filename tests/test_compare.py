@@ -173,3 +173,55 @@ def test_sets_per_algo_and_per_mission(tmp_path):
     assert (a["s3"]["critic2"], a["s4"]["critic2"]) == ("eq15", "velocity")
     assert a["s3"]["env_steps"] == 100 and a["s3"]["threads"] == 1 and not a["s3"]["progress"]
     assert "s4:mcddpg.critic2=velocity" in plan["settings"]
+
+
+def _fake_cell(out, cell, mission, algo, seed, success, cost, evals, beta=None):
+    """A finished cell's result and its run folder's eval.csv (env_steps, wall_s, success)."""
+    run_dir = out / "runs" / cell
+    run_dir.mkdir(parents=True)
+    rows = ["env_steps,wall_s,episodes,success_rate"] + [f"{e},{w},200,{s}" for e, w, s in evals]
+    (run_dir / "eval.csv").write_text("\n".join(rows) + "\n")
+    return {"cell": cell, "mission": mission, "algo": algo, "seed": seed, "beta": beta,
+            "status": "ok", "args": {"run_dir": str(run_dir)}, "train_wall_s": 60.0,
+            "eval_wall_s": 1.0, "heldout": {"success_rate": success, "avg_step_cost": cost}}
+
+
+def test_report_figures_and_time_to_target(tmp_path):
+    from uavbridge.policies.sweep_report import read_eval_csv, write_report
+
+    out = tmp_path
+    res = {
+        "s3-mcddpg-s0": _fake_cell(out, "s3-mcddpg-s0", "s3", "mcddpg", 0, 1.0, 50.0,
+                                   [(1e6, 60, 0.5), (2e6, 120, 0.98), (3e6, 180, 0.99)]),
+        "s3-mcddpg-s1": _fake_cell(out, "s3-mcddpg-s1", "s3", "mcddpg", 1, 0.9, 60.0,
+                                   [(1e6, 60, 0.97), (2e6, 120, 0.9), (3e6, 180, 0.9)]),
+        "s3-base-s0": _fake_cell(out, "s3-base-s0", "s3", "base", 0, 0.5, None,
+                                 [(1e6, 60, 0.2), (2e6, 120, 0.5)]),
+        "s3-base-s1": {"cell": "s3-base-s1", "status": "error", "error": "boom"},
+    }
+    plan = {"missions": ["s3"], "algos": ["mcddpg", "base"], "seeds": [0, 1],
+            "env_steps": 3_000_000, "eval_episodes": 500, "eval_seed": 7, "settings": [],
+            "cells": list(res), "main": {"s3": {"mcddpg": ["s3-mcddpg-s0", "s3-mcddpg-s1"],
+                                                 "base": ["s3-base-s0", "s3-base-s1"]}},
+            "ablation": {}, "ablation_missions": [], "betas": []}
+    write_report(out, plan, res)
+    t = (out / "table.md").read_text()
+    assert "| mcddpg | 0.950 ± 0.071 | 55.0 ± 7.1 |" in t
+    assert "| base | 0.500 (1 seed) (1 failed) | n/a |" in t
+    assert "| s3 | 0.950 ± 0.071 | 0.97 | -0.020 | 55.0 ± 7.1 | 56.3 | -1.3 |" in t
+    # seed 0 reaches 0.97 at 2 M / 2 min, seed 1 at 1 M / 1 min
+    assert "| s3 | 0.97 | mcddpg | 2/2 | 1.50 M ± 0.71 M | 1.5 ± 0.7 |" in t
+    assert "| s3 | 0.97 | base | 0/1 | not reached | not reached |" in t
+    assert "best baseline base: not reached" in t
+    summary = json.loads((out / "results.json").read_text(), parse_constant=pytest.fail)["summary"]
+    assert summary["base"]["s3"]["success"] == {"mean": 0.5, "std": None}
+    assert summary["mcddpg"]["s3"]["success"] == {"mean": 0.95, "std": pytest.approx(0.0707, 1e-3)}
+    assert (out / "curves_s3.png").read_bytes()[:4] == b"\x89PNG"
+
+    # a continued run redid its last evaluations: the later lineage wins
+    d = out / "rewound"
+    d.mkdir()
+    (d / "eval.csv").write_text("env_steps,wall_s,success_rate\n1,1,0.1\n2,2,0.2\n3,3,0.3\n"
+                                "2,2,0.25\n4,4,0.4\n")
+    c = read_eval_csv(d)
+    assert c["env_steps"].tolist() == [1, 2, 4] and c["success_rate"].tolist() == [0.1, 0.25, 0.4]

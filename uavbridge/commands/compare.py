@@ -10,6 +10,7 @@ installed (``pip install 'uavbridge[sweep]'``).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
@@ -50,8 +51,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="ray: one Ray task per cell; local: one process per cell; auto "
                    "(default): ray if installed")
     p.add_argument("--workers", type=int, default=None,
-                   help="cells at a time (default: the CPU count; with --ray-address: as "
-                   "many as the cluster schedules)")
+                   help="cells at a time (default: CPU count / --threads; with "
+                   "--ray-address: as many as the cluster schedules)")
     p.add_argument("--ray-address", help="join this Ray cluster (ray.init(address=…)) instead "
                    "of starting a local instance; implies --backend ray")
     p.add_argument("--device", default="cpu", help="torch device of every cell: cpu or cuda")
@@ -203,7 +204,6 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     by_args: dict[str, str] = {}
 
     def add(algo: str, m: str, seed: int, beta: str | None) -> str:
-        import json
         a = make_args(algo, m, seed, beta)
         spec = make_spec(out, mnames[m], mhash[m], algo, seed, a, args.eval_episodes,
                          args.eval_seed, beta)
@@ -242,7 +242,8 @@ def _backend(args: argparse.Namespace) -> str:
 
 def _fmt_result(res: dict) -> str:
     if res.get("status") != "ok":
-        return f"FAILED: {res.get('error', '?')}"
+        return f"FAILED: {res.get('error', '?')}" + (" (traceback: results.json)"
+                                                      if res.get("traceback") else "")
     h = res["heldout"]
     cost = "n/a" if h["avg_step_cost"] is None else f"{h['avg_step_cost']:.1f}"
     mins = (res["train_wall_s"] + res["eval_wall_s"]) / 60
@@ -256,9 +257,13 @@ def run(args: argparse.Namespace) -> int:
     from uavbridge.policies.sweep_report import write_report
 
     backend = _backend(args)
-    workers = args.workers or len(os.sched_getaffinity(0))
+    workers = args.workers or max(1, len(os.sched_getaffinity(0)) // max(1, args.threads))
     if workers < 1:
         raise UserError(f"--workers must be ≥ 1, got {workers}")
+    if args.device.startswith("cuda") and not args.ray_address:
+        import torch
+        if not torch.cuda.is_available():
+            raise UserError(f"--device {args.device}: no CUDA device on this machine")
     plan, specs = build_plan(args)
     out = Path(args.out)
     results: dict[str, dict] = {}
@@ -301,6 +306,11 @@ def run(args: argparse.Namespace) -> int:
               flush=True)
 
     if todo:
+        import signal
+
+        def _term(signum, frame):  # a scheduler's SIGTERM stops the sweep as Ctrl-C does
+            raise KeyboardInterrupt
+        old_term = signal.signal(signal.SIGTERM, _term)
         try:
             if backend == "ray":
                 run_ray(todo, workers, on_done, address=args.ray_address, threads=args.threads,
@@ -309,6 +319,7 @@ def run(args: argparse.Namespace) -> int:
             else:
                 run_local(todo, workers, on_done)
         finally:
+            signal.signal(signal.SIGTERM, old_term)
             if results:
                 write_report(out, plan, results)
     else:
