@@ -266,8 +266,16 @@ def _ray_cell(spec: Spec) -> Result:
         shared = (out / TOKEN_FILE).read_text() == spec["token"]
     except OSError:
         shared = False
-    if shared:
-        return run_cell(spec)
+    if shared:  # the cell's output in its run folder, as with the local backend
+        import contextlib
+        run_dir = Path(spec["args"]["run_dir"])
+        run_dir.mkdir(parents=True, exist_ok=True)
+        with (run_dir / "cell.log").open("a") as fh, contextlib.redirect_stdout(fh), \
+                contextlib.redirect_stderr(fh):
+            res = run_cell(spec)
+            if res["status"] == "error":
+                print(res["traceback"], file=fh)
+        return res
     with tempfile.TemporaryDirectory(prefix="uavbridge-cell-") as tmp:
         local = json.loads(json.dumps(spec))
         local["out_dir"] = tmp

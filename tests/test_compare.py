@@ -58,6 +58,7 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys):
     assert again["success_rate"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["success_rate"]
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
+    assert (out / "runs" / "s3-mcddpg-s0" / "cell.log").is_file()
 
 
 def test_local_backend_resume_and_changed_config(tmp_path, capsys):
@@ -225,3 +226,12 @@ def test_report_figures_and_time_to_target(tmp_path):
                                 "2,2,0.25\n4,4,0.4\n")
     c = read_eval_csv(d)
     assert c["env_steps"].tolist() == [1, 2, 4] and c["success_rate"].tolist() == [0.1, 0.25, 0.4]
+
+
+def test_one_sweep_per_folder(tmp_path, capsys):
+    from uavbridge.commands.compare import _lock
+    held = _lock(tmp_path)
+    rc = main(["compare", "--algos", "mcddpg", "--env-steps", "100", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "another compare is running" in err, err
+    held.close()

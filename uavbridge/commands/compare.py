@@ -240,6 +240,21 @@ def _backend(args: argparse.Namespace) -> str:
     return want
 
 
+def _lock(out: Path):
+    """One sweep per folder at a time: a second would train the same cells again."""
+    import fcntl
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fh = (out / ".lock").open("w")
+    except OSError as e:
+        raise UserError(f"--out {out}: cannot write there ({e.strerror})") from None
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        raise UserError(f"--out {out}: another compare is running on this folder") from None
+    return fh
+
+
 def _fmt_result(res: dict) -> str:
     if res.get("status") != "ok":
         return f"FAILED: {res.get('error', '?')}" + (" (traceback: results.json)"
@@ -266,6 +281,7 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"--device {args.device}: no CUDA device on this machine")
     plan, specs = build_plan(args)
     out = Path(args.out)
+    lock = None if args.dry_run else _lock(out)  # noqa: F841 — held until the sweep ends
     results: dict[str, dict] = {}
     todo = []
     for spec in specs:
@@ -291,7 +307,6 @@ def run(args: argparse.Namespace) -> int:
         for s in specs:
             print(f"  {s['cell']:<{width}}  {'done' if s['cell'] in results else 'to run'}")
         return 0
-    out.mkdir(parents=True, exist_ok=True)
     write_json(out / "plan.json", plan)
     failed: list[str] = []
     t0 = time.perf_counter()
