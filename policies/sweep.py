@@ -301,6 +301,21 @@ def ray_available() -> bool:
     return True
 
 
+def check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Fail in seconds on a cluster address nothing answers at (ray.init retries for
+    minutes). ``auto`` and addresses without a port are left to Ray."""
+    from uavbridge.errors import UserError
+    hostport = address.split("://", 1)[-1]
+    host, colon, port = hostport.rpartition(":")
+    if not colon or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as e:
+        raise UserError(f"--ray-address {address}: nothing answers there ({e.strerror or e})"
+                        ) from None
+
+
 def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | None = None,
             threads: int = 1, gpus_per_cell: float = 0.0) -> None:
     """One Ray task per cell (``num_cpus=threads``, ``num_gpus=gpus_per_cell``). Without
@@ -315,14 +330,21 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
     kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
                               logging_level=logging.WARNING,
                               runtime_env={"env_vars": thread_env(threads)})
-    if address:
-        ray.init(address=address, **kw)
-    else:
-        ray.init(num_cpus=workers * threads, _node_ip_address="127.0.0.1", **kw)
+    from uavbridge.errors import UserError
+    try:
+        if address:
+            ray.init(address=address, **kw)
+        else:
+            ray.init(num_cpus=workers * threads, _node_ip_address="127.0.0.1", **kw)
+    except Exception as e:  # ConnectionError, a version mismatch, no free ports…
+        ray.shutdown()
+        hint = ("; a cluster with token authentication (Ray's default) also needs "
+                "RAY_AUTH_MODE=token and its token" if address and
+                not os.environ.get("RAY_AUTH_MODE") else "")
+        raise UserError(f"ray.init: {_one_line(e)}{hint}") from None
     try:
         have = ray.cluster_resources()
         if have.get("CPU", 0) < threads or have.get("GPU", 0) < gpus_per_cell:
-            from uavbridge.errors import UserError
             raise UserError(f"the Ray cluster has {have.get('CPU', 0):g} CPUs and "
                             f"{have.get('GPU', 0):g} GPUs; a cell asks for {threads} CPU(s) "
                             f"and {gpus_per_cell:g} GPU(s)")

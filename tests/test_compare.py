@@ -122,6 +122,19 @@ def test_bad_input_exits_2_with_one_line(extra, msg, capsys, tmp_path):
     assert not (tmp_path / "plan.json").exists()
 
 
+def test_unreachable_ray_cluster_fails_fast(capsys, tmp_path):
+    pytest.importorskip("ray")
+    import socket
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    rc = main(["compare", "--algos", "mcddpg", "--env-steps", "100", "--out", str(tmp_path),
+               "--ray-address", f"127.0.0.1:{port}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "nothing answers there" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "plan.json").exists()
+
+
 def test_ray_requested_but_not_installed(monkeypatch, capsys, tmp_path):
     import uavbridge.policies.sweep as sweep
     monkeypatch.setattr(sweep, "ray_available", lambda: False)

@@ -229,7 +229,7 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
 
 
 def _backend(args: argparse.Namespace) -> str:
-    from uavbridge.policies.sweep import ray_available
+    from uavbridge.policies.sweep import check_reachable, ray_available
     if args.ray_address and args.backend == "local":
         raise UserError("--ray-address needs the ray backend, not --backend local")
     want = "ray" if args.ray_address else args.backend
@@ -237,6 +237,8 @@ def _backend(args: argparse.Namespace) -> str:
         return "ray" if ray_available() else "local"
     if want == "ray" and not ray_available():
         raise UserError("--backend ray: ray is not installed (pip install 'uavbridge[sweep]')")
+    if args.ray_address and not args.dry_run:
+        check_reachable(args.ray_address)  # ray.init would retry for minutes
     return want
 
 
