@@ -335,7 +335,10 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
         if address:
             ray.init(address=address, **kw)
         else:
-            ray.init(num_cpus=workers * threads, _node_ip_address="127.0.0.1", **kw)
+            # address="local": a new instance, never a cluster that RAY_ADDRESS or the last
+            # `ray start` (/tmp/ray/ray_current_cluster) points to
+            ray.init(address="local", num_cpus=workers * threads,
+                     _node_ip_address="127.0.0.1", **kw)
     except Exception as e:  # ConnectionError, a version mismatch, no free ports…
         ray.shutdown()
         hint = ("; a cluster with token authentication (Ray's default) also needs "

@@ -25,9 +25,10 @@ def cell_lines(stdout):
     return [ln for ln in stdout.splitlines() if ln.startswith("[")]
 
 
-def test_ray_backend_tiny_sweep(tmp_path, capsys):
+def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     """Two cells (MCDDPG β = DDP and β = 0.5 on s3) as two Ray tasks on a local instance."""
     pytest.importorskip("ray")
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")  # a new local instance, never joined
     from uavbridge.mission import load_mission
     from uavbridge.policies.common import load_policy, torch_policy
     from uavbridge.sim.rollout import evaluate
