@@ -38,7 +38,8 @@ def plot_curves(run_dir: Path) -> Path:
     ax[2].set(xlabel="env-steps", ylabel="β₁", ylim=(0, 1))
     for a in ax:
         a.grid(alpha=0.3)
-        a.legend()
+        if a.get_legend_handles_labels()[0]:  # a learner without β leaves the third empty
+            a.legend()
     fig.suptitle(run_dir.name)
     fig.tight_layout()
     out = run_dir / "learning_curve.png"

@@ -18,7 +18,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--algo", default="mcddpg", choices=list(ALGOS),
                    help="; ".join(f"{k}: {v}" for k, v in ALGOS.items()))
     p.add_argument("--out", default=None, help="policy checkpoint to write "
-                   "(default policies/<mission>.pt)")
+                   "(default policies/<mission>-<algo>.pt: never the shipped policies/<mission>.pt "
+                   "unless asked)")
     b = p.add_mutually_exclusive_group()
     b.add_argument("--minutes", type=float, help="wall-clock budget (total over resumes)")
     b.add_argument("--env-steps", type=int, help="env-step budget (total over resumes)")
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     common = dict(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
                   env_steps=args.env_steps, device=args.device, threads=args.threads,
                   eval_every_s=args.eval_every_s, eval_episodes=args.eval_episodes,
-                  out=args.out or f"policies/{mission.name}.pt", run_dir=args.run_dir,
+                  out=args.out or f"policies/{mission.name}-{args.algo}.pt", run_dir=args.run_dir,
                   resume=None, progress=not args.no_progress)
     if args.beta is not None:
         common["beta"] = args.beta
