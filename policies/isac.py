@@ -7,7 +7,9 @@ reward), tanh-squashed Gaussian actor exported as the deterministic tanh(μ) ``a
 automatic entropy tuning (target −2 per agent), ``nstep`` / ``fail_value``, logging,
 evaluation, checkpoint selection and exact resume.
 
-How tuned: see the end of this docstring (s3, ``--minutes 3 --threads 1``).
+How tuned: with MASAC (``policies/masac.py``'s table; ISAC nstep 5 + fail_value, 3 min on
+s3: 0.53 M env-steps, success 0.00, 129-step episodes, 0.38 timeout). Recommended:
+``--set nstep=5 --set fail_value=true``.
 """
 
 from __future__ import annotations

@@ -18,9 +18,27 @@ selection from ``policies/runlog.py`` — exactly as MCDDPG's.
   actions *from the replay buffer* (the original paper and code), the own action from the
   current actor. No potential field, no critic weights: that is MCDDPG's addition.
 * Exploration: Gaussian noise on the actions, σ decaying linearly (MCDDPG's schedule).
+* ``act_reg``: the original MADDPG code's penalty on the actor's pre-tanh output (1e-3).
 
-How tuned (s3, ``--minutes 3 --threads 1``, one run each; the report of issue #5 has the
-table): see the bottom of this docstring, filled in from the runs.
+How tuned — as MCDDPG was: its tricks on and off, one 3-minute run each
+(``uavbridge train --algo maddpg --mission s3 --minutes 3 --threads 1 --no-progress
+--eval-every 30 --set …``, seed 0, 2-core machine shared with other work; success = best of
+the six 200-episode evaluations, env seed 10 000):
+
+======================================  ========  =======  ================================
+settings                                env-steps  success  last evaluation
+======================================  ========  =======  ================================
+nstep 1, no fail_value, act_reg 0         1.11 M     0.00   19 steps, 0.93 collision
+nstep 5, fail_value, act_reg 0            1.18 M     0.00   20 steps, 0.98 collision
+nstep 5, fail_value, act_reg 1e-3         0.62 M     0.00   175 steps, 0.71 timeout
+the same on s1                            1.32 M     0.00   199 steps, 0.995 timeout
+======================================  ========  =======  ================================
+
+Without ``act_reg`` 30–40 % of the actions sat at |a| > 0.99 and the UAVs crashed within 20
+steps; with it they learn to fly on (and, with ``fail_value``, not to crash), but no
+*training* episode succeeded in any run (0 of 10⁴–10⁵): undirected exploration never
+completes a formation, so the critic never sees the +10. Recommended:
+``--set nstep=5 --set fail_value=true`` (``act_reg`` 1e-3 is the default).
 """
 
 from __future__ import annotations
@@ -53,6 +71,11 @@ class Args(OffPolicyArgs):
     """noise std after noise_decay_steps env-steps (linear decay)"""
     noise_decay_steps: int = 5_000_000
     """env-steps over which the noise decays"""
+    act_reg: float = 1e-3
+    """weight of the original MADDPG code's penalty on the actor's pre-tanh output,
+    ``act_reg · E[u²]`` with a = tanh(u) (its ``p_reg``, 1e-3 there): keeps the actor out
+    of tanh's saturation, where ∇ₐQ no longer reaches it (without it, 30–40 % of the s3
+    actions sat at |a| > 0.99 after 3 min and every UAV crashed within 20 steps); 0 = off"""
     out: str = "runs/maddpg.pt"
     """where to write the policy checkpoint (the best evaluation's actor)"""
 
@@ -103,7 +126,10 @@ def train(args: Args, log=print) -> dict:
         nn.utils.clip_grad_norm_(critic.parameters(), args.max_grad_norm)
         opt_c.step()
         # actor: own action from μθ, the others' as stored (MADDPG's policy gradient)
-        loss_a = -critic(critic_input(o, s, a, perm, own_act=actor(o))).mean()
+        u = actor[:-1](o)                                    # pre-tanh
+        loss_a = -critic(critic_input(o, s, a, perm, own_act=torch.tanh(u))).mean()
+        if args.act_reg > 0:
+            loss_a = loss_a + args.act_reg * (u ** 2).mean()
         opt_a.zero_grad(set_to_none=True)
         loss_a.backward()
         nn.utils.clip_grad_norm_(actor.parameters(), args.max_grad_norm)

@@ -21,7 +21,25 @@ training loop; buffer, networks, the n-step TD target and the resume plumbing co
 * **Automatic entropy tuning**: learned log α, loss ``−log α · (log π + H̄)`` with target
   entropy H̄ = −2 per agent (−dim A); α starts at ``alpha_init``.
 
-How tuned: see the end of this docstring (s3, ``--minutes 3 --threads 1``).
+How tuned — as MCDDPG was: its tricks on and off, and α's start, one 3-minute run each
+(``uavbridge train --algo masac|isac --mission s3 --minutes 3 --threads 1 --no-progress
+--eval-every 30 --set …``, seed 0, 2-core machine shared with other work; success = best of
+the six 200-episode evaluations, env seed 10 000):
+
+=============================================  ========  =======  =========================
+settings                                       env-steps  success  last evaluation
+=============================================  ========  =======  =========================
+masac nstep 1, no fail_value, α₀ 0.1             0.68 M     0.00   55 steps, 1.00 collision
+masac nstep 5, fail_value, α₀ 0.1                0.62 M     0.00   110 steps, 0.20 timeout
+masac nstep 5, fail_value, α₀ 1 (SAC's usual)    0.79 M     0.00   90 steps, 0.99 collision
+isac  nstep 5, fail_value, α₀ 0.1                0.53 M     0.00   129 steps, 0.38 timeout
+=============================================  ========  =======  =========================
+
+``nstep``/``fail_value`` make the UAVs fly on (5× longer episodes, timeouts instead of
+collisions); α₀ = 1 spends the 3 minutes pulling α down (still 0.08 at the end) and
+collides. No training episode succeeded in any run (the entropy stays far above the
+target, −2, all the while: α keeps falling). Recommended: ``--set nstep=5 --set
+fail_value=true`` with the defaults (α₀ 0.1).
 """
 
 from __future__ import annotations

@@ -46,6 +46,8 @@ def _initial_actor(algo):
 @pytest.mark.parametrize("nstep", [1, 5])
 def test_smoke(tmp_path, algo, nstep):
     mod, a = small_args(algo, tmp_path, nstep=nstep, fail_value=nstep > 1)
+    if algo == "maddpg" and nstep == 1:
+        a.act_reg = 0.0  # both paths of the pre-tanh penalty
     out = mod.train(a, log=lambda *x: None)
     assert out["algo"] == algo and out["env_steps"] >= 512 and out["updates"] > 0
     rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
