@@ -30,8 +30,8 @@ from torch import nn
 from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import Mission, load_mission
 from uavbridge.policies.common import (
-    ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore, env_snapshot, mlp,
-    soft_update,
+    OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore, env_snapshot,
+    mlp, soft_update,
 )
 from uavbridge.policies.runlog import Run, set_threads
 from uavbridge.sim.apf import q_f
@@ -40,58 +40,20 @@ from uavbridge.sim.obs_spec import OBS_DIM
 
 
 @dataclass
-class Args:
-    mission: str = "s3"
-    """packaged mission name (s1…s5) or a YAML path"""
-    seed: int = 0
-    """training seed: torch init, noise, replay sampling and the training envs' seed"""
-    envs: int = 256
-    """parallel training envs"""
-    minutes: float | None = None
-    """wall-clock budget (total over resumes); training stops at whichever budget ends first"""
-    env_steps: int | None = None
-    """env-step budget (total over resumes); one env-step = one env advanced one step"""
+class Args(OffPolicyArgs):
+    """MCDDPG's arguments: :class:`~uavbridge.policies.common.OffPolicyArgs` (budget, env,
+    network sizes, the paper's Table III learning rates / γ / batch / buffer, τ, replay,
+    ``nstep``, ``fail_value``, evaluation, output — shared with the off-policy baselines so
+    both train alike) and what is MCDDPG's own: β and DDP, Critic2, the noise schedule."""
+
     beta: str = "ddp"
     """Critic1 weight β₁ (β₂ = 1 − β₁): 'ddp' (Eq. 32) or a fixed number in [0, 1]"""
-    device: str = "cpu"
-    """torch device for the networks (cpu, cuda)"""
-    threads: int = 1
-    """torch and numba CPU threads (1: on a shared 2-core machine 2 threads spin-wait and
-    collapse to a few hundred env-steps/s whenever another process takes a core)"""
-    actor_hidden: list[int] = field(default_factory=lambda: [256, 256])
-    """actor MLP hidden sizes"""
-    critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
-    """Critic1 MLP hidden sizes"""
-    lr_actor: float = 1e-3
-    """actor Adam learning rate (paper Table III)"""
-    lr_critic: float = 1e-3
-    """Critic1 Adam learning rate (paper Table III)"""
-    gamma: float = 0.99
-    """discount γ₁ (paper Table III)"""
-    tau: float = 0.005
-    """soft target update rate (paper 0.001; faster here, far fewer updates than the paper)"""
-    buffer_size: int = 300_000
-    """replay capacity in UAV-transitions (paper Table III); env-transitions = this / N"""
-    batch_size: int = 1024
-    """UAV-samples per update (paper Table III): batch_size // N env-transitions"""
-    updates_per_step: float = 1.0
-    """gradient updates per vectorized env step (of `envs` env-steps)"""
-    learning_starts: int = 20_000
-    """env-steps collected before the first update"""
     noise_std: float = 0.3
     """Gaussian exploration noise on each action component at the start"""
     noise_final: float = 0.1
     """noise std after noise_decay_steps env-steps (linear decay)"""
     noise_decay_steps: int = 5_000_000
     """env-steps over which the noise decays"""
-    fail_value: bool = False
-    """value a failed episode's end (collision, out of bounds) as paying the step reward
-    forever, r_step / (1 − γ), instead of 0: otherwise crashing early beats the step
-    penalty whenever success is rare (what s4 trained into: 99 % collisions)"""
-    nstep: int = 1
-    """n-step returns for Critic1: the TD target sums up to n rewards of the same env
-    before bootstrapping (stopping at an episode's end), so the sparse +10 of a formation
-    reaches the first steps of the approach n times faster; 1 = the paper's one-step DDPG"""
     critic2: str = "eq15"
     """Critic2's form. ``eq15``: the paper's ``q_F = −|F|(1 − cos χ)``, which scores only the
     action's direction (its gradient is orthogonal to a: the speed |a| is Critic1's alone).
@@ -130,24 +92,8 @@ class Args:
     """DDP: EMA rate applied to β itself"""
     scale_ema: float = 0.01
     """EMA rate of the per-critic action-gradient norms n₁, n₂ that equalize their scale"""
-    max_grad_norm: float = 10.0
-    """gradient clipping of critic and actor parameter gradients"""
-    eval_every_s: float = 60.0
-    """seconds of training between deterministic evaluations"""
-    eval_episodes: int = 200
-    """episodes per evaluation (env seed 10_000 + seed: never used in training)"""
-    checkpoint_every_s: float = 300.0
-    """seconds between resume checkpoints (runs/<name>/resume.pt); also written at the end"""
-    log_every_s: float = 10.0
-    """seconds between CSV rows"""
     out: str = "policies/s3.pt"
     """where to write the policy checkpoint (the best evaluation's actor)"""
-    run_dir: str | None = None
-    """log/resume folder; default runs/<mission>-mcddpg-<beta>-s<seed>-<UTC time>"""
-    resume: str | None = None
-    """a run folder to continue from (its resume.pt): same args, exact continuation"""
-    progress: bool = True
-    """show a tqdm progress bar"""
 
     def beta_value(self) -> float | None:
         """β₁ fixed, or None for DDP."""

@@ -239,7 +239,8 @@ class Run:
 
     def write_policy(self, actor_state: dict, figures: dict | None) -> None:
         hidden = list(self.args.actor_hidden)
-        tmp = actor_net(hidden)
+        with torch.random.fork_rng(devices=[]):  # a fresh net's init must not move the
+            tmp = actor_net(hidden)               # learner's random stream (exact resume)
         tmp.load_state_dict(actor_state)
         meta = checkpoint_meta(self.mission, self.algo, asdict(self.args),
                                [OBS_DIM, *hidden, 2], self.counters["env_steps"],
