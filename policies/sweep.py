@@ -336,7 +336,10 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
             ray.init(address=address, **kw)
         else:
             # address="local": a new instance, never a cluster that RAY_ADDRESS or the last
-            # `ray start` (/tmp/ray/ray_current_cluster) points to
+            # `ray start` (/tmp/ray/ray_current_cluster) points to. Token authentication
+            # is Ray's default for it: its warning saying so is not for our users.
+            logging.getLogger("ray._private.authentication.authentication_token_setup"
+                              ).setLevel(logging.ERROR)
             ray.init(address="local", num_cpus=workers * threads,
                      _node_ip_address="127.0.0.1", **kw)
     except Exception as e:  # ConnectionError, a version mismatch, no free ports…
