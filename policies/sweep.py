@@ -33,6 +33,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable
 
+from uavbridge.errors import UserError
+
 PAPER_MCDDPG = {"s3": {"success_rate": 0.97, "avg_step_cost": 56.3},
                 "s4": {"success_rate": 0.86, "avg_step_cost": 62.2},
                 "s5": {"success_rate": 0.73, "avg_step_cost": 75.9}}
@@ -304,7 +306,6 @@ def ray_available() -> bool:
 def check_reachable(address: str, timeout: float = 5.0) -> None:
     """Fail in seconds on a cluster address nothing answers at (ray.init retries for
     minutes). ``auto`` and addresses without a port are left to Ray."""
-    from uavbridge.errors import UserError
     hostport = address.split("://", 1)[-1]
     host, colon, port = hostport.rpartition(":")
     if not colon or not port.isdigit():
@@ -330,7 +331,6 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
     kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
                               logging_level=logging.WARNING,
                               runtime_env={"env_vars": thread_env(threads)})
-    from uavbridge.errors import UserError
     try:
         if address:
             ray.init(address=address, **kw)
@@ -357,7 +357,10 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
         token = secrets.token_hex(8)
         for d in {s["out_dir"] for s in specs}:
             (Path(d) / TOKEN_FILE).write_text(token)
-        task = ray.remote(num_cpus=threads, num_gpus=gpus_per_cell, max_retries=0)(_ray_cell)
+        # max_calls=1: a fresh worker process per cell (memory, GPU and threads of one cell
+        # never carry into the next); max_retries=0: a crashed cell is reported, not rerun
+        task = ray.remote(num_cpus=threads, num_gpus=gpus_per_cell, max_retries=0,
+                          max_calls=1)(_ray_cell)
         refs = {task.remote({**s, "token": token}): s for s in specs}
         while refs:
             done, _ = ray.wait(list(refs), num_returns=1)
