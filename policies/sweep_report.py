@@ -33,13 +33,16 @@ def _mean_std(xs: list[float]) -> tuple[float, float] | None:
     return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else math.nan  # one seed
 
 
-def group_figures(results: list[dict]) -> dict:
-    """Mean ± std of held-out success and step cost over the ok results of one group."""
+def group_figures(results: list[dict], planned: int | None = None) -> dict:
+    """Mean ± std of held-out success and step cost over the ok results of one group
+    (``planned``: its number of cells, those without a result yet included)."""
     ok = [r for r in results if r.get("status") == "ok"]
     succ = [r["heldout"]["success_rate"] for r in ok]
     cost = [r["heldout"]["avg_step_cost"] for r in ok
             if r["heldout"]["avg_step_cost"] is not None]
-    return {"seeds": len(ok), "failed": len(results) - len(ok), "success": _mean_std(succ),
+    return {"seeds": len(ok), "failed": len(results) - len(ok),
+            "pending": max(0, (planned or len(results)) - len(results)),
+            "success": _mean_std(succ),
             "step_cost": _mean_std(cost), "cost_seeds": len(cost),
             "train_min": _mean_std([r["train_wall_s"] / 60 for r in ok])}
 
@@ -114,9 +117,11 @@ def figures_table(rows: list[tuple[str, dict[str, dict]]], missions: list[str],
         for m in missions:
             g = per_m.get(m)
             if g is None or not g["seeds"]:
-                cells += ["—" if g is None else f"failed ({g['failed']})", "—"]
+                cells += ["—" if g is None else f"failed ({g['failed']})" if g["failed"]
+                          else "not run yet", "—"]
                 continue
-            note = f" ({g['failed']} failed)" if g["failed"] else ""
+            note = "".join(f" ({g[k]} {w})" for k, w in (("failed", "failed"),
+                                                          ("pending", "not run yet")) if g[k])
             cells += [_pm(g["success"], ".3f") + note, _cost(g)]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return lines
@@ -250,7 +255,8 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
     def res_of(names: list[str]) -> list[dict]:
         return [results[n] for n in names if n in results]
 
-    main = {a: {m: group_figures(res_of(plan["main"][m][a])) for m in missions} for a in algos}
+    main = {a: {m: group_figures(res_of(plan["main"][m][a]), len(plan["main"][m][a]))
+                for m in missions} for a in algos}
     ttt = {m: {a: time_to_target(res_of(plan["main"][m][a]), PAPER_MCDDPG[m]["success_rate"])
                for a in algos} for m in missions if m in PAPER_MCDDPG}
     head = [f"Budget: {plan['env_steps']:,} env-steps per cell; held-out evaluation: "
@@ -285,8 +291,8 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
     abl = None
     if plan.get("ablation"):
         am, betas = plan["ablation_missions"], plan["betas"]
-        abl = {b: {m: group_figures(res_of(plan["ablation"][m][b])) for m in am}
-               for b in betas}
+        abl = {b: {m: group_figures(res_of(plan["ablation"][m][b]), len(plan["ablation"][m][b]))
+                   for m in am} for b in betas}
         md = ["# MCDDPG β ablation (Fig. 14–15 analogue)", "", *head,
               "β₁ is Critic1's weight in the actor update (β₂ = 1 − β₁).", "",
               *figures_table([(beta_label(b), abl[b]) for b in betas], am, "β₁")]

@@ -213,16 +213,17 @@ def test_report_figures_and_time_to_target(tmp_path):
         "s3-base-s0": _fake_cell(out, "s3-base-s0", "s3", "base", 0, 0.5, None,
                                  [(1e6, 60, 0.2), (2e6, 120, 0.5)]),
         "s3-base-s1": {"cell": "s3-base-s1", "status": "error", "error": "boom"},
-    }
+    }  # s3-base-s2: not run yet (an interrupted sweep's report)
     plan = {"missions": ["s3"], "algos": ["mcddpg", "base"], "seeds": [0, 1],
             "env_steps": 3_000_000, "eval_episodes": 500, "eval_seed": 7, "settings": [],
             "cells": list(res), "main": {"s3": {"mcddpg": ["s3-mcddpg-s0", "s3-mcddpg-s1"],
-                                                 "base": ["s3-base-s0", "s3-base-s1"]}},
+                                                 "base": ["s3-base-s0", "s3-base-s1",
+                                                          "s3-base-s2"]}},
             "ablation": {}, "ablation_missions": [], "betas": []}
     write_report(out, plan, res)
     t = (out / "table.md").read_text()
     assert "| mcddpg | 0.950 ± 0.071 | 55.0 ± 7.1 |" in t
-    assert "| base | 0.500 (1 seed) (1 failed) | n/a |" in t
+    assert "| base | 0.500 (1 seed) (1 failed) (1 not run yet) | n/a |" in t
     assert "| s3 | 0.950 ± 0.071 | 0.97 | -0.020 | 55.0 ± 7.1 | 56.3 | -1.3 |" in t
     # seed 0 reaches 0.97 at 2 M / 2 min, seed 1 at 1 M / 1 min
     assert "| s3 | 0.97 | mcddpg | 2/2 | 1.50 M ± 0.71 M | 1.5 ± 0.7 |" in t
