@@ -60,6 +60,7 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
     assert (out / "runs" / "s3-mcddpg-s0" / "cell.log").is_file()
+    assert not (out / ".lock").exists()
 
 
 def test_local_backend_resume_and_changed_config(tmp_path, capsys):

@@ -268,11 +268,6 @@ def _fmt_result(res: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uavbridge.policies.sweep import (
-        record, result_path, run_local, run_ray, stored_result, write_json,
-    )
-    from uavbridge.policies.sweep_report import write_report
-
     backend = _backend(args)
     workers = args.workers or max(1, len(os.sched_getaffinity(0)) // max(1, args.threads))
     if workers < 1:
@@ -283,7 +278,22 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"--device {args.device}: no CUDA device on this machine")
     plan, specs = build_plan(args)
     out = Path(args.out)
-    lock = None if args.dry_run else _lock(out)  # noqa: F841 — held until the sweep ends
+    lock = None if args.dry_run else _lock(out)
+    try:
+        return _sweep(args, plan, specs, backend, workers, out)
+    finally:
+        if lock is not None:  # nothing of the lock left in a folder one may commit
+            (out / ".lock").unlink(missing_ok=True)
+            lock.close()
+
+
+def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str,
+           workers: int, out: Path) -> int:
+    from uavbridge.policies.sweep import (
+        record, result_path, run_local, run_ray, stored_result, write_json,
+    )
+    from uavbridge.policies.sweep_report import write_report
+
     results: dict[str, dict] = {}
     todo = []
     for spec in specs:
