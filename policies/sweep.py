@@ -296,11 +296,33 @@ def _ray_cell(spec: Spec) -> Result:
 
 
 def ray_available() -> bool:
-    try:
-        import ray  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Installed (found without importing it: the local backend never pays its import)."""
+    import importlib.util
+    return importlib.util.find_spec("ray") is not None
+
+
+LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _loopback_only(on: bool) -> Callable[[], None]:
+    """Ray's single-machine mode (its default on macOS and Windows) for the local instance:
+    the node IP is 127.0.0.1, so GCS, raylet, workers and agents all listen on the loopback
+    only (``_node_ip_address="127.0.0.1"`` alone is turned back into the host's address).
+    Ray reads the switch at import; the processes it starts read the variable. Returns the
+    undo."""
+    from ray._private import ray_constants
+    old_env, old_const = os.environ.get(LOOPBACK_ENV), ray_constants.ENABLE_RAY_CLUSTER
+    if on:
+        os.environ[LOOPBACK_ENV] = "0"
+        ray_constants.ENABLE_RAY_CLUSTER = False
+
+    def undo() -> None:
+        ray_constants.ENABLE_RAY_CLUSTER = old_const
+        if old_env is None:
+            os.environ.pop(LOOPBACK_ENV, None)
+        else:
+            os.environ[LOOPBACK_ENV] = old_env
+    return undo
 
 
 def check_reachable(address: str, timeout: float = 5.0) -> None:
@@ -320,9 +342,9 @@ def check_reachable(address: str, timeout: float = 5.0) -> None:
 def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | None = None,
             threads: int = 1, gpus_per_cell: float = 0.0) -> None:
     """One Ray task per cell (``num_cpus=threads``, ``num_gpus=gpus_per_cell``). Without
-    ``address``: an in-process local Ray instance of ``workers × threads`` CPUs (``workers``
-    cells at a time) that advertises only 127.0.0.1, no dashboard; it is shut down at the
-    end, whatever happens."""
+    ``address``: a new in-process local Ray instance of ``workers × threads`` CPUs
+    (``workers`` cells at a time) on the loopback only, no dashboard; it is shut down at
+    the end, whatever happens."""
     import logging
 
     import ray
@@ -331,6 +353,7 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
     kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
                               logging_level=logging.WARNING,
                               runtime_env={"env_vars": thread_env(threads)})
+    undo = _loopback_only(not address)
     try:
         if address:
             ray.init(address=address, **kw)
@@ -344,6 +367,7 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
                      _node_ip_address="127.0.0.1", **kw)
     except Exception as e:  # ConnectionError, a version mismatch, no free ports…
         ray.shutdown()
+        undo()
         hint = ("; a cluster with token authentication (Ray's default) also needs "
                 "RAY_AUTH_MODE=token and its token" if address and
                 not os.environ.get("RAY_AUTH_MODE") else "")
@@ -380,6 +404,7 @@ def run_ray(specs: list[Spec], workers: int, on_done: OnDone, address: str | Non
                 on_done(spec, res)
     finally:
         ray.shutdown()
+        undo()
         for d in {s["out_dir"] for s in specs}:
             (Path(d) / TOKEN_FILE).unlink(missing_ok=True)
 

@@ -2,6 +2,7 @@
 Ray backend on a local Ray instance and through local processes; resume; bad input."""
 
 import json
+import os
 
 import pytest
 
@@ -33,12 +34,24 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     from uavbridge.policies.common import load_policy, torch_policy
     from uavbridge.sim.rollout import evaluate
 
+    import ray
+    seen = {}
+    real_init = ray.init
+
+    def init(*a, **kw):  # what the local instance listens on
+        ctx = real_init(*a, **kw)
+        seen["ip"] = ray._private.worker.global_worker.node.node_ip_address
+        seen["gcs"] = ray._private.worker.global_worker.node.gcs_address
+        return ctx
+    monkeypatch.setattr(ray, "init", init)
     out = tmp_path / "sweep"
     rc, stdout, err = compare_here(capsys, "--missions", "s3", "--algos", "mcddpg", "--seeds",
                                    "1", "--betas", "ddp,0.5", "--ablation-missions", "s3",
                                    "--backend", "ray", "--workers", "2", "--out", str(out))
     assert rc == 0, stdout + err
     assert "2 to run on ray" in stdout and len(cell_lines(stdout)) == 2
+    assert seen["ip"] == "127.0.0.1" and seen["gcs"].startswith("127.0.0.1:"), seen
+    assert "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER" not in os.environ  # restored
     res = json.loads((out / "results.json").read_text())
     cells = {c["cell"]: c for c in res["cells"]}
     assert set(cells) == {"s3-mcddpg-s0", "s3-mcddpg-beta0.5-s0"}
