@@ -2,6 +2,7 @@
 Ray backend on a local Ray instance and through local processes; resume; bad input."""
 
 import json
+import os
 
 import pytest
 
@@ -33,12 +34,24 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     from uavbridge.policies.common import load_policy, torch_policy
     from uavbridge.sim.rollout import evaluate
 
+    import ray
+    seen = {}
+    real_init = ray.init
+
+    def init(*a, **kw):  # what the local instance listens on
+        ctx = real_init(*a, **kw)
+        seen["ip"] = ray._private.worker.global_worker.node.node_ip_address
+        seen["gcs"] = ray._private.worker.global_worker.node.gcs_address
+        return ctx
+    monkeypatch.setattr(ray, "init", init)
     out = tmp_path / "sweep"
     rc, stdout, err = compare_here(capsys, "--missions", "s3", "--algos", "mcddpg", "--seeds",
                                    "1", "--betas", "ddp,0.5", "--ablation-missions", "s3",
                                    "--backend", "ray", "--workers", "2", "--out", str(out))
     assert rc == 0, stdout + err
     assert "2 to run on ray" in stdout and len(cell_lines(stdout)) == 2
+    assert seen["ip"] == "127.0.0.1" and seen["gcs"].startswith("127.0.0.1:"), seen
+    assert "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER" not in os.environ  # restored
     res = json.loads((out / "results.json").read_text())
     cells = {c["cell"]: c for c in res["cells"]}
     assert set(cells) == {"s3-mcddpg-s0", "s3-mcddpg-beta0.5-s0"}
@@ -60,6 +73,7 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
     assert (out / "runs" / "s3-mcddpg-s0" / "cell.log").is_file()
+    assert not (out / ".lock").exists()
 
 
 def test_local_backend_resume_and_changed_config(tmp_path, capsys):
@@ -213,16 +227,17 @@ def test_report_figures_and_time_to_target(tmp_path):
         "s3-base-s0": _fake_cell(out, "s3-base-s0", "s3", "base", 0, 0.5, None,
                                  [(1e6, 60, 0.2), (2e6, 120, 0.5)]),
         "s3-base-s1": {"cell": "s3-base-s1", "status": "error", "error": "boom"},
-    }
+    }  # s3-base-s2: not run yet (an interrupted sweep's report)
     plan = {"missions": ["s3"], "algos": ["mcddpg", "base"], "seeds": [0, 1],
             "env_steps": 3_000_000, "eval_episodes": 500, "eval_seed": 7, "settings": [],
             "cells": list(res), "main": {"s3": {"mcddpg": ["s3-mcddpg-s0", "s3-mcddpg-s1"],
-                                                 "base": ["s3-base-s0", "s3-base-s1"]}},
+                                                 "base": ["s3-base-s0", "s3-base-s1",
+                                                          "s3-base-s2"]}},
             "ablation": {}, "ablation_missions": [], "betas": []}
     write_report(out, plan, res)
     t = (out / "table.md").read_text()
     assert "| mcddpg | 0.950 ± 0.071 | 55.0 ± 7.1 |" in t
-    assert "| base | 0.500 (1 seed) (1 failed) | n/a |" in t
+    assert "| base | 0.500 (1 seed) (1 failed) (1 not run yet) | n/a |" in t
     assert "| s3 | 0.950 ± 0.071 | 0.97 | -0.020 | 55.0 ± 7.1 | 56.3 | -1.3 |" in t
     # seed 0 reaches 0.97 at 2 M / 2 min, seed 1 at 1 M / 1 min
     assert "| s3 | 0.97 | mcddpg | 2/2 | 1.50 M ± 0.71 M | 1.5 ± 0.7 |" in t
