@@ -140,9 +140,9 @@ def test_udpout_to_vehicle_ports(sitl_env):
     assert any("targets heard" in n for n in r["notes"])
 
 
-def test_px4_with_ramp_shaping(sitl_env):
+def test_px4_from_the_ground(sitl_env):
     sitl, connect, _ = sitl_env(speedup=10.0, profile="px4")  # from the ground: takeoff too
-    r = fly(connect, max_steps=6, shape="ramp")
+    r = fly(connect, max_steps=6)
     assert r["steps"] == 6 and r["profile"] == "px4", (r["outcome"], r["notes"])
 
 

@@ -26,16 +26,14 @@ from uavbridge.bridge.setpoints import for_profile
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.errors import UserError
 from uavbridge.mission import Mission
-from uavbridge.sim.vehicle import (
-    L_AMAX, L_VMAX, L_VMIN, S_PSI, S_V, S_X, S_Y, action_to_setpoint, max_turn_rate, pack_limits,
-    wrap_angle,
-)
+from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, action_to_setpoint, pack_limits
 
 AP_ARDU, AP_PX4 = mav.MAV_AUTOPILOT_ARDUPILOTMEGA, mav.MAV_AUTOPILOT_PX4
 APM_GUIDED, APM_LOITER, APM_RTL = 15, 12, 11
 PX4_OFFBOARD, PX4_AUTO, PX4_LOITER, PX4_RTL = 6, 4, 3, 5
 FENCE_CIRCLE_EXCLUSION = 5004
 SCENARIO_RESET = mav.MAV_CMD_USER_1  # the SITL's scenario reset (docs/sitl.md)
+LOCKSTEP = mav.MAV_CMD_USER_2  # the SITL's lockstep grant (docs/sitl.md)
 
 
 class FlightError(UserError):
@@ -55,9 +53,8 @@ class FlyOptions:
     lost_after_s: float = 2.0
     kill_after_steps: int | None = None  # testing: stop sending at this step (simulates a crash)
     end_on_outcome: bool = True      # False (benchmarks): fly to the step limit regardless
-    shape: str = "step"              # ramp: heading along the env's constant-rate turn; step: final
-    ramp_substeps: int = 5           # heading updates per step (ramp), on the vehicle clock
     scenario: tuple[int, int, int] | None = None  # (episode i, of, seed): SITL scenario reset
+    lockstep: bool = True            # with a scenario: hold the SITL's time at every decision
 
 
 class Flight:
@@ -79,6 +76,8 @@ class Flight:
         self.profile = None
         self._last_hb = 0.0
         self.on_handover = None
+        self.lockstep = False
+        self.t_hold: float | None = None
         self.warm_up()
 
     def warm_up(self) -> None:
@@ -302,9 +301,46 @@ class Flight:
             return (c >> 16) & 0xFF == PX4_AUTO and (c >> 24) & 0xFF == 2
         return c == 13
 
+    def start_lockstep(self) -> None:
+        """SITL only (with a scenario): stop the SITL's clock now (MAV_CMD_USER_2, param1 0)
+        and wait for its snapshot — every vehicle and target at the hold time, which is the
+        first decision's instant. From then on the SITL runs one decision period per grant
+        and holds: each decision sees the world at exactly its instant, and its setpoints
+        act from that instant on, as the env applies an action — at any --speedup and load."""
+        r = self.command_ack(0, LOCKSTEP, 0, 0, 0, 0, 0, 0, 0, timeout=3.0)
+        if r != mav.MAV_RESULT_ACCEPTED:
+            self.notes.append("the SITL refused lockstep: free-running decisions")
+            return
+        f = self.fleet
+        self.t_hold = f.ack_param2.get((0, LOCKSTEP), 0) * 1e-3
+        self.lockstep = True
+        self.wait(lambda: self._snapshot_in(self.t_hold), 5.0, "the SITL's lockstep snapshot")
+
+    def _snapshot_in(self, t: float) -> bool:
+        """Lockstep: every vehicle not lost and every target heard has a sample of time ≥ t."""
+        f = self.fleet
+        live = ~f.lost
+        heard = np.isfinite(f.tgt_t)
+        return bool((f.pos_t[live] >= t - 1e-6).all() and (f.tgt_t[heard] >= t - 1e-6).all())
+
+    def grant(self, t: float) -> None:
+        """Lockstep: let the SITL run until vehicle time ``t`` (no ACK awaited)."""
+        self.link.command(0, LOCKSTEP, int(round(t * 1000)), 0, 0, 0, 0, 0, 0)
+
+    def stop_lockstep(self) -> None:
+        if not self.lockstep:
+            return
+        self.lockstep = False
+        try:
+            self.command_ack(0, LOCKSTEP, -1, 0, 0, 0, 0, 0, 0, timeout=2.0)
+        except FlightError as e:
+            self.notes.append(str(e))
+
     def hand_over(self) -> None:
         """GUIDED (ArduPilot) or OFFBOARD after streaming setpoints (PX4)."""
         f = self.fleet
+        if self.opt.scenario is not None and self.opt.lockstep:
+            self.start_lockstep()
         for i in range(self.n):  # hold the current course until the policy's first decision
             self.sp[i] = f.pos[i, 3], max(f.pos[i, 4], self.lim[0]), self.m.world.altitude
         if self.profile == "px4":
@@ -326,12 +362,6 @@ class Flight:
             hook, self.on_handover = self.on_handover, None
             hook()
 
-    def _ramp_to(self, t_start: float, tau: float, dt: float) -> None:
-        """Heading setpoints along the env's constant-rate turn, ``tau`` into the step."""
-        for i in range(self.n):
-            psi0, w = self.ramp[i]
-            self.sp[i, 0] = wrap_angle(psi0 + w * min(tau, dt))
-
     def send_all(self) -> None:
         for i in range(self.n):
             if not self.fleet.lost[i]:
@@ -341,6 +371,7 @@ class Flight:
     def end(self) -> None:
         if self.link is None or self.profile is None:
             return
+        self.stop_lockstep()
         if self.opt.end_mode == "rtl":
             p = (1, APM_RTL) if self.profile != "px4" else (1, PX4_AUTO, PX4_RTL)
         else:
@@ -356,7 +387,7 @@ class Flight:
         dt = m.world.dt
         max_steps = self.opt.max_steps or m.world.max_steps
         resend = 1.0 / self.opt.rate_hz
-        t0 = f.clock
+        t0 = self.t_hold if self.lockstep else f.clock
         k, hold = 0, 0
         outcome = None
         min_sep, min_gap = math.inf, math.inf
@@ -364,11 +395,6 @@ class Flight:
         collisions = 0
         self.t0 = t0
         self.ack_failures = 0
-        ramp = self.opt.shape == "ramp"
-        sub_dt = dt / max(1, self.opt.ramp_substeps)
-        n_sub = max(1, self.opt.ramp_substeps)
-        self.ramp = np.zeros((self.n, 2))
-        self._sub = 0
         while True:
             self._check_stop()
             now = time.monotonic()
@@ -385,7 +411,7 @@ class Flight:
                 outcome = "lost"
                 break
             t_k = t0 + k * dt
-            if f.clock > t_k + 1e-6:
+            if (self._snapshot_in(t_k) if self.lockstep else f.clock > t_k + 1e-6):
                 rx_wall = max((w for _, _, w in got), default=time.monotonic())
                 f.fill(t_k, v.uav, v.uav_ok, v.tgt, v.tgt_ok)
                 v.geometry()
@@ -418,27 +444,15 @@ class Flight:
                         psi, spd = action_to_setpoint(float(act[i, 0]), float(act[i, 1]),
                                                       v.uav[i, S_PSI], self.lim)
                         self.sp[i] = psi, spd, m.world.altitude
-                        if ramp:  # the env's turn: constant rate over the step
-                            v1 = min(max(spd, self.lim[L_VMIN]), self.lim[L_VMAX])
-                            v1 = min(max(v1, v.uav[i, S_V] - self.lim[L_AMAX] * dt),
-                                     v.uav[i, S_V] + self.lim[L_AMAX] * dt)
-                            wmax = max_turn_rate(v1, self.lim)
-                            w = min(max(wrap_angle(psi - v.uav[i, S_PSI]) / dt, -wmax), wmax)
-                            self.ramp[i] = v.uav[i, S_PSI], w
-                if ramp:
-                    self._sub = 0
-                    self._ramp_to(t_k, 0.5 * sub_dt, dt)
                 self.send_all()
+                if self.lockstep:
+                    self.grant(t_k + dt)
                 lat = (time.monotonic() - rx_wall) * 1e3
                 self.latency_ms.append(lat)
                 self._log_step(k, t_k, obs, act, hold, lat, None)
                 if self.progress:
                     self.progress(k)
                 k += 1
-            elif ramp and k > 0 and self._sub + 1 < n_sub and f.clock > t_k - dt + (self._sub + 1) * sub_dt + 1e-6:
-                self._sub += 1
-                self._ramp_to(t_k - dt, (self._sub + 0.5) * sub_dt, dt)
-                self.send_all()
             elif time.monotonic() - self._last_send >= resend:
                 self.send_all()
         self.steps = k

@@ -52,6 +52,7 @@ class Fleet:
         self.reordered = 0
         self.texts: list[tuple[int, int, str]] = []
         self.acks: list[tuple[int, int, int]] = []
+        self.ack_param2: dict[tuple[int, int], int] = {}  # (vehicle, command) → last result_param2
 
     # -- ingest ----------------------------------------------------------------------------
     def ingest(self, i: int, m, wall: float) -> None:
@@ -92,6 +93,7 @@ class Fleet:
             self.texts.append((i, m.severity, m.text))
         elif t == COMMAND_ACK:
             self.acks.append((i, m.command, m.result))
+            self.ack_param2[(i, m.command)] = getattr(m, "result_param2", 0)
 
     def _adsb(self, m) -> None:
         if not (m.flags & 1):  # ADSB_FLAGS_VALID_COORDS

@@ -230,6 +230,15 @@ class Autopilot:
             return float(s[S_PSI]), v, float(s[S_ALT])
         return self._circle(s, self.centre), v, self.alt_target
 
+    @property
+    def client_velocity(self) -> bool:
+        """Flying a client's heading/speed or velocity setpoint (GUIDED_CHANGE_HEADING/SPEED,
+        or a velocity-only SET_POSITION_TARGET_*) — what ``sitl/response.py`` shapes."""
+        m = self.mode
+        if self.sp is not None and (m is Mode.OFFBOARD or (m is Mode.GUIDED and not self.profile.is_px4)):
+            return self.sp.pos is None
+        return m is Mode.GUIDED and self.heading_hold is not None and not self.profile.is_px4
+
     def _circle(self, s: np.ndarray, c: tuple[float, float], cw: bool = True) -> float:
         dx, dy = s[S_X] - c[0], s[S_Y] - c[1]
         d = math.sqrt(dx * dx + dy * dy)

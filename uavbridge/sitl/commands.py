@@ -30,6 +30,7 @@ class Cmd:
     def __init__(self, m, is_int: bool, sitl: Sitl) -> None:
         self.command = m.command
         self.p = [m.param1, m.param2, m.param3, m.param4]
+        self.result_param2 = 0  # a handler may set it (COMMAND_ACK.result_param2)
         self.is_int = is_int
         alt0 = sitl.geo.alt0
         rel = True
@@ -255,8 +256,27 @@ def _scenario_reset(sitl, i, c, addr):
     return ACCEPTED
 
 
+LOCKSTEP = mav.MAV_CMD_USER_2  # 31011, SITL only (docs/sitl.md)
+
+
+def _lockstep(sitl, i, c, addr):
+    """param1: run until this vehicle time (ms, whole; 0: hold at the current tick), then
+    hold sim time until the next grant; −1: free-run again. The ACK's result_param2 is the
+    vehicle time (ms) the SITL will hold at."""
+    h = c.p[0]
+    if h == -1:
+        sitl.lockstep_off("client")
+        return ACCEPTED
+    if _whole(h, 0) is None:
+        sitl.aps[i].say(mav.MAV_SEVERITY_WARNING, "Lockstep refused: param1 ms >= 0 or -1")
+        return DENIED
+    c.result_param2 = sitl.lockstep_grant(int(h))
+    return ACCEPTED
+
+
 _HANDLERS = {
     SCENARIO_RESET: _scenario_reset,                         # 31010, SITL only
+    LOCKSTEP: _lockstep,                                     # 31011, SITL only
     mav.MAV_CMD_COMPONENT_ARM_DISARM: _arm,                  # 400
     mav.MAV_CMD_NAV_TAKEOFF: _takeoff,                       # 22
     mav.MAV_CMD_DO_SET_MODE: _set_mode,                      # 176

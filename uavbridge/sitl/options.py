@@ -24,4 +24,5 @@ class SitlOptions:
     tick_hz: float = 50.0             # physics tick, sim time
     position_rate_hz: float = 10.0    # GLOBAL_POSITION_INT / ATTITUDE default rate
     log: str | None = None            # MCAP file of vehicle states
+    guided_response: str = "env"      # "env": a guided setpoint flies as the env's step (response.py); "direct"
     quiet: bool = False

@@ -35,6 +35,7 @@ from uavbridge.sitl.mission_proto import T_FENCE, MissionProtocol
 from uavbridge.sitl.modes import Mode, Profile
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.params import ParamTable
+from uavbridge.sitl.response import EnvStepResponse
 from uavbridge.sitl.signing import Verifier, now_timestamp
 from uavbridge.sitl.transport import UdpEndpoint, split_frames
 from uavbridge.sitl.world import World
@@ -57,6 +58,8 @@ def _check_options(o: SitlOptions) -> None:
         raise OptionError(f"--speedup must be > 0, got {o.speedup}")
     if o.profile not in ("ardupilot", "px4"):
         raise OptionError(f"--profile must be ardupilot or px4, got {o.profile!r}")
+    if o.guided_response not in ("env", "direct"):
+        raise OptionError(f"--guided-response must be env or direct, got {o.guided_response!r}")
     if o.start not in ("ground", "air"):
         raise OptionError(f"--start must be ground or air, got {o.start!r}")
     if o.seed is not None and o.seed < 0:
@@ -75,6 +78,7 @@ def _check_options(o: SitlOptions) -> None:
 
 
 FREEZE_S = 30.0  # a scenario reset holds the world still at most this long (wall s)
+LOCKSTEP_TIMEOUT_S = 5.0  # a lockstep hold without a new grant ends after this (wall s)
 
 
 class Sitl:
@@ -91,6 +95,9 @@ class Sitl:
         self.world = World(mission, n, seed)
         self.episode: tuple[int, int, int] | None = None  # (i, of, seed) after a scenario reset
         self.frozen_until: float | None = None  # wall time; the world holds still until then
+        self.hold_tick: int | None = None  # lockstep: sim time stands at this tick (MAV_CMD_USER_2)
+        self._hold_wall: float | None = None  # wall time the current hold began
+        self._snap_tick = -1
         self.lim = pack_limits(mission.uav, self.mpu)
         self.profile = Profile(opt.profile)
         self.clock = SimClock(opt.tick_hz, opt.speedup)
@@ -98,6 +105,8 @@ class Sitl:
         self.states = self.world.uav0.copy()
         self.setpoints = np.zeros((n, 3))
         self.flying = np.zeros(n, dtype=np.bool_)
+        self.response = (EnvStepResponse(n, self.lim, w.dt, self.dt) if opt.guided_response == "env"
+                         else None)
         self.counters: Counter = Counter()
         vmin, vmax = mission.uav.min_speed * self.mpu, mission.uav.max_speed * self.mpu
         cruise = 0.5 * (vmin + vmax)
@@ -161,6 +170,9 @@ class Sitl:
         # Compile (or load from numba's cache) the kernels now, not on the first tick a
         # client is already waiting on.
         step_batch(self.states[:0], self.setpoints[:0], self.lim, self.dt)
+        if self.response is not None:
+            self.response.before(self.states[:0], self.setpoints[:0])
+            self.response.after(self.states[:0])
         self.msgs._d()
         self._log = None
 
@@ -195,6 +207,11 @@ class Sitl:
             ap.say(mav.MAV_SEVERITY_INFO, f"Scenario: episode {episode} of {of}, seed {seed}")
             self.flying[i] = True
         self.prev_alt[:] = self.states[:, S_ALT]
+        if self.response is not None:
+            self.response.reset()
+        if self._held_now():  # a new episode ends any lockstep of the last one
+            self._release()
+        self.hold_tick = None
         self.episode = (episode, of, seed)
         self.frozen_until = time.monotonic() + freeze_s
 
@@ -206,6 +223,60 @@ class Sitl:
             self._next_target_t = self.clock.sim_time + self.mission.world.dt
             return False
         return True
+
+    # -- lockstep (SITL only: MAV_CMD_USER_2, docs/sitl.md) -------------------------------
+    def lockstep_grant(self, until_ms: int) -> int:
+        """Run until vehicle time ``until_ms`` (0 or the past: hold at the current tick), then
+        hold sim time — telemetry, physics, targets — until the next grant; → the hold time
+        (ms). Inbound traffic is served while held (ACKs, modes, setpoints)."""
+        tick = max(self.clock.tick, int(round(until_ms * 1e-3 / self.dt))) if until_ms else self.clock.tick
+        if self.hold_tick is not None and tick > self.hold_tick and self._held_now():
+            self._release()
+        self.hold_tick = tick
+        return int(round(tick * self.dt * 1000))
+
+    def lockstep_off(self, why: str) -> None:
+        if self.hold_tick is not None and self._held_now():
+            self._release()
+        self.hold_tick = None
+        self.counters[f"lockstep_off_{why}"] += 1
+
+    def _held_now(self) -> bool:
+        return self.hold_tick is not None and self.clock.tick >= self.hold_tick
+
+    def _release(self) -> None:
+        """Leave a hold: re-anchor the pacing at the current tick (no sprint to catch up)."""
+        c = self.clock
+        c.t0 = time.monotonic() - c.tick * c.dt / c.speedup
+        self._hold_wall = None
+
+    def _held(self, wall: float) -> bool:
+        """Lockstep: is sim time standing at the granted tick? Sends the snapshot (every
+        vehicle's position and attitude and every target, all of this tick) on arrival."""
+        if not self._held_now():
+            return False
+        if self._hold_wall is None:
+            self._hold_wall = wall
+        if self._snap_tick != self.clock.tick:
+            self._snap_tick = self.clock.tick
+            self._snapshot()
+        if wall - self._hold_wall > LOCKSTEP_TIMEOUT_S:
+            for ap in self.aps:
+                ap.say(mav.MAV_SEVERITY_WARNING, "Lockstep: no grant, free-running")
+            self._announce()
+            self.lockstep_off("timeout")
+            return False
+        return True
+
+    def _snapshot(self) -> None:
+        fast = self._fast
+        for i in range(self.n):
+            for msgid in (tm.GLOBAL_POSITION_INT, tm.ATTITUDE):
+                if fast is not None:
+                    self.endpoints[i].broadcast(self.msgs.fast_frame(fast[msgid], msgid, i))
+                else:
+                    self.broadcast(i, self.msgs.build(msgid, i))
+        self.msgs.send_targets(self.clock.tick)
 
     # -- world → fence ------------------------------------------------------------------
     def _default_fence(self) -> list[MissionItem]:
@@ -283,6 +354,11 @@ class Sitl:
         while not stop.is_set():
             if max_sim_s is not None and clock.sim_time >= max_sim_s:
                 break
+            if self._held_now():  # lockstep: time stands; serve inbound until the next grant
+                for key, _ in sel.select(0.005):
+                    self._recv(key.data)
+                self.step()
+                continue
             wait = clock.wait_s(time.monotonic())
             if wait > 1e-3:  # epoll sleeps in whole ms: a tick up to 1 ms early never drifts
                 for key, _ in sel.select(min(wait, 0.05)):
@@ -300,10 +376,26 @@ class Sitl:
     def step(self) -> None:
         """One tick of sim time."""
         wall = time.monotonic()
+        held = self._held_now()
         if self.inbox:
             inbox, self.inbox = self.inbox, []
             for idx, data, addr in inbox:
                 self._ingest(idx, data, addr, wall)
+        if held and not self._held_now():
+            # released by a grant: whatever the client sent before it (the setpoints of this
+            # decision, to other vehicles' sockets) is in the socket buffers by now
+            for key, _ in self.sel.select(0):
+                self._recv(key.data)
+            inbox, self.inbox = self.inbox, []
+            for idx, data, addr in inbox:
+                self._ingest(idx, data, addr, wall)
+        if self._held(wall):
+            self._announce()
+            for i in range(self.n):
+                self.missions[i].tick(wall)
+            if self.param_queue:
+                self._send_params()
+            return
         st, sp, t = self.states, self.setpoints, self.clock.sim_time
         frozen = self._frozen(wall)
         for i, ap in enumerate(self.aps if not frozen else ()):
@@ -320,6 +412,11 @@ class Sitl:
             sp[i, 0], sp[i, 1], sp[i, 2] = psi, v, alt
         self.prev_alt[:] = st[:, S_ALT]
         grounded = ~self.flying
+        rs = self.response
+        if rs is not None and not frozen:
+            for i, ap in enumerate(self.aps):
+                rs.mask[i] = self.flying[i] and ap.client_velocity
+            rs.before(st, sp)
         if frozen:
             pass
         elif grounded.any():
@@ -328,6 +425,8 @@ class Sitl:
             st[grounded] = keep
         else:
             step_batch(st, sp, self.lim, self.dt)
+        if rs is not None and not frozen:
+            rs.after(st)
         self.clock.tick += 1
         tick = self.clock.tick
         if not frozen and self.clock.sim_time >= self._next_target_t - 1e-9:
@@ -450,8 +549,8 @@ class Sitl:
         result = commands.handle(self, i, c, addr)
         if result != commands.ACCEPTED and result != commands.UNSUPPORTED:
             self.counters["cmd_refused"] += 1
-        self.reply(i, M.MAVLink_command_ack_message(m.command, result, 0, 0, m.get_srcSystem(),
-                                                    m.get_srcComponent()), addr)
+        self.reply(i, M.MAVLink_command_ack_message(m.command, result, 0, c.result_param2,
+                                                    m.get_srcSystem(), m.get_srcComponent()), addr)
 
     def _on_set_mode(self, i, m, addr, wall) -> None:
         ok = m.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
