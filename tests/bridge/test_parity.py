@@ -55,3 +55,21 @@ def test_fly_episodes_matches_eval_on_the_same_set():
     from uavbridge.bridge.parity import run_parity_set
     r = run_parity_set("s3", "apf", 2, 7, speedup=10.0)  # eval: both episodes succeed
     assert r["eval_success"] == 1.0 and r["fly_success"] == 1.0, r
+
+
+def test_lockstep_flight_is_the_envs_step_by_step():
+    """bench/trace_diff.py's figures on a short s4 flight: setpoints act at the decision
+    instant, the bridge sees the world of that instant (up to telemetry quantization), and
+    one SITL period from a state with an action is the env's step from it."""
+    from uavbridge.bridge.trace import compare, env_trace, summary, wire_trace
+    m = load_mission("s4")
+    env = env_trace(m, "apf", 0, 1, 4)
+    for profile in ("ardupilot", "px4"):
+        wire = wire_trace("s4", "apf", 0, 1, 4, speedup=20.0, profile=profile, max_steps=8)
+        rows = compare(m, env, wire)
+        sm = summary(rows, env, wire)
+        assert len(rows) >= 8, sm
+        assert sm["apply_ms_max"] == 0.0, (profile, sm)
+        assert sm["obs_m_max"] < 0.02 and sm["obs_deg_max"] < 0.01 and sm["obs_tgt_m_max"] < 0.02, sm
+        assert sm["model_m_max"] < 1e-3 and sm["model_deg_max"] < 1e-3, (profile, sm)
+        assert rows[0]["div_m"] == 0.0 and rows[0]["act_diff"] < 0.01, rows[0]

@@ -1,9 +1,9 @@
 """Parity: ``fly`` over MAVLink against the SITL vs ``eval`` in the env, same worlds.
 
 The SITL builds its world as the env's env 0, episode 0 of ``--seed s``; so episode ``s``
-here is ``evaluate(mission, policy, 1, seed=s)`` in the env, and ``fly`` against a SITL
-started with ``--seed s --start air`` (vehicles airborne at their spawn points, as the
-env starts them). :func:`run_parity_set` compares ``fly --episodes N --seed S`` (the SITL's
+here is ``evaluate(mission, policy, 1, seed=s)`` in the env, and ``fly --seed s`` against a
+SITL started with ``--seed s --start air`` (its scenario reset restarts that world at the
+env's initial state, and the flight is in lockstep). :func:`run_parity_set` compares ``fly --episodes N --seed S`` (the SITL's
 scenario reset) with ``eval --episodes N --seed S`` instead. Per-episode outcomes of both are returned, so a mismatch can be traced.
 """
 
@@ -40,10 +40,12 @@ def fly_episode(mission_name: str, policy: str, seed: int, speedup: float,
     m = load_mission(mission_name)
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
                     seed=seed, start="air", handshake_speedup=1.0)
+    # --seed s: the SITL's scenario reset to episode 0 of seed s (the same world, restarted
+    # at the env's initial state) and lockstep, as `fly --episodes 1 --seed s`
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
-                            log=None, episodes=1, end="loiter", signing_key_file=None,
+                            log=None, episodes=1, seed=seed, end="loiter", signing_key_file=None,
                             heartbeat_timeout=10.0, any_mission=False)
-    r = fly(fa, policy, vehicles=st)
+    r = fly(fa, policy, vehicles=st)["reports"][0]
     return {"outcome": r["outcome"], "steps": r["steps"], "latency_ms": r["latency_ms"],
             "handover_t": r.get("handover_t")}
 
