@@ -21,14 +21,18 @@ p.add_argument("--profile", default="ardupilot")
 p.add_argument("--json", action="store_true")
 p.add_argument("--set", action="store_true", help="fly --episodes N --seed S vs eval, same set")
 p.add_argument("--seed", type=int, default=7, help="with --set: the episode set's seed")
+p.add_argument("--no-lockstep", action="store_true", help="with --set: free-running decisions")
 a = p.parse_args()
 if a.set:
-    r = run_parity_set(a.mission, a.policy, a.episodes, a.seed, a.speedup, a.profile)
+    r = run_parity_set(a.mission, a.policy, a.episodes, a.seed, a.speedup, a.profile,
+                       lockstep=not a.no_lockstep)
     print(json.dumps(r) if a.json else
           f"{r['mission']} · {r['policy']} · fly --episodes {r['episodes']} --seed {r['seed']} · speedup "
           f"{r['speedup']:g}: eval {r['eval_success']:.3f}  fly {r['fly_success']:.3f}  gap "
           f"{r['gap_points']:+.1f} points · mean steps eval {r['eval_mean_steps']:.1f} fly "
-          f"{r['fly_mean_steps']:.1f}")
+          f"{r['fly_mean_steps']:.1f}"
+          + (f" · same outcome in {r['outcome_agreement']:.0%} of episodes"
+             if r.get("outcome_agreement") is not None else ""))
     raise SystemExit(0)
 r = run_parity(a.mission, a.policy, list(range(a.episodes)), a.speedup, a.profile, verbose=not a.json)
 if a.json:

@@ -139,6 +139,8 @@ class Fleet:
                 uav[i] = 0.0
                 continue
             p, dt = self.pos[i], ua[i]
+            if abs(dt) < 1e-6:  # a sample of this instant (lockstep): exactly as reported,
+                dt = 0.0        # whatever the vehicle clock's float rounding
             uav[i, S_X] = p[0] + self.vel[i, 0] * dt
             uav[i, S_Y] = p[1] + self.vel[i, 1] * dt
             uav[i, S_ALT] = p[2]

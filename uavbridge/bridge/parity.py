@@ -72,8 +72,28 @@ def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,
             "outcome_agreement": agree, "rows": rows}
 
 
+def env_outcomes(mission, policy: str, episodes: int, seed: int) -> list[str]:
+    """Per-episode outcomes of ``eval --episodes N --seed S`` (N ≤ 1024: episode i = env i)."""
+    import numpy as np
+
+    from uavbridge.sim.env import UavEnv
+    from uavbridge.sim.rollout import MAX_ENVS
+    if episodes > MAX_ENVS:
+        raise ValueError(f"per-episode outcomes need episodes ≤ {MAX_ENVS}")
+    env = UavEnv(mission, num_envs=episodes, seed=seed, with_force=policy == "apf")
+    act = env_policy(mission, policy)
+    out: list[str | None] = [None] * episodes
+    while any(o is None for o in out):
+        _, _, done, info = env.step(act(env.obs, env))
+        for e in np.flatnonzero(done):
+            if out[e] is None:
+                out[e] = ("success" if info["success"][e] else "collision" if info["collision"][e]
+                          else "out_of_bounds" if info["out_of_bounds"][e] else "timeout")
+    return out
+
+
 def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, speedup: float,
-                   profile: str = "ardupilot") -> dict:
+                   profile: str = "ardupilot", lockstep: bool = True) -> dict:
     """``fly --episodes N --seed S`` (one in-process SITL, its scenario reset per episode)
     vs ``eval --episodes N --seed S``: the same episode set, summary figures compared."""
     from uavbridge.bridge.sitl_runner import SitlThread
@@ -86,10 +106,14 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
                     seed=seed, start="air", handshake_speedup=1.0)
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=episodes, seed=seed, end="loiter",
-                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False)
+                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False,
+                            no_lockstep=not lockstep)
     f = fly(fa, policy, vehicles=st)["summary"]
+    eo = env_outcomes(m, policy, episodes, seed) if episodes <= 1024 else None
     return {"mission": mission_name, "policy": policy, "episodes": episodes, "seed": seed,
             "speedup": speedup, "eval_success": e.success_rate, "fly_success": f["success_rate"],
             "gap_points": round(100 * (f["success_rate"] - e.success_rate), 1),
             "eval_mean_steps": e.mean_steps, "fly_mean_steps": f["mean_steps"],
-            "fly_outcomes": f["outcomes"]}
+            "fly_outcomes": f["outcomes"], "eval_outcomes": eo,
+            "outcome_agreement": None if eo is None else
+            sum(a == b for a, b in zip(eo, f["outcomes"])) / len(eo)}

@@ -140,6 +140,7 @@ def wire_trace(mission_name: str, policy: str, episode: int = 0, episodes: int =
     finally:
         sys.setswitchinterval(old)
     return {"steps": steps, "ticks": probe.arrays(), "report": report, "t0": fl.t0,
+            "mpu": m.world.metres_per_unit,
             "obstacles": np.array(fl.obstacles)}
 
 
@@ -250,8 +251,14 @@ def summary(rows: list[dict], env: dict, wire: dict) -> dict:
         return round(float(fn(xs)), 4) if xs else None
     first = next((r["k"] for r in rows if (r.get("div_m") or 0) > 1.0), None)
     rep = wire["report"]
+    eo, wo = np.asarray(env["obst"]), np.asarray(wire["obstacles"])
+    mpu = wire.get("mpu", 250.0)
+    obst = (None if eo.shape != wo.shape or not len(eo) else
+            {"centre_m_max": round(float(np.hypot(*(eo[:, :2] - wo[:, :2]).T).max() * mpu), 4),
+             "radius_m_max": round(float(np.abs(eo[:, 2] - wo[:, 2]).max() * mpu), 4)})
     return {"env": {"outcome": env["outcome"], "steps": env["steps"]},
             "wire": {"outcome": rep.get("outcome"), "steps": rep.get("steps")},
+            "obstacles_env_vs_fence": obst if obst is not None else "count differs",
             "first_step_div_over_1m": first,
             "apply_ms_mean": stat("apply_ms_mean"), "apply_ms_max": stat("apply_ms", np.max),
             "obs_m_mean": stat("obs_m"), "obs_m_max": stat("obs_m", np.max),

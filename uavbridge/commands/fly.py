@@ -32,6 +32,9 @@ def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf")
     p.add_argument("--end", default="loiter", choices=["loiter", "rtl"], help="mode to leave the vehicles in")
     p.add_argument("--signing-key-file", help="MAVLink 2 signing key (64 hex digits or a passphrase)")
     p.add_argument("--heartbeat-timeout", type=float, default=10.0, help="seconds to wait for vehicles")
+    p.add_argument("--no-lockstep", action="store_true",
+                   help="with --seed (uavbridge sitl): do not hold the SITL's clock at each decision "
+                        "(free-running decisions: setpoints act after the link's latency × speedup)")
     p.add_argument("--any-mission", action="store_true",
                    help="fly a checkpoint on a mission other than the one it was trained for")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
@@ -74,7 +77,8 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         from uavbridge.bridge.mcaplog import FlightLog
         opt = FlyOptions(connect=connect, profile=args.profile, rate_hz=args.rate,
                          end_mode=args.end, signing_key=key, heartbeat_timeout_s=args.heartbeat_timeout,
-                         scenario=(i, args.episodes, seed) if many else None)
+                         scenario=(i, args.episodes, seed) if many else None,
+                         lockstep=not getattr(args, "no_lockstep", False))
         fl = Flight(mission, act, label, opt, stop=stop)
         fl.on_handover = on_handover
         if note:
