@@ -113,3 +113,19 @@ def test_lockstep_command_acks_the_hold_time():
         assert _cmd(sitl, 0, commands.LOCKSTEP, -1) == commands.ACCEPTED and sitl.hold_tick is None
     finally:
         sitl.close()
+
+
+def test_scenario_reset_recharges_the_battery_and_clears_failsafes():
+    # a long `fly --episodes N` flies > 20 min of sim time: the battery (5 Ah at 12 A) must
+    # not run low — RTL mid-episode — because earlier episodes used it
+    sitl = _sitl()
+    try:
+        ap = sitl.aps[0]
+        ap.consumed_mah = 4500.0
+        ap.batt_fs = ap.fence_fs = True
+        assert ap.battery_low()
+        sitl.reset_episode(3, 10, 7)
+        assert ap.consumed_mah == 0.0 and not (ap.batt_fs or ap.fence_fs or ap.gcs_fs)
+        assert not ap.battery_low() and ap.mode is Mode.LOITER
+    finally:
+        sitl.close()

@@ -139,7 +139,9 @@ def wire_trace(mission_name: str, policy: str, episode: int = 0, episodes: int =
             report = fl.run()
     finally:
         sys.setswitchinterval(old)
+    crit = [f"vehicle {i + 1}: {t}" for i, sev, t in fl.fleet.texts if sev <= 2]  # ≤ CRITICAL
     return {"steps": steps, "ticks": probe.arrays(), "report": report, "t0": fl.t0,
+            "failsafes": crit,
             "mpu": m.world.metres_per_unit,
             "obstacles": np.array(fl.obstacles)}
 
@@ -260,6 +262,7 @@ def summary(rows: list[dict], env: dict, wire: dict) -> dict:
             "wire": {"outcome": rep.get("outcome"), "steps": rep.get("steps")},
             "obstacles_env_vs_fence": obst if obst is not None else "count differs",
             "first_step_div_over_1m": first,
+            "sitl_failsafes": wire.get("failsafes", []),
             "apply_ms_mean": stat("apply_ms_mean"), "apply_ms_max": stat("apply_ms", np.max),
             "obs_m_mean": stat("obs_m"), "obs_m_max": stat("obs_m", np.max),
             "obs_deg_mean": stat("obs_deg"), "obs_deg_max": stat("obs_deg", np.max),

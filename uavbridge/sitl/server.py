@@ -203,6 +203,10 @@ class Sitl:
             ap.fence = fence_from_items(fence, lambda it: self.geo.from_latlon_e7(it.x, it.y),
                                         self.mpu)[0]
             ap.speed_override = None
+            # a fresh vehicle, as an episode starts in the env: full battery, no failsafe
+            # latched (else a long `fly --episodes N` runs the battery low mid-episode: RTL)
+            ap.consumed_mah = 0.0
+            ap.batt_fs = ap.fence_fs = ap.gcs_fs = False
             self._spawn_air(ap, s)
             ap.say(mav.MAV_SEVERITY_INFO, f"Scenario: episode {episode} of {of}, seed {seed}")
             self.flying[i] = True
