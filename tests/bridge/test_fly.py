@@ -70,12 +70,13 @@ def test_json_report(sitl_env, capsys):
 
 
 def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
+    # the README's main job: the default s4 world, the shipped s4.pt, succeeds (exit 0) —
+    # lockstep makes it the same flight at any speedup and machine load (81 steps)
     monkeypatch.chdir(tmp_path)
-    rc = main(["demo", "--mission", "s3", "--speedup", "20", "--json"])
+    rc = main(["demo", "--json"])
     rep = json.loads(capsys.readouterr().out)
-    assert rc == (0 if rep["success"] else 1)
-    # the shipped s3.pt when there is one, else apf with a note saying so
-    assert "s3.pt" in rep["policy"] or ("apf" in rep["policy"] and any("apf" in n for n in rep["notes"]))
+    assert rep["mission"] == "s4" and "s4.pt" in rep["policy"], rep["policy"]
+    assert rc == 0 and rep["success"], (rep["outcome"], rep["steps"], rep["notes"])
     assert (tmp_path / "flight.mcap").stat().st_size > 10_000
     assert (tmp_path / "flight.png").stat().st_size > 1000
     assert main(["replay", "flight.mcap", "--gif", "f.gif", "--frames", "8"]) == 0
