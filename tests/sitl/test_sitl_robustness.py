@@ -178,14 +178,25 @@ def test_cli_port_in_use_exits_2(tmp_path):
 
 
 def test_cli_ctrl_c_stops_cleanly():
-    p = subprocess.Popen([sys.executable, "-m", "uavbridge.cli", "sitl", "--n", "2", "--port-base", "0",
+    # SIGUSR1 dumps every thread's stack (faulthandler): if Ctrl-C ever hangs, the failure
+    # shows where (twice on a fresh clone's first, loaded CI run it took > 10 s; never since)
+    code = ("import faulthandler, signal, sys; faulthandler.register(signal.SIGUSR1); "
+            "from uavbridge.cli import main; sys.exit(main(sys.argv[1:]))")
+    p = subprocess.Popen([sys.executable, "-c", code, "sitl", "--n", "2", "--port-base", "0",
                           "--gcs-port", "0", "--api-port-base", "0", "--tracker-port", "0"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         first = p.stdout.readline()  # the table's first line: it is serving
         assert "uavbridge sitl" in first
         p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=10)
+        try:
+            out, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.send_signal(signal.SIGUSR1)
+            time.sleep(1.0)
+            p.kill()
+            out, err = p.communicate(timeout=10)
+            raise AssertionError(f"no exit 30 s after Ctrl-C; stacks:\n{err[-4000:]}") from None
         assert p.returncode in (0, 130), err
         assert "Traceback" not in err
     finally:
