@@ -98,9 +98,12 @@ def _pm(ms: tuple[float, float] | None, fmt: str) -> str:
 
 
 def _cost(g: dict) -> str:
-    s = _pm(g["step_cost"], ".1f")
-    return s if g["step_cost"] is None or g["cost_seeds"] == g["seeds"] else \
-        f"{s} ({g['cost_seeds']}/{g['seeds']} seeds)"
+    ms = g["step_cost"]
+    if ms is None or g["cost_seeds"] == g["seeds"]:
+        return _pm(ms, ".1f")
+    # fewer seeds with a success than seeds: say over how many, once
+    spread = "" if math.isnan(ms[1]) else f" ± {ms[1]:.1f}"
+    return f"{ms[0]:.1f}{spread} ({g['cost_seeds']}/{g['seeds']} seeds)"
 
 
 def _steps(x: float) -> str:
@@ -190,9 +193,11 @@ def fastest_lines(main: dict, ttt: dict, missions: list[str]) -> list[str]:
             return (f"{a}: {_steps(t['env_steps'][0])} env-steps, "
                     f"{t['wall_s'][0] / 60:.1f} min ({t['reached']}/{t['seeds']} seeds)")
         line = f"- {m} (target {ttt[m]['mcddpg']['target']:.2f}): {say('mcddpg')}"
-        if base:
+        if base and max(base)[0] > 0:
             best = max(base)[1]
             line += f"; best baseline {say(best)}"
+        elif base:  # a tie at zero has no best
+            line += "; no baseline had a held-out success"
         out.append(line)
     return out
 
