@@ -179,12 +179,15 @@ def test_cli_port_in_use_exits_2(tmp_path):
 
 def test_cli_ctrl_c_stops_cleanly():
     # SIGUSR1 dumps every thread's stack (faulthandler): if Ctrl-C ever hangs, the failure
-    # shows where (twice on a fresh clone's first, loaded CI run it took > 10 s; never since)
+    # shows where. The child gets SIGINT's default disposition: a test run started in the
+    # background of a non-interactive shell inherits SIGINT *ignored*, and Python then
+    # installs no KeyboardInterrupt handler (the SITL served on, Ctrl-C never arrived).
     code = ("import faulthandler, signal, sys; faulthandler.register(signal.SIGUSR1); "
             "from uavbridge.cli import main; sys.exit(main(sys.argv[1:]))")
     p = subprocess.Popen([sys.executable, "-c", code, "sitl", "--n", "2", "--port-base", "0",
                           "--gcs-port", "0", "--api-port-base", "0", "--tracker-port", "0"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         first = p.stdout.readline()  # the table's first line: it is serving
         assert "uavbridge sitl" in first
