@@ -493,9 +493,9 @@ RESUME_SAME = ("mission", "seed", "envs", "actor_hidden", "critic_hidden", "buff
 """Arguments a resumed off-policy run must share with the run it continues."""
 
 
-def read_resume(args: OffPolicyArgs, mission: Mission, same: tuple[str, ...] = RESUME_SAME
-                ) -> dict:
-    """``<args.resume>/resume.pt``, checked against ``args`` and ``mission``."""
+def read_resume(args: Any, mission: Mission, same: tuple[str, ...] = RESUME_SAME) -> dict:
+    """``<args.resume>/resume.pt`` (any learner's ``Args``), checked against the ``same``
+    fields of ``args`` and against ``mission``."""
     path = Path(args.resume) / "resume.pt"
     if not path.is_file():
         raise CheckpointError(f"{path}: no resume checkpoint in that run folder")

@@ -62,9 +62,9 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 import torch
 
-from uavbridge.errors import CheckpointError, UserError
+from uavbridge.errors import UserError
 from uavbridge.mission import Mission, load_mission
-from uavbridge.policies.common import env_restore, env_snapshot, mlp
+from uavbridge.policies.common import env_restore, env_snapshot, mlp, read_resume
 from uavbridge.policies.onpolicy import (
     GaussianPolicy, NoNorm, Rollout, ValueNorm, explained_variance, gae, ortho_init, ppo_update,
 )
@@ -167,21 +167,8 @@ def value_input(obs: torch.Tensor, state: torch.Tensor, centralized: bool) -> to
 
 def _load_resume(run: Run, args: Args, mission: Mission) -> dict:
     """``resume.pt`` of ``run``'s folder, checked against ``args`` and the mission."""
-    rp = run.dir / "resume.pt"
-    if not rp.is_file():
-        raise CheckpointError(f"{rp}: no resume checkpoint in that run folder")
-    try:
-        R = torch.load(rp, map_location="cpu", weights_only=True)
-    except Exception as e:  # truncated, not a torch file, unsafe pickle, ...
-        why = (str(e).strip() or type(e).__name__).splitlines()[0][:120]
-        raise CheckpointError(f"{rp}: not a readable resume checkpoint ({why})") from None
-    for k in ("mission", "seed", "envs", "rollout", "actor_hidden", "critic_hidden"):
-        if R["args"][k] != getattr(args, k):
-            raise CheckpointError(f"{rp}: --{k.replace('_', '-')} {getattr(args, k)!r} "
-                                  f"differs from the run's {R['args'][k]!r}")
-    if R["mission_hash"] != mission.content_hash:
-        raise CheckpointError(f"{rp}: mission '{mission.name}' changed since the run began")
-    return R
+    return read_resume(args, mission, same=("mission", "seed", "envs", "rollout",
+                                            "actor_hidden", "critic_hidden"))
 
 
 def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) -> dict:
