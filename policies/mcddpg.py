@@ -27,11 +27,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from uavbridge.errors import CheckpointError, UserError
+from uavbridge.errors import UserError
 from uavbridge.mission import Mission, load_mission
 from uavbridge.policies.common import (
-    OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore, env_snapshot,
-    mlp, soft_update,
+    RESUME_SAME, OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore,
+    env_snapshot, mlp, read_resume, soft_update,
 )
 from uavbridge.policies.runlog import Run, set_threads
 from uavbridge.sim.apf import q_f
@@ -256,23 +256,7 @@ def train(args: Args, log=print) -> dict:
             "g2": float("nan")}
 
     if args.resume:
-        rp = run.dir / "resume.pt"
-        if not rp.is_file():
-            raise CheckpointError(f"{rp}: no resume checkpoint in that run folder")
-        try:
-            R = torch.load(rp, map_location="cpu", weights_only=True)
-        except Exception as e:
-            raise CheckpointError(f"{rp}: not a readable resume checkpoint "
-                                  f"({str(e).strip().splitlines()[0][:120] if str(e).strip() else type(e).__name__})"
-                                  ) from None
-        saved = R["args"]
-        for k in ("mission", "seed", "envs", "beta", "actor_hidden", "critic_hidden",
-                  "buffer_size", "batch_size"):
-            if saved[k] != getattr(args, k):
-                raise CheckpointError(f"{rp}: --{k.replace('_', '-')} {getattr(args, k)!r} "
-                                      f"differs from the run's {saved[k]!r}")
-        if R["mission_hash"] != mission.content_hash:
-            raise CheckpointError(f"{rp}: mission '{mission.name}' changed since the run began")
+        R = read_resume(args, mission, same=(*RESUME_SAME, "beta"))
         actor.load_state_dict(R["actor"]); actor_t.load_state_dict(R["actor_t"])
         critic.load_state_dict(R["critic"]); critic_t.load_state_dict(R["critic_t"])
         opt_a.load_state_dict(R["opt_a"]); opt_c.load_state_dict(R["opt_c"])
