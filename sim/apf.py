@@ -5,21 +5,34 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
 * **Attraction** (Eq. 12) toward the UAV's *encirclement slot*, not the target centre (a
   UAV cannot sit on a target, and a fixed wing cannot hover at a point). UAVs are
   allocated to targets, ``k`` per target, greedily nearest-first and then improved by
-  pairwise swaps toward the min-sum matching (which has no crossing paths). The ``n`` UAVs
-  of a target, sorted by bearing, get slots ``φ₀ + 2πm/n``, ``φ₀`` the circular mean of
-  their offsets, so slots move as little as possible. The attraction's *direction* is a
-  Lyapunov guidance vector field onto the circle of the ring's mid radius ``R``
-  (inward far out, tangential — counter-clockwise — on the circle), plus the target's
-  velocity; its *magnitude* is 1 (full speed) beyond ``2R`` from the circle, and on it
-  ``0.5 − ε·(phase error)``, so UAVs ahead of their slot slow down and those behind
-  catch up. This is the gradient of no potential; it replaces ``½εd²``, whose gradient
-  points at the centre.
-* **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from
-  obstacles, other UAVs and the four bounds, ``d`` surface to surface, active inside ``d₀``.
-  Obstacles add a tangential part of the same size, toward the side the UAV already flies
-  to (a rotational "vortex" field): the pure gradient field has an equilibrium in front of
-  each obstacle, where a fixed wing — it cannot stop — circles until the episode times
-  out (apf expert, 500 episodes seed 7: s1 0.03 → 0.64, s3 0.87 → 0.98, s4 0.31 → 0.61).
+  pairwise swaps toward the min-sum matching (which has no crossing paths); the last
+  allocation is kept unless the new one is ``SWITCH_GAIN`` shorter (moving targets would
+  otherwise make UAVs swap back and forth). The ``n`` UAVs of a target, sorted by bearing,
+  get slots ``φ₀ + 2πm/n``, ``φ₀`` the circular mean of their offsets, so slots move as
+  little as possible. The attraction's *direction* is a guidance field onto a circle
+  around the target: outside it, along the tangent that joins the circle in the orbit's
+  direction (a fixed wing arrives already turning, without overshoot); inside, outward
+  and then tangential. Each target's orbit turns the way its UAVs already turn about it
+  (no UAV is told to reverse). Slots are spaced by the circle's radius and the speed
+  together: a UAV ε·(phase error) behind its slot flies an inner circle fast, one ahead an
+  outer circle slowly (angular rate v/r: ×4 between the two; speed alone gives ×2 and can
+  hardly slow down above ``min_speed``). The circles stay inside the ring band and inside
+  half the distance to the nearest other target (the success test counts a UAV for its
+  nearest target). Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus
+  the target's velocity. This is the gradient of no potential; it replaces ``½εd²``,
+  whose gradient points at the centre.
+* **Obstacles**: a course (the summed force) that would cross an obstacle's safety circle
+  (surface gap ``2·uav.radius``) within ``d0_obstacle`` turns to the circle's tangent, on
+  the side the UAV already flies to (unless a bound closes it), nearest obstacle last;
+  inside the circle the UAV turns hard away; near an obstacle it slows (a fixed wing's
+  turn radius shrinks with speed). Applied last, so no other term pushes a UAV back in.
+  The paper's pure repulsion has equilibria in front of and between obstacles, where a
+  fixed wing — it cannot stop — circles until the episode times out. apf expert, 500
+  episodes seed 7, old field (repulsion + vortex, Lyapunov circle, CCW) → this one:
+  s3 0.971 / 76.8 → 0.972 / 58.7, s4 0.619 / 108.4 → 0.89 / 77.7, s5 0.29 → 0.68 / 114.5.
+* **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from other
+  UAVs (at their closest approach within ``horizon``) and the four bounds, ``d`` surface
+  to surface, active inside ``d₀``.
 * ``F = F_att + F_rep`` (Eq. 14), its norm capped at ``apf.max_force``.
 * **Critic2** (Eq. 15): ``q_F(s, a) = −|F(s)|·(1 − cos χ)``, χ the angle between the
   action (a velocity vector) and ``F``. ``F`` does not depend on the action, so the env
@@ -47,6 +60,7 @@ from uavbridge.sim.params import (
     P_APF_FMAX,
     P_APF_HORIZON,
     P_K,
+    P_UAV_VMIN,
     P_RING_IN,
     P_RING_OUT,
     P_UAV_R,
@@ -141,6 +155,103 @@ def _greedy_2opt(uav_ok, tgt_ok, d_ut, k, assign, count, pair_d, pair_k) -> None
             break
 
 
+@jit(inline="always")
+def _outside(x: float, y: float, P, margin: float) -> bool:
+    return not (P[P_XMIN] + margin <= x <= P[P_XMAX] - margin
+                and P[P_YMIN] + margin <= y <= P[P_YMAX] - margin)
+
+
+@jit(inline="always")
+def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
+    """Obstacle avoidance, applied to the summed force, last (so no other term, a bound or
+    a neighbour, can push the UAV back into an obstacle). A course that would cross an
+    obstacle's safety circle (surface gap < ``2·uav.radius``) turns to the circle's
+    tangent, on the side the UAV already flies to; inside the circle it turns further
+    out. Near an obstacle it also slows: a fixed wing's turn radius shrinks with speed.
+    Pure repulsion fields have equilibria in front of obstacles and between two of them,
+    where a fixed wing circles until the episode times out."""
+    amag = norm2(fx, fy)
+    if amag < 1e-9:
+        return fx, fy
+    x, y = uav[i, S_X], uav[i, S_Y]
+    ux, uy = fx / amag, fy / amag
+    safe = 2.0 * P[P_UAV_R]
+    d0 = P[P_APF_D0_OBS]
+    slow = 1.0
+    # Farthest first, nearest last: between two obstacles the nearer one has the last word.
+    prev = d0
+    for _ in range(obst.shape[0]):
+        m, g = -1, -1e9
+        for k in range(obst.shape[0]):
+            if obst_ok[k] and g < g_uo[i, k] < prev:
+                m, g = k, g_uo[i, k]
+        if m < 0:
+            break
+        prev = g
+        cx, cy = obst[m, 0] - x, obst[m, 1] - y
+        dist = max(norm2(cx, cy), 1e-9)
+        rho = obst[m, 2] + P[P_UAV_R] + safe
+        hx, hy = kin[i, 0], kin[i, 1]
+        left = hx * cy - hy * cx > 0.0     # the obstacle is left of the heading
+        # ... unless that side is closed by a bound (a UAV passing an obstacle on its
+        # right passes the point centre + (ρ + safe)·(cy, −cx)/dist, on its left the other)
+        # (decided early only: a late switch crosses the obstacle's bow)
+        w = rho + safe
+        if g > 0.5 * d0 and _outside(obst[m, 0] + w * cy / dist * (1.0 if left else -1.0),
+                    obst[m, 1] - w * cx / dist * (1.0 if left else -1.0), P, safe):
+            left = not left
+        if hx * cx + hy * cy > 0.0 and abs(hx * cy - hy * cx) < rho:
+            # heading into the circle: slow down, to turn tighter
+            slow = min(slow, max((g - safe) / (d0 - safe), 0.0))
+            if dist <= rho:
+                # inside it and closing: the hardest turn away, whatever the course
+                ux, uy = (hy, -hx) if left else (-hy, hx)
+                continue
+        if dist <= rho:
+            if ux * cx + uy * cy > 0.0:
+                ux, uy = hx, hy   # leaving along the heading; never turn back in
+            continue
+        if ux * cx + uy * cy <= 0.0 or abs(ux * cy - uy * cx) >= rho:
+            continue  # the course leaves the safety circle alone
+        # the course's tangent to the circle, on the side the UAV already flies to (its
+        # heading: the course flips sides as the other terms change, the heading does not)
+        off = math.asin(rho / dist)
+        ang = -off if left else off
+        ca, sa = math.cos(ang), math.sin(ang)
+        ux, uy = (cx * ca - cy * sa) / dist, (cx * sa + cy * ca) / dist
+    v_min = P[P_UAV_VMIN] / P[P_UAV_VMAX]
+    amag = min(amag, v_min + (1.0 - v_min) * slow)
+    return ux * amag, uy * amag
+
+
+SWITCH_GAIN = 0.1
+"""Allocation hysteresis, env units of summed UAV–target distance (see :func:`apf_force`)."""
+
+
+@jit(inline="always")
+def _keep_last(last, new, uav_ok, tgt_ok, d_ut, k, count) -> bool:
+    """Whether ``last`` is a valid allocation (same UAVs allocated as ``new``, ≤ k per
+    present target) no more than SWITCH_GAIN longer than ``new``. ``count``: scratch [T]."""
+    N, T = d_ut.shape
+    for j in range(T):
+        count[j] = 0
+    c_last, c_new = 0.0, 0.0
+    for i in range(N):
+        if (last[i] >= 0) != (new[i] >= 0):
+            return False
+        if last[i] < 0:
+            continue
+        j = last[i]
+        if j >= T or not tgt_ok[j] or not uav_ok[i]:
+            return False
+        count[j] += 1
+        if count[j] > k:
+            return False
+        c_last += d_ut[i, j]
+        c_new += d_ut[i, new[i]]
+    return c_last <= c_new + SWITCH_GAIN
+
+
 @jit
 def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near, kin, tv,
               assign, bear, rank, count, pair_d, pair_k, out):
@@ -155,6 +266,10 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
     # Allocation, k UAVs per target. When no target is the nearest of more than k UAVs,
     # each UAV simply takes its nearest (what the greedy would give, and already
     # min-sum). Otherwise: greedy over all (UAV, target) pairs nearest first, then 2-opt.
+    # ``assign`` still holds the last call's allocation (−1 after a reset): keep it in
+    # ``rank`` (free until the slots are ranked) for the hysteresis below.
+    for i in range(N):
+        rank[i] = assign[i]
     for j in range(T):
         count[j] = 0
     crowded = False
@@ -165,22 +280,38 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
             crowded |= count[assign[i]] > k
     if crowded:
         _greedy_2opt(uav_ok, tgt_ok, d_ut, k, assign, count, pair_d, pair_k)
+    # Hysteresis: keep the last allocation unless the new one is shorter by SWITCH_GAIN in
+    # total. Without it, moving targets make UAVs swap targets back and forth (s5: one
+    # reassignment every ten env-steps), and each swap costs a re-formation.
+    if _keep_last(rank, assign, uav_ok, tgt_ok, d_ut, k, count):
+        for i in range(N):
+            assign[i] = rank[i]
     for i in range(N):
         out[i, 0] = 0.0
         out[i, 1] = 0.0
-    # Attraction: a Lyapunov guidance vector field onto the ring (fixed wings cannot
-    # hover, so "being at the slot" means orbiting), speed set to keep the slots spaced.
-    # Angles are handled as unit vectors (complex products): one atan2 per UAV.
-    s_orbit = 0.5
+    # Attraction: a Lyapunov guidance vector field onto a circle around the target (fixed
+    # wings cannot hover, so "being at the slot" means orbiting). Slots are kept spaced
+    # by the circle's radius and the speed together: a UAV behind its slot flies an inner
+    # circle at full speed, one ahead an outer circle slowly (angular rate v/r: ×4 between
+    # the two, where speed alone gives ×2 and can barely slow down above min_speed).
     ivmax = 1.0 / P[P_UAV_VMAX]
+    v_min = P[P_UAV_VMIN] * ivmax
+    s_orbit = 0.5 * (1.0 + v_min)
+    band_w = 0.5 * (P[P_RING_OUT] - P[P_RING_IN])
     for j in range(T):
         n = 0
+        spin = 0.0
         for i in range(N):
             if assign[i] == j:
-                bear[i] = _pseudo_angle(uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y])
+                px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+                bear[i] = _pseudo_angle(px, py)
+                spin += (px * kin[i, 3] - py * kin[i, 2]) / max(norm2(px, py), 1e-9)
                 n += 1
         if n == 0:
             continue
+        # Orbit the way the UAVs already turn about the target (their mean angular
+        # momentum): no UAV is ever told to reverse a turn it has started.
+        sd = 1.0 if spin >= 0.0 else -1.0
         # Slots: the m-th UAV by bearing gets φ₀ + 2πm/n, φ₀ the circular mean offset.
         c1, s1 = math.cos(2.0 * math.pi / n), math.sin(2.0 * math.pi / n)
         fx, fy = 0.0, 0.0
@@ -195,21 +326,39 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         fn = norm2(fx, fy)
         fx, fy = (fx / fn, fy / fn) if fn > 1e-9 else (1.0, 0.0)
         tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
+        # The circles' radii: inside the ring band, and inside half the distance to the
+        # nearest other target (the success test counts a UAV for its nearest target).
+        hi = P[P_RING_OUT] - P[P_UAV_R]
+        for q in range(T):
+            if q != j and tgt_ok[q]:
+                hi = min(hi, 0.5 * norm2(tgt[q, S_X] - tgt[j, S_X], tgt[q, S_Y] - tgt[j, S_Y]) - P[P_UAV_R])
+        lo = P[P_RING_IN] + P[P_UAV_R]
+        hi = max(hi, lo)
+        r_c, band = 0.5 * (lo + hi), 0.5 * (hi - lo)
         for i in range(N):
             if assign[i] != j:
                 continue
             px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
             r = max(norm2(px, py), 1e-9)
-            r2, R2 = r * r, r_mid * r_mid
-            h = (r2 - R2) / (r2 + R2)       # radial: inward outside the ring, outward inside
-            g = 2.0 * r * r_mid / (r2 + R2)  # tangential, counter-clockwise
-            dx = (-h * px - g * py) / r
-            dy = (-h * py + g * px) / r
             c, sn = _rot_pow(c1, s1, rank[i])
             sx, sy = fx * c - fy * sn, fx * sn + fy * c  # the slot's direction
-            err = math.atan2(sx * py - sy * px, sx * px + sy * py)  # > 0: ahead, slow down
+            # > 0: ahead of the slot in the orbit's direction (n = 1: never ahead)
+            err = 0.0 if n == 1 else sd * math.atan2(sx * py - sy * px, sx * px + sy * py)
+            rc = r_c + band * min(max(eps * err, -1.0), 1.0)
+            if r >= rc:
+                # outside: along the tangent to the circle that joins it in the orbit's
+                # direction, so a fixed wing arrives already turning, without overshoot
+                ta = sd * math.asin(rc / r)
+                h, g = math.cos(ta), math.sin(ta)
+                dx = (-h * px - g * py) / r
+                dy = (-h * py + g * px) / r
+            else:
+                h = max((r - rc) / band_w, -1.0)   # inside: outward, then tangential
+                g = sd * math.sqrt(1.0 - h * h)
+                dx = (-h * px - g * py) / r
+                dy = (-h * py + g * px) / r
             near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
-            spd = near + (1.0 - near) * min(max(s_orbit - eps * err, 0.05), 1.0)
+            spd = near + (1.0 - near) * min(max(s_orbit - eps * err, v_min), 1.0)
             out[i, 0] = spd * dx + tvx
             out[i, 1] = spd * dy + tvy
     # Repulsion.
@@ -218,19 +367,6 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
             continue
         x, y = uav[i, S_X], uav[i, S_Y]
         fx, fy = 0.0, 0.0
-        for m in range(M):
-            if obst_ok[m]:
-                f = _rep(g_uo[i, m], P[P_APF_D0_OBS], eta)
-                if f > 0.0:
-                    d = max(g_uo[i, m] + obst[m, 2] + P[P_UAV_R], 1e-9)
-                    nx, ny = (x - obst[m, 0]) / d, (y - obst[m, 1]) / d
-                    # Plus a tangential (vortex) part toward the side the UAV already
-                    # flies to (its velocity: no chattering between sides): a pure
-                    # gradient field has a minimum in front of each obstacle, where a
-                    # fixed wing (it cannot stop) circles for ever.
-                    side = 1.0 if ny * kin[i, 2] - nx * kin[i, 3] <= 0.0 else -1.0
-                    fx += f * (nx - side * ny)
-                    fy += f * (ny + side * nx)
         vxi, vyi = kin[i, 2], kin[i, 3]
         reach = 2.0 * P[P_UAV_VMAX] * P[P_APF_HORIZON]  # no closer than this within the horizon
         for u in range(N):
@@ -250,8 +386,7 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         d0b = P[P_APF_D0_B]
         fx += _rep(x - P[P_XMIN], d0b, eta) - _rep(P[P_XMAX] - x, d0b, eta)
         fy += _rep(y - P[P_YMIN], d0b, eta) - _rep(P[P_YMAX] - y, d0b, eta)
-        fx += out[i, 0]
-        fy += out[i, 1]
+        fx, fy = _steer_round(i, fx + out[i, 0], fy + out[i, 1], uav, obst, obst_ok, g_uo, kin, P)
         norm = norm2(fx, fy)
         if norm > P[P_APF_FMAX]:
             fx *= P[P_APF_FMAX] / norm

@@ -342,6 +342,7 @@ def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
     st.steps[e] = 0
     st.hold[e] = 0
     st.detected[e, :, :] = False
+    sc.assign[e, :] = -1  # the field's allocation hysteresis starts afresh
     _geometry(e, P, st, sc)
     _observe(e, P, st, sc, obs, force)
 
