@@ -300,7 +300,7 @@ def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Ou
                np.ones(T, b))
     sc = Scratch(np.zeros((E, N, T)), np.zeros((E, N, N)), np.zeros((E, N, M)),
                  np.zeros((E, N), i), np.zeros((E, T), i), np.zeros((E, N, 4)),
-                 np.zeros((E, T, 2)), np.zeros((E, 8), i), np.zeros((E, 8)), np.zeros((E, N), i),
+                 np.zeros((E, T, 2)), np.zeros((E, 8), i), np.zeros((E, 8)), np.full((E, N), -1, i),
                  np.zeros((E, N), f), np.zeros((E, N), i), np.zeros((E, T), i),
                  np.zeros((E, N * T)), np.zeros((E, N * T), i), np.zeros((E, N), b),
                  np.zeros((E, N), b))

@@ -210,6 +210,7 @@ class Flight:
         if r != mav.MAV_RESULT_ACCEPTED:
             name = mav.enums["MAV_RESULT"][r].name if r in mav.enums["MAV_RESULT"] else r
             raise FlightError(f"vehicle 1 answered {name} to {what}")
+        self.view.new_episode()
         f = self.fleet
         f.pos_t[:] = -np.inf  # samples from before the reset must not count
         f.tgt_t[:] = -np.inf

@@ -31,6 +31,10 @@ class WorldView:
         self.collided, self.outside = sc.collided[0], sc.outside[0]
         self.obs, self.force = self._out.obs[0], self._out.force[0]
 
+    def new_episode(self) -> None:
+        """Forget the field's last allocation (its hysteresis), as the env does at a reset."""
+        self._sc.assign[0, :] = -1
+
     def set_obstacles(self, circles: list[tuple[float, float, float]]) -> None:
         self.obst[:] = 0.0
         self.obst_ok[:] = False
