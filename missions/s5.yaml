@@ -52,3 +52,6 @@ rewards:            # paper Table II
   step: -0.1
   collision: -1.0
   out_of_bounds: -1.0
+apf:                # the potential field (sim/apf.py), Critic2 and the apf expert
+  repulsion: 0.012  # defaults 0.024 / 0.3 (the fields s1–s3 were trained with): ring-mates
+  d0_uav: 0.15      # 120° apart are 0.35 u apart and pushed each other out of the band

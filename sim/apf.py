@@ -29,7 +29,8 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   The paper's pure repulsion has equilibria in front of and between obstacles, where a
   fixed wing — it cannot stop — circles until the episode times out. apf expert, 500
   episodes seed 7, old field (repulsion + vortex, Lyapunov circle, CCW) → this one:
-  s3 0.971 / 76.8 → 0.972 / 58.7, s4 0.619 / 108.4 → 0.89 / 77.7, s5 0.29 → 0.68 / 114.5.
+  s3 0.971 / 76.8 → 0.972 / 58.1, s4 0.619 / 108.4 → 0.868 / 77.8, s5 0.26 → 0.662 / 115.8
+  (1000 episodes; s4/s5 with the shorter UAV–UAV repulsion of their YAML).
 * **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from other
   UAVs (at their closest approach within ``horizon``) and the four bounds, ``d`` surface
   to surface, active inside ``d₀``.

@@ -221,9 +221,9 @@ class Apf(_Float):
 
     attraction: PosPositive = 2.0
     """ε: also the gain of the slot-spacing speed correction (per rad of phase error)."""
-    repulsion: PosPositive = 0.012
+    repulsion: PosPositive = 0.024
     d0_obstacle: PosPositive = 0.25
-    d0_uav: PosPositive = 0.15
+    d0_uav: PosPositive = 0.3
     d0_bounds: PosPositive = 0.3
     horizon: Annotated[float, Field(ge=0, le=60)] = 1.5
     """Seconds ahead: UAV–UAV repulsion uses the closest approach within this horizon."""
