@@ -23,14 +23,15 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
-from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, pack_limits, step_batch
-from uavbridge.sitl import commands, telemetry as tm
+from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_V, S_X, S_Y, pack_limits, step_batch
+from uavbridge.sitl import telemetry as tm
 from uavbridge.sitl.codec import FastFrame, pack
 from uavbridge.sitl.messages import Messages
-from uavbridge.sitl.autopilot import Autopilot, MissionItem, Setpoint
+from uavbridge.sitl.autopilot import Autopilot, MissionItem
 from uavbridge.sitl.clock import SimClock
 from uavbridge.sitl.fence import CIRC_EX, POLY_IN, fence_from_items
 from uavbridge.sitl.geo import Geo
+from uavbridge.sitl.inbound import Inbound
 from uavbridge.sitl.mission_proto import T_FENCE, MissionProtocol
 from uavbridge.sitl.modes import Mode, Profile
 from uavbridge.sitl.options import SitlOptions
@@ -43,7 +44,6 @@ from uavbridge.sitl.world import World
 M = mav
 RADIO_STATUS = 109
 MAV_COMP_ID_ADSB = 156
-PARAMS_PER_TICK = 8
 PEER_TTL_S = 30.0
 
 
@@ -81,7 +81,7 @@ FREEZE_S = 30.0  # a scenario reset holds the world still at most this long (wal
 LOCKSTEP_TIMEOUT_S = 5.0  # a lockstep hold without a new grant ends after this (wall s)
 
 
-class Sitl:
+class Sitl(Inbound):
     def __init__(self, opt: SitlOptions) -> None:
         _check_options(opt)
         self.opt = opt
@@ -491,223 +491,6 @@ class Sitl:
                     self._errors_reported.add(name)
                     print(f"sitl: vehicle {idx + 1}: error handling {name}: {e!r}", file=sys.stderr)
                     traceback.print_exc()
-
-    def _dispatch(self, i: int, msg, addr, wall: float) -> None:
-        ts = getattr(msg, "target_system", None)
-        if ts is not None and ts != 0 and ts != i + 1:
-            if not 1 <= ts <= self.n:
-                self.counters["rx_not_for_us"] += 1
-                return
-            # A GCS on one UDP link (MAVProxy/QGC udpin) answers whichever vehicle spoke
-            # last: route to the addressee, as a MAVLink router on a shared link would.
-            self.counters["rx_routed"] += 1
-            i = ts - 1
-        tc = getattr(msg, "target_component", None)
-        if tc is not None and tc not in (0, 1) and msg.id != M.MAVLINK_MSG_ID_COMMAND_ACK:
-            self.counters["rx_not_for_us"] += 1
-            return
-        h = self._handlers.get(msg.id)
-        if h is None:
-            self.counters["rx_ignored"] += 1
-            return
-        h(i, msg, addr, wall)
-
-    def _build_handlers(self):
-        mp = self.missions
-        return {
-            M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
-            M.MAVLINK_MSG_ID_COMMAND_LONG: lambda i, m, a, w: self._on_command(i, m, a, False),
-            M.MAVLINK_MSG_ID_COMMAND_INT: lambda i, m, a, w: self._on_command(i, m, a, True),
-            M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode,
-            M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: lambda i, m, a, w: self.param_queue.append([i, 0, a]),
-            M.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_read,
-            M.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
-            M.MAVLINK_MSG_ID_MISSION_COUNT: lambda i, m, a, w: mp[i].on_count(m, a, w),
-            M.MAVLINK_MSG_ID_MISSION_ITEM_INT: lambda i, m, a, w: mp[i].on_item(m, a, w, True),
-            M.MAVLINK_MSG_ID_MISSION_ITEM: lambda i, m, a, w: mp[i].on_item(m, a, w, False),
-            M.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: lambda i, m, a, w: mp[i].on_request_list(m, a),
-            M.MAVLINK_MSG_ID_MISSION_REQUEST_INT: lambda i, m, a, w: mp[i].on_request(m, a, True),
-            M.MAVLINK_MSG_ID_MISSION_REQUEST: lambda i, m, a, w: mp[i].on_request(m, a, False),
-            M.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: lambda i, m, a, w: mp[i].on_clear_all(m, a),
-            M.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self._on_set_current,
-            M.MAVLINK_MSG_ID_MISSION_ACK: lambda i, m, a, w: None,
-            M.MAVLINK_MSG_ID_REQUEST_DATA_STREAM: self._on_data_stream,
-            M.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self._on_target_local,
-            M.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_target_global,
-            M.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
-            M.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
-        }
-
-    def _on_heartbeat(self, i, m, addr, wall) -> None:
-        """A GCS heartbeat counts for every vehicle that talks to that GCS address: a GCS
-        on one UDP port sends it to whichever vehicle spoke last, not to all of them."""
-        if m.type != M.MAV_TYPE_GCS:
-            return
-        self.aps[i].gcs_last_wall = wall
-        for ep, ap in zip(self.endpoints, self.aps):
-            if addr in ep.peers or addr in ep.dests:
-                ap.gcs_last_wall = wall
-
-    def _on_command(self, i, m, addr, is_int: bool) -> None:
-        c = commands.Cmd(m, is_int, self)
-        result = commands.handle(self, i, c, addr)
-        if result != commands.ACCEPTED and result != commands.UNSUPPORTED:
-            self.counters["cmd_refused"] += 1
-        self.reply(i, M.MAVLink_command_ack_message(m.command, result, 0, c.result_param2,
-                                                    m.get_srcSystem(), m.get_srcComponent()), addr)
-
-    def _on_set_mode(self, i, m, addr, wall) -> None:
-        ok = m.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        result = self.request_mode(i, self.profile.decode(m.custom_mode)) if ok else commands.DENIED
-        self.reply(i, M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
-                                                    m.get_srcSystem(), m.get_srcComponent()), addr)
-
-    def request_mode(self, i: int, mode: Mode | None) -> int:
-        ap, s = self.aps[i], self.states[i]
-        if mode is None:
-            return commands.DENIED
-        if mode is Mode.OFFBOARD and not self._setpoints_streaming(ap):
-            ap.say(M.MAV_SEVERITY_WARNING, "Offboard refused: no setpoint in the last 0.5 s")
-            return commands.DENIED
-        ap.set_mode(mode, s)
-        return commands.ACCEPTED
-
-    @staticmethod
-    def _setpoints_streaming(ap: Autopilot) -> bool:
-        # As PX4: a setpoint within the last 0.5 s (the > 2 Hz rule); the stream must then
-        # keep up or the setpoint timeout drops it to HOLD.
-        t = ap.sp_wall
-        return ap.sp is not None and bool(t) and time.monotonic() - t[-1] < 0.5
-
-    def _on_param_read(self, i, m, addr, wall) -> None:
-        pt = self.aps[i].params
-        if m.param_index >= 0:
-            if m.param_index >= len(pt):
-                self.counters["param_unknown"] += 1
-                return
-            k = m.param_index
-        else:
-            p = pt.lookup(m.param_id)
-            if p is None:
-                self.counters["param_unknown"] += 1
-                return
-            k = pt.index[p.name]
-        self.reply(i, self._param_msg(i, k), addr)
-
-    def _on_param_set(self, i, m, addr, wall) -> None:
-        pt = self.aps[i].params
-        p = pt.set(m.param_id, m.param_value, m.param_type)
-        if p is None:
-            self.counters["param_unknown"] += 1
-            return
-        self.broadcast(i, self._param_msg(i, pt.index[p.name]))
-
-    def _param_msg(self, i: int, k: int):
-        pt = self.aps[i].params
-        p = pt.params[k]
-        return M.MAVLink_param_value_message(p.name.encode(), pt.encode(p), p.type, len(pt), k)
-
-    def _send_params(self) -> None:
-        """Answer PARAM_REQUEST_LIST a few per tick so a GCS socket is not flooded."""
-        budget = PARAMS_PER_TICK * 4
-        while self.param_queue and budget > 0:
-            job = self.param_queue[0]
-            i, k, addr = job
-            pt = self.aps[i].params
-            for _ in range(PARAMS_PER_TICK):
-                if k >= len(pt):
-                    break
-                self.reply(i, self._param_msg(i, k), addr)
-                k += 1
-                budget -= 1
-            job[1] = k
-            if k >= len(pt):
-                self.param_queue.popleft()
-            else:
-                self.param_queue.rotate(-1)
-
-    def _on_set_current(self, i, m, addr, wall) -> None:
-        if self.missions[i].set_current(m.seq):
-            self._send_mission_current(i)
-        else:
-            self.aps[i].say(M.MAV_SEVERITY_WARNING, f"Mission: no item {m.seq}")
-
-    def _on_data_stream(self, i, m, addr, wall) -> None:
-        ids = tm.DATA_STREAMS.get(m.req_stream_id)
-        if ids is None:
-            return
-        us = 1e6 / m.req_message_rate if (m.start_stop and m.req_message_rate > 0) else -1
-        for msgid in ids:
-            self.sched.set_interval_us(i, msgid, us, self.clock.tick)
-
-    # -- streamed setpoints ------------------------------------------------------------------
-    def _setpoint(self, i: int, sp: Setpoint, wall: float) -> None:
-        ap = self.aps[i]
-        ap.sp_wall = (ap.sp_wall + [wall])[-2:]
-        if ap.mode is Mode.GUIDED and not self.profile.is_px4:
-            ap.heading_hold = None
-        ap.sp = sp
-
-    def _on_target_local(self, i, m, addr, wall) -> None:
-        mask, f = m.type_mask, m.coordinate_frame
-        if f not in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED, M.MAV_FRAME_BODY_NED,
-                     M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
-            self.counters["setpoint_bad_frame"] += 1
-            return
-        s = self.states[i]
-        vel = pos = None
-        if not mask & 0b111000:
-            vn, ve = m.vx, m.vy
-            if f in (M.MAV_FRAME_BODY_NED, M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
-                yaw = 0.5 * math.pi - s[S_PSI]  # body x forward, y right → NED
-                vn, ve = (m.vx * math.cos(yaw) - m.vy * math.sin(yaw),
-                          m.vx * math.sin(yaw) + m.vy * math.cos(yaw))
-            vel = (vn, ve, m.vz if not mask & 0b100000 else 0.0)
-        if not mask & 0b011:
-            if f == M.MAV_FRAME_LOCAL_NED:
-                x, y = m.y / self.mpu, m.x / self.mpu
-            else:
-                x, y = s[S_X] + m.y / self.mpu, s[S_Y] + m.x / self.mpu
-            alt = None if mask & 0b100 else (-m.z if f == M.MAV_FRAME_LOCAL_NED else s[S_ALT] - m.z)
-            pos = (float(x), float(y), alt)
-        if vel is None and pos is None:
-            self.counters["setpoint_ignored"] += 1
-            return
-        self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
-
-    def _on_target_global(self, i, m, addr, wall) -> None:
-        mask, f = m.type_mask, m.coordinate_frame
-        vel = pos = None
-        if not mask & 0b111000:
-            vel = (m.vx, m.vy, m.vz if not mask & 0b100000 else 0.0)
-        if not mask & 0b011:
-            x, y = self.geo.from_latlon_e7(m.lat_int, m.lon_int)
-            amsl = f in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
-            alt = None if mask & 0b100 else (m.alt - self.geo.alt0 if amsl else m.alt)
-            pos = (x, y, alt)
-        if vel is None and pos is None:
-            self.counters["setpoint_ignored"] += 1
-            return
-        self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
-
-    def _on_ftp(self, i, m, addr, wall) -> None:
-        """NAK every MAVFTP request (no file system): MAVProxy then falls back to PARAM_*."""
-        p = bytes(m.payload)
-        seq = int.from_bytes(p[0:2], "little")
-        payload = bytearray(251)
-        payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
-        payload[2] = p[2]       # session
-        payload[3] = 129        # NAK
-        payload[4] = 1          # size
-        payload[5] = p[3]       # req_opcode
-        payload[12] = 1         # error: Fail
-        self.reply(i, M.MAVLink_file_transfer_protocol_message(0, m.get_srcSystem(), m.get_srcComponent(),
-                                                              list(payload)), addr)
-
-    def _on_timesync(self, i, m, addr, wall) -> None:
-        if m.tc1 == 0:
-            now_ns = int(self.clock.sim_time * 1e9)
-            self.reply(i, M.MAVLink_timesync_message(now_ns, m.ts1), addr)
 
     # -- outbound ----------------------------------------------------------------------------
     def reply(self, i: int, msg, addr) -> None:
