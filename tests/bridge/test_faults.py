@@ -55,9 +55,13 @@ def test_lossy_link_still_completes(sitl_env):
     # real time: 100 ms of wall-clock jitter is 100 ms of vehicle time (at 5x it would be 0.5 s)
     sitl, connect, relay = sitl_env(relay={"loss": 0.2, "jitter_s": 0.1, "seed": 1}, start="air",
                                     speedup=1.0)
-    r = fly(connect, max_steps=24)
+    # end_on_outcome=False: fly all 24 steps whatever the episode does. The vehicles loiter
+    # at their spawn points, near the south bound, until the hand-over; how the episode
+    # ends is the field's business, this test is about the link.
+    r = fly(connect, max_steps=24, end_on_outcome=False)
     assert relay.dropped > 100
-    assert r["outcome"] in ("success", "timeout") and not r["lost"]
+    assert not r["lost"] and not any(link["lost"] for link in r["links"]), r["notes"]
+    assert r["steps"] == 24, (r["outcome"], r["steps"])
     assert r["steps"] == 24 or r["success"]
 
 
