@@ -216,14 +216,16 @@ def git_revision() -> str:
 
 
 def checkpoint_meta(mission: Mission, algo: str, args: dict, actor_layers: list[int],
-                    env_steps: int, wall_time_s: float, eval_figures: dict | None) -> dict:
+                    env_steps: int, wall_time_s: float, eval_figures: dict | None,
+                    git_rev: str | None = None) -> dict:
+    """``git_rev``: the code the run started on (default: HEAD now)."""
     return {
         "algo": algo, "args": args, "mission": mission.name,
         "mission_hash": mission.content_hash, "num_uavs": mission.uav.count,
         "obs_spec": spec_dict(), "action_spec": dict(ACTION_SPEC),
         "actor_layers": list(actor_layers), "env_steps": int(env_steps),
         "wall_time_s": float(wall_time_s), "eval": eval_figures or {},
-        "git_rev": git_revision(),
+        "git_rev": git_rev or git_revision(),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
     }
 

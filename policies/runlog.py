@@ -33,7 +33,8 @@ from torch import nn
 
 from uavbridge.mission import Mission
 from uavbridge.policies.common import (
-    EVAL_SEED_OFFSET, actor_net, checkpoint_meta, eval_figures, save_checkpoint, torch_policy,
+    EVAL_SEED_OFFSET, actor_net, checkpoint_meta, eval_figures, git_revision, save_checkpoint,
+    torch_policy,
 )
 from uavbridge.policies.curves import plot_curves
 from uavbridge.sim.obs_spec import OBS_DIM
@@ -103,6 +104,8 @@ class Run:
     def __init__(self, algo: str, args: Any, mission: Mission, num_envs: int, tag: str = "",
                  extra_prog_cols: tuple[str, ...] = (), log: Callable[..., Any] = print):
         self.algo, self.args, self.mission, self.log = algo, args, mission, log
+        # the code this process runs: HEAD may move on while it trains
+        self.git_rev = git_revision()
         self.prog_cols = PROG_COLS + [c for c in extra_prog_cols if c not in PROG_COLS]
         self.stats = EpisodeStats(num_envs)
         self.counters: dict[str, Any] = {
@@ -244,7 +247,7 @@ class Run:
         tmp.load_state_dict(actor_state)
         meta = checkpoint_meta(self.mission, self.algo, asdict(self.args),
                                [OBS_DIM, *hidden, 2], self.counters["env_steps"],
-                               self.counters["wall"], figures)
+                               self.counters["wall"], figures, git_rev=self.git_rev)
         save_checkpoint(self.args.out, tmp, meta)
 
     def maybe_checkpoint(self, write_resume: Callable[[], None]) -> None:

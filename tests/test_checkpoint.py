@@ -183,3 +183,14 @@ def test_cli_resume_uses_the_runs_arguments(tmp_path, capsys):
     assert out["env_steps"] == 512
     assert main(["train", "--resume", str(tmp_path / "nothing"), "--env-steps", "512"]) == 2
     assert "not a training run folder" in capsys.readouterr().err
+
+
+def test_checkpoint_records_the_revision_the_run_started_on(tmp_path, monkeypatch):
+    """HEAD may move while a run trains (it did, in session 4): the checkpoint names the code
+    the process started with, not the commit that happened to be HEAD when it was written."""
+    from uavbridge.policies import common, runlog
+    revs = iter(["rev-at-start", "rev-later", "rev-later", "rev-later"])
+    monkeypatch.setattr(runlog, "git_revision", lambda: next(revs))
+    monkeypatch.setattr(common, "git_revision", lambda: "rev-later")
+    train(small_args(tmp_path))
+    assert read_checkpoint(tmp_path / "p.pt")["meta"]["git_rev"] == "rev-at-start"
