@@ -167,8 +167,8 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
     """Obstacle avoidance, applied to the summed force, last (so no other term, a bound or
     a neighbour, can push the UAV back into an obstacle). A course that would cross an
     obstacle's safety circle (surface gap < ``2·uav.radius``) turns to the circle's
-    tangent, on the side the UAV already flies to; inside the circle it turns further
-    out. Near an obstacle it also slows: a fixed wing's turn radius shrinks with speed.
+    tangent, on the side the UAV already flies to (the other if a bound closes it); inside
+    the circle and closing it turns hard away. Heading for the circle it also slows: a fixed wing's turn radius shrinks with speed.
     Pure repulsion fields have equilibria in front of obstacles and between two of them,
     where a fixed wing circles until the episode times out."""
     amag = norm2(fx, fy)
@@ -259,7 +259,7 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
     """``out[N, 2]`` = the force on each UAV. Scratch: ``assign``, ``bear``, ``rank`` [N],
     ``count`` [T], ``pair_d``, ``pair_k`` [N·T].
     Call :func:`uavbridge.sim.world.geometry` first for the tables."""
-    N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
+    N, T = uav.shape[0], tgt.shape[0]
     k = int(P[P_K])
     eps, eta = P[P_APF_EPS], P[P_APF_ETA]
     r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
