@@ -179,6 +179,7 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
     safe = 2.0 * P[P_UAV_R]
     d0 = P[P_APF_D0_OBS]
     slow = 1.0
+    hx, hy = kin[i, 0], kin[i, 1]
     # Farthest first, nearest last: between two obstacles the nearer one has the last word.
     prev = d0
     for _ in range(obst.shape[0]):
@@ -192,14 +193,12 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
         cx, cy = obst[m, 0] - x, obst[m, 1] - y
         dist = max(norm2(cx, cy), 1e-9)
         rho = obst[m, 2] + P[P_UAV_R] + safe
-        hx, hy = kin[i, 0], kin[i, 1]
         left = hx * cy - hy * cx > 0.0     # the obstacle is left of the heading
         # ... unless that side is closed by a bound (a UAV passing an obstacle on its
         # right passes the point centre + (ρ + safe)·(cy, −cx)/dist, on its left the other)
         # (decided early only: a late switch crosses the obstacle's bow)
-        w = rho + safe
-        if g > 0.5 * d0 and _outside(obst[m, 0] + w * cy / dist * (1.0 if left else -1.0),
-                    obst[m, 1] - w * cx / dist * (1.0 if left else -1.0), P, safe):
+        w = (rho + safe) / dist * (1.0 if left else -1.0)
+        if g > 0.5 * d0 and _outside(obst[m, 0] + w * cy, obst[m, 1] - w * cx, P, safe):
             left = not left
         if hx * cx + hy * cy > 0.0 and abs(hx * cy - hy * cx) < rho:
             # heading into the circle: slow down, to turn tighter
@@ -290,7 +289,7 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
     for i in range(N):
         out[i, 0] = 0.0
         out[i, 1] = 0.0
-    # Attraction: a Lyapunov guidance vector field onto a circle around the target (fixed
+    # Attraction: a guidance field onto a circle around the target (fixed
     # wings cannot hover, so "being at the slot" means orbiting). Slots are kept spaced
     # by the circle's radius and the speed together: a UAV behind its slot flies an inner
     # circle at full speed, one ahead an outer circle slowly (angular rate v/r: ×4 between
@@ -351,13 +350,11 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
                 # direction, so a fixed wing arrives already turning, without overshoot
                 ta = sd * math.asin(rc / r)
                 h, g = math.cos(ta), math.sin(ta)
-                dx = (-h * px - g * py) / r
-                dy = (-h * py + g * px) / r
             else:
                 h = max((r - rc) / band_w, -1.0)   # inside: outward, then tangential
                 g = sd * math.sqrt(1.0 - h * h)
-                dx = (-h * px - g * py) / r
-                dy = (-h * py + g * px) / r
+            dx = (-h * px - g * py) / r   # h: inward part, g: along the orbit
+            dy = (-h * py + g * px) / r
             near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
             spd = near + (1.0 - near) * min(max(s_orbit - eps * err, v_min), 1.0)
             out[i, 0] = spd * dx + tvx
