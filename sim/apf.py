@@ -74,6 +74,10 @@ from uavbridge.sim.params import (
 from uavbridge.sim.vehicle import S_X, S_Y, norm2
 
 _GAP_MIN = 0.005  # keeps 1/d² finite at contact
+RING_MARGIN = 0.25
+"""How far (in UAV radii) the orbit circles keep inside the ring band: a wide band of
+circles lets the slot spacing change angular rates more (apf s4: 1 radius 76.5 steps,
+0.5 → 71.7, 0.25 → 69.9, 0 → 71.4)."""
 
 
 @jit(inline="always")
@@ -328,11 +332,17 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
         # The circles' radii: inside the ring band, and inside half the distance to the
         # nearest other target (the success test counts a UAV for its nearest target).
-        hi = P[P_RING_OUT] - P[P_UAV_R]
+        hi = P[P_RING_OUT] - RING_MARGIN * P[P_UAV_R]
         for q in range(T):
             if q != j and tgt_ok[q]:
                 hi = min(hi, 0.5 * norm2(tgt[q, S_X] - tgt[j, S_X], tgt[q, S_Y] - tgt[j, S_Y]) - P[P_UAV_R])
-        lo = P[P_RING_IN] + P[P_UAV_R]
+        # ... and clear of the obstacles' safety circles: an orbit through one sends its
+        # UAV round the obstacle, a detour of dozens of steps out of the ring
+        for q in range(obst.shape[0]):
+            if obst_ok[q]:
+                hi = min(hi, norm2(obst[q, 0] - tgt[j, S_X], obst[q, 1] - tgt[j, S_Y])
+                         - obst[q, 2] - 3.0 * P[P_UAV_R])
+        lo = P[P_RING_IN] + RING_MARGIN * P[P_UAV_R]
         hi = max(hi, lo)
         r_c, band = 0.5 * (lo + hi), 0.5 * (hi - lo)
         for i in range(N):
