@@ -16,9 +16,9 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   (no UAV is told to reverse). Slots are spaced by the circle's radius and the speed
   together: a UAV ε·(phase error) behind its slot flies an inner circle fast, one ahead an
   outer circle slowly (angular rate v/r: ×4 between the two; speed alone gives ×2 and can
-  hardly slow down above ``min_speed``). The circles stay inside the ring band and inside
-  half the distance to the nearest other target (the success test counts a UAV for its
-  nearest target). Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus
+  hardly slow down above ``min_speed``). The circles stay inside the ring band (by
+  ``RING_MARGIN``), inside half the distance to the nearest other target (the success
+  test counts a UAV for its nearest target) and clear of the obstacles' safety circles. Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus
   the target's velocity. This is the gradient of no potential; it replaces ``½εd²``,
   whose gradient points at the centre.
 * **Obstacles**: a course (the summed force) that would cross an obstacle's safety circle
@@ -27,10 +27,10 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   inside the circle the UAV turns hard away; near an obstacle it slows (a fixed wing's
   turn radius shrinks with speed). Applied last, so no other term pushes a UAV back in.
   The paper's pure repulsion has equilibria in front of and between obstacles, where a
-  fixed wing — it cannot stop — circles until the episode times out. apf expert, 500
+  fixed wing — it cannot stop — circles until the episode times out. apf expert, 1000
   episodes seed 7, old field (repulsion + vortex, Lyapunov circle, CCW) → this one:
-  s3 0.971 / 76.8 → 0.972 / 58.1, s4 0.619 / 108.4 → 0.868 / 77.8, s5 0.26 → 0.662 / 115.8
-  (1000 episodes; s4/s5 with the shorter UAV–UAV repulsion of their YAML).
+  s3 0.971 / 76.8 → 0.979 / 55.4, s4 0.619 / 108.4 → 0.863 / 69.9, s5 0.26 → 0.738 / 111.6
+  (s4/s5 with the shorter UAV–UAV repulsion of their YAML; ``docs/mcddpg.md``).
 * **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from other
   UAVs (at their closest approach within ``horizon``) and the four bounds, ``d`` surface
   to surface, active inside ``d₀``.
