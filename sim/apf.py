@@ -172,7 +172,8 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
     a neighbour, can push the UAV back into an obstacle). A course that would cross an
     obstacle's safety circle (surface gap < ``2·uav.radius``) turns to the circle's
     tangent, on the side the UAV already flies to (the other if a bound closes it); inside
-    the circle and closing it turns hard away. Heading for the circle it also slows: a fixed wing's turn radius shrinks with speed.
+    the circle and closing it turns hard away. Heading for the circle it also slows: a
+    fixed wing's turn radius shrinks with speed.
     Pure repulsion fields have equilibria in front of obstacles and between two of them,
     where a fixed wing circles until the episode times out."""
     amag = norm2(fx, fy)
