@@ -16,9 +16,9 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   (no UAV is told to reverse). Slots are spaced by the circle's radius and the speed
   together: a UAV ε·(phase error) behind its slot flies an inner circle fast, one ahead an
   outer circle slowly (angular rate v/r: ×4 between the two; speed alone gives ×2 and can
-  hardly slow down above ``min_speed``). The circles stay inside the ring band and inside
-  half the distance to the nearest other target (the success test counts a UAV for its
-  nearest target). Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus
+  hardly slow down above ``min_speed``). The circles stay inside the ring band (by
+  ``RING_MARGIN``), inside half the distance to the nearest other target (the success
+  test counts a UAV for its nearest target) and clear of the obstacles' safety circles. Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus
   the target's velocity. This is the gradient of no potential; it replaces ``½εd²``,
   whose gradient points at the centre.
 * **Obstacles**: a course (the summed force) that would cross an obstacle's safety circle
@@ -27,10 +27,10 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   inside the circle the UAV turns hard away; near an obstacle it slows (a fixed wing's
   turn radius shrinks with speed). Applied last, so no other term pushes a UAV back in.
   The paper's pure repulsion has equilibria in front of and between obstacles, where a
-  fixed wing — it cannot stop — circles until the episode times out. apf expert, 500
+  fixed wing — it cannot stop — circles until the episode times out. apf expert, 1000
   episodes seed 7, old field (repulsion + vortex, Lyapunov circle, CCW) → this one:
-  s3 0.971 / 76.8 → 0.972 / 58.1, s4 0.619 / 108.4 → 0.868 / 77.8, s5 0.26 → 0.662 / 115.8
-  (1000 episodes; s4/s5 with the shorter UAV–UAV repulsion of their YAML).
+  s3 0.971 / 76.8 → 0.979 / 55.4, s4 0.619 / 108.4 → 0.863 / 69.9, s5 0.26 → 0.738 / 111.6
+  (s4/s5 with the shorter UAV–UAV repulsion of their YAML; ``docs/mcddpg.md``).
 * **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from other
   UAVs (at their closest approach within ``horizon``) and the four bounds, ``d`` surface
   to surface, active inside ``d₀``.
@@ -74,6 +74,10 @@ from uavbridge.sim.params import (
 from uavbridge.sim.vehicle import S_X, S_Y, norm2
 
 _GAP_MIN = 0.005  # keeps 1/d² finite at contact
+RING_MARGIN = 0.25
+"""How far (in UAV radii) the orbit circles keep inside the ring band: a wide band of
+circles lets the slot spacing change angular rates more (apf s4: 1 radius 76.5 steps,
+0.5 → 71.7, 0.25 → 69.9, 0 → 71.4)."""
 
 
 @jit(inline="always")
@@ -168,7 +172,8 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
     a neighbour, can push the UAV back into an obstacle). A course that would cross an
     obstacle's safety circle (surface gap < ``2·uav.radius``) turns to the circle's
     tangent, on the side the UAV already flies to (the other if a bound closes it); inside
-    the circle and closing it turns hard away. Heading for the circle it also slows: a fixed wing's turn radius shrinks with speed.
+    the circle and closing it turns hard away. Heading for the circle it also slows: a
+    fixed wing's turn radius shrinks with speed.
     Pure repulsion fields have equilibria in front of obstacles and between two of them,
     where a fixed wing circles until the episode times out."""
     amag = norm2(fx, fy)
@@ -328,11 +333,17 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
         # The circles' radii: inside the ring band, and inside half the distance to the
         # nearest other target (the success test counts a UAV for its nearest target).
-        hi = P[P_RING_OUT] - P[P_UAV_R]
+        hi = P[P_RING_OUT] - RING_MARGIN * P[P_UAV_R]
         for q in range(T):
             if q != j and tgt_ok[q]:
                 hi = min(hi, 0.5 * norm2(tgt[q, S_X] - tgt[j, S_X], tgt[q, S_Y] - tgt[j, S_Y]) - P[P_UAV_R])
-        lo = P[P_RING_IN] + P[P_UAV_R]
+        # ... and clear of the obstacles' safety circles: an orbit through one sends its
+        # UAV round the obstacle, a detour of dozens of steps out of the ring
+        for q in range(obst.shape[0]):
+            if obst_ok[q]:
+                hi = min(hi, norm2(obst[q, 0] - tgt[j, S_X], obst[q, 1] - tgt[j, S_Y])
+                         - obst[q, 2] - 3.0 * P[P_UAV_R])
+        lo = P[P_RING_IN] + RING_MARGIN * P[P_UAV_R]
         hi = max(hi, lo)
         r_c, band = 0.5 * (lo + hi), 0.5 * (hi - lo)
         for i in range(N):
