@@ -8,8 +8,13 @@ Checkpoint format (a ``.pt`` written by :func:`save_checkpoint`, read back with
 
     {"format": "uavbridge-policy", "format_version": 1,
      "actor": {state_dict of the actor MLP},
-     "meta": {"algo", "args", "mission", "mission_hash", "obs_spec", "action_spec",
-              "actor_layers", "env_steps", "wall_time_s", "eval", "git_rev", "created"}}
+     "meta": {"algo", "args", "mission", "mission_hash", "flight_hash", "obs_spec",
+              "action_spec", "actor_layers", "env_steps", "wall_time_s", "eval", "git_rev",
+              "created"}}
+
+``mission_hash`` covers the whole mission; ``flight_hash`` all of it but the training-only
+``apf:`` field, and is what :func:`load_policy` checks (older checkpoints without it are
+held to ``mission_hash``).
 
 :func:`load_policy` checks all of it against the mission it is asked to fly and raises
 :class:`~uavbridge.errors.CheckpointError` with one line on any mismatch or damage.
@@ -221,7 +226,8 @@ def checkpoint_meta(mission: Mission, algo: str, args: dict, actor_layers: list[
     """``git_rev``: the code the run started on (default: HEAD now)."""
     return {
         "algo": algo, "args": args, "mission": mission.name,
-        "mission_hash": mission.content_hash, "num_uavs": mission.uav.count,
+        "mission_hash": mission.content_hash, "flight_hash": mission.flight_hash,
+        "num_uavs": mission.uav.count,
         "obs_spec": spec_dict(), "action_spec": dict(ACTION_SPEC),
         "actor_layers": list(actor_layers), "env_steps": int(env_steps),
         "wall_time_s": float(wall_time_s), "eval": eval_figures or {},
@@ -294,10 +300,12 @@ def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_miss
         if meta["mission"] != mission.name:
             raise CheckpointError(f"{path}: trained for mission '{meta['mission']}', not "
                                   f"'{mission.name}' (pass --mission {meta['mission']})")
-        if meta["mission_hash"] != mission.content_hash:
+        # Checkpoints before flight_hash existed recorded only the whole mission's hash.
+        key, now = (("flight_hash", mission.flight_hash) if "flight_hash" in meta
+                    else ("mission_hash", mission.content_hash))
+        if meta[key] != now:
             raise CheckpointError(f"{path}: mission '{mission.name}' changed since training "
-                                  f"(content hash {str(meta['mission_hash'])[:12]} vs "
-                                  f"{mission.content_hash[:12]})")
+                                  f"(content hash {str(meta[key])[:12]} vs {now[:12]})")
 
 
 def load_policy(path: str | Path, mission: Mission, strict_mission: bool = True,

@@ -111,8 +111,11 @@ def _cases(ckpt, tmp_path):
     cases["no hash"] = (_write(tmp_path / "nohash.pt", b), "lacks 'mission_hash'")
     b = copy.deepcopy(good); b["meta"]["mission"] = "s4"
     cases["other mission"] = (_write(tmp_path / "s4m.pt", b), "trained for mission 's4'")
-    b = copy.deepcopy(good); b["meta"]["mission_hash"] = "0" * 64
+    b = copy.deepcopy(good); b["meta"]["flight_hash"] = "0" * 64
     cases["changed mission"] = (_write(tmp_path / "hash.pt", b), "changed since training")
+    b = copy.deepcopy(good); del b["meta"]["flight_hash"]; b["meta"]["mission_hash"] = "0" * 64
+    cases["changed mission, old format"] = (_write(tmp_path / "hash0.pt", b),
+                                            "changed since training")
     b = copy.deepcopy(good); b["meta"]["obs_spec"]["version"] = 0
     cases["obs version"] = (_write(tmp_path / "obsv.pt", b), "observation spec v0")
     b = copy.deepcopy(good); b["meta"]["obs_spec"]["fields"][3] = "own.bogus"
@@ -129,7 +132,8 @@ def _cases(ckpt, tmp_path):
 
 
 CASES = ["missing", "truncated", "garbage", "empty", "pickle", "list", "weights only",
-         "version", "no hash", "other mission", "changed mission", "obs version", "obs fields",
+         "version", "no hash", "other mission", "changed mission", "changed mission, old format",
+         "obs version", "obs fields",
          "action", "layers", "bad layers", "nan"]
 
 
@@ -194,3 +198,22 @@ def test_checkpoint_records_the_revision_the_run_started_on(tmp_path, monkeypatc
     monkeypatch.setattr(common, "git_revision", lambda: "rev-later")
     train(small_args(tmp_path))
     assert read_checkpoint(tmp_path / "p.pt")["meta"]["git_rev"] == "rev-at-start"
+
+
+def test_field_change_keeps_checkpoint_loadable(ckpt):
+    """The apf field is training-only: tuning it must not strand trained actors; any
+    other change to the mission must still refuse them."""
+    m = load_mission("s3")
+    tuned = m.model_copy(update={"apf": m.apf.model_copy(update={"repulsion": 0.05})})
+    assert tuned.content_hash != m.content_hash and tuned.flight_hash == m.flight_hash
+    load_policy(ckpt, tuned)
+    harder = m.model_copy(update={"task": m.task.model_copy(update={"hold_steps": 9})})
+    with pytest.raises(CheckpointError, match="changed since training"):
+        load_policy(ckpt, harder)
+    # A checkpoint from before flight_hash existed is held to the whole mission's hash.
+    old = _blob(ckpt)
+    del old["meta"]["flight_hash"]
+    old_path = _write(ckpt.parent / "old-format.pt", old)
+    load_policy(old_path, m)
+    with pytest.raises(CheckpointError, match="changed since training"):
+        load_policy(old_path, tuned)

@@ -287,6 +287,16 @@ class Mission(_Strict):
         return hashlib.sha256(blob).hexdigest()
 
     @property
+    def flight_hash(self) -> str:
+        """sha256 of the canonical JSON form without ``apf:``. The field is training-only
+        (Critic2 and the apf expert read it; an actor does not), so a policy checkpoint
+        checks this hash: tuning the field leaves trained actors loadable. Resuming a run
+        still checks :attr:`content_hash`, since the run's Critic2 would change."""
+        blob = json.dumps(self.model_dump(mode="json", exclude={"apf"}),
+                          sort_keys=True).encode()
+        return hashlib.sha256(blob).hexdigest()
+
+    @property
     def num_obstacles(self) -> int:
         return self.obstacles.max_count
 
