@@ -36,7 +36,7 @@ from uavbridge.policies.common import (
 from uavbridge.policies.runlog import Run, set_threads
 from uavbridge.sim.apf import q_f
 from uavbridge.sim.env import UavEnv
-from uavbridge.sim.obs_spec import OBS_DIM
+from uavbridge.sim.obs_spec import OBS_DIM, OBS_OFF
 
 
 @dataclass
@@ -60,6 +60,14 @@ class Args(OffPolicyArgs):
     ``velocity``: ``q_F = −‖a − F/max(|F|, 1)‖²``, the action's distance to the field's own
     velocity setpoint (the apf expert's action): direction and speed, and every sample
     weighs the same, where eq15's gradient is dominated by the large |F| next to obstacles"""
+    c2_obstacle_weight: float = 0.0
+    """``velocity`` form only: a sample whose nearest obstacle is closer than
+    ``c2_obstacle_range`` weighs up to ``1 + c2_obstacle_weight`` (linearly in the gap).
+    The velocity form weighs every sample alike, so the few near an obstacle — where the
+    field's steering is precise and a miss ends the episode — teach little (s5: the actor
+    hit obstacles in transit 2.5× as often as the apf expert it learns from)"""
+    c2_obstacle_range: float = 0.25
+    """surface gap (/ L, the observation's ``obstacle0.gap``) where that weight starts"""
     beta_min: float = 0.05
     """DDP clips β₁ to [beta_min, 1 − beta_min]"""
     beta_warmup: int = 2_000_000
@@ -170,6 +178,14 @@ def q_f_velocity(force: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
 
 CRITIC2 = {"eq15": q_f, "velocity": q_f_velocity}
 
+_GAP, _PRESENT = OBS_OFF + 3, OBS_OFF  # obstacle slot 0 (the nearest): gap, present
+
+
+def obstacle_weight(obs: torch.Tensor, weight: float, reach: float) -> torch.Tensor:
+    """Per-sample Critic2 weight ``1 + weight · clip(1 − gap/reach, 0, 1)`` ([..., N])."""
+    near = (1.0 - obs[..., _GAP] / reach).clamp(0.0, 1.0) * obs[..., _PRESENT]
+    return 1.0 + weight * near
+
 
 def actor_action_grad(g1: torch.Tensor | None, g2: torch.Tensor | None, beta1: float,
                       n1: float, n2: float) -> torch.Tensor:
@@ -217,6 +233,10 @@ def train(args: Args, log=print) -> dict:
     if not 0.0 < args.lr_final <= 1.0:
         raise UserError(f"--set lr_final={args.lr_final}: need 0 < lr_final ≤ 1")
     critic2 = CRITIC2[args.critic2]
+    if args.c2_obstacle_weight < 0 or args.c2_obstacle_range <= 0:
+        raise UserError("--set c2_obstacle_weight must be ≥ 0 and c2_obstacle_range > 0")
+    if args.c2_obstacle_weight > 0 and args.critic2 != "velocity":
+        raise UserError("--set c2_obstacle_weight: only with --set critic2=velocity")
     if args.minutes is None and args.env_steps is None:
         raise UserError("give a budget: --minutes or --env-steps")
     set_threads(args.threads)
@@ -337,6 +357,8 @@ def train(args: Args, log=print) -> dict:
             c["n1"] = _ema(c["n1"], float(g1.norm(dim=-1).mean()), args.scale_ema)
         if use_c2:
             qf = critic2(b["force"], a_leaf)
+            if args.c2_obstacle_weight > 0:
+                qf = qf * obstacle_weight(o, args.c2_obstacle_weight, args.c2_obstacle_range)
             (g2,) = torch.autograd.grad(qf.sum(), a_leaf)
             n2_now = float(g2.norm(dim=-1).mean())
             c["n2"] = _ema(c["n2"], n2_now, args.scale_ema)

@@ -233,6 +233,28 @@ def test_smoke_critic2_velocity(tmp_path):
         train(small_args(tmp_path, critic2="bogus"))
 
 
+def test_critic2_obstacle_weight_grows_as_the_gap_closes():
+    from uavbridge.policies.mcddpg import obstacle_weight
+    from uavbridge.sim.obs_spec import OBS_DIM, OBS_OFF
+    o = torch.zeros(4, OBS_DIM)
+    o[:3, OBS_OFF] = 1.0                                    # slot 0 present in rows 0–2
+    o[:, OBS_OFF + 3] = torch.tensor([0.0, 0.125, 0.5, 0.0])  # gaps; row 3: no obstacle
+    w = obstacle_weight(o, 4.0, 0.25)
+    assert torch.allclose(w, torch.tensor([5.0, 3.0, 1.0, 1.0]))
+
+
+def test_smoke_critic2_obstacle_weight(tmp_path):
+    a = small_args(tmp_path, mission="s4", critic2="velocity", c2_obstacle_weight=4.0)
+    out = train(a)
+    assert out["updates"] > 0
+    w = torch.load(tmp_path / "p.pt", weights_only=True)["actor"]
+    assert all(torch.isfinite(v).all() for v in w.values())
+    with pytest.raises(Exception, match="c2_obstacle_weight"):
+        train(small_args(tmp_path, c2_obstacle_weight=4.0))   # eq15 form: refused
+    with pytest.raises(Exception, match="c2_obstacle_weight"):
+        train(small_args(tmp_path, critic2="velocity", c2_obstacle_weight=-1.0))
+
+
 def test_beta_floor_and_cap_bound_the_ddp_weight(tmp_path):
     a = small_args(tmp_path, beta_warmup=1, beta_floor=0.3, beta_cap=0.4)
     train(a, log=lambda *x: None)
