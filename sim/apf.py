@@ -18,8 +18,9 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   outer circle slowly (angular rate v/r: ×4 between the two; speed alone gives ×2 and can
   hardly slow down above ``min_speed``). The circles stay inside the ring band (by
   ``RING_MARGIN``), inside half the distance to the nearest other target (the success
-  test counts a UAV for its nearest target) and clear of the obstacles' safety circles. Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus
-  the target's velocity. This is the gradient of no potential; it replaces ``½εd²``,
+  test counts a UAV for its nearest target) and clear of the obstacles' safety circles.
+  Magnitude: 1 (full speed) far out, the orbit speed on the circle; plus the target's
+  velocity. This is the gradient of no potential; it replaces ``½εd²``,
   whose gradient points at the centre.
 * **Obstacles**: a course (the summed force) that would cross an obstacle's safety circle
   (surface gap ``2·uav.radius``) within ``d0_obstacle`` turns to the circle's tangent, on

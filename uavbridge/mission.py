@@ -283,8 +283,7 @@ class Mission(_Strict):
     @property
     def content_hash(self) -> str:
         """sha256 of the canonical JSON form: equal missions hash equal, whatever the YAML."""
-        blob = json.dumps(self.model_dump(mode="json"), sort_keys=True).encode()
-        return hashlib.sha256(blob).hexdigest()
+        return self._hash()
 
     @property
     def flight_hash(self) -> str:
@@ -292,8 +291,10 @@ class Mission(_Strict):
         (Critic2 and the apf expert read it; an actor does not), so a policy checkpoint
         checks this hash: tuning the field leaves trained actors loadable. Resuming a run
         still checks :attr:`content_hash`, since the run's Critic2 would change."""
-        blob = json.dumps(self.model_dump(mode="json", exclude={"apf"}),
-                          sort_keys=True).encode()
+        return self._hash(exclude={"apf"})
+
+    def _hash(self, exclude: set[str] | None = None) -> str:
+        blob = json.dumps(self.model_dump(mode="json", exclude=exclude), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()
 
     @property
