@@ -33,7 +33,11 @@ targets:
   # wider than s3/s4's target area: three rings 2 × 0.28 u apart need room (apf expert
   # success 0.14 with x [-0.7, 0.7], y [0.1, 0.75]; 0.27 with this one)
   spawn: {x: [-0.9, 0.9], y: [0.0, 0.9]}
-  motion: {model: random_waypoints, region: {x: [-0.9, 0.9], y: [0.0, 0.9]}, waypoint_radius: 0.05}
+  # targets steer apart under 0.75 u, so they stay about 2 × ring.outer apart and every
+  # ring can be flown (a UAV counts for its nearest target); apf expert on 500 episodes
+  # 0.738 / 111.6 -> 0.800 / 84.0
+  motion: {model: random_waypoints, region: {x: [-0.9, 0.9], y: [0.0, 0.9]}, waypoint_radius: 0.05,
+           separation: 0.75}
 obstacles:
   random:
     count: 5

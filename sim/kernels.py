@@ -54,6 +54,7 @@ from uavbridge.sim.params import (
     P_UAV_SY0,
     P_UAV_SY1,
     P_VIEW_HALF,
+    P_TGT_SEP,
     P_WITH_FORCE,
     P_WP_R,
     P_XMAX,
@@ -111,11 +112,12 @@ def _box_gap(x, y, x0, x1, y0, y1):
 @jit
 def _draw_waypoint(key, counter, P, route, j, idx, wps):
     """Next waypoint of target ``j`` into ``wps[j]``. Random waypoints keep two ring radii
-    from the other targets' waypoints when they can, so rings rarely overlap."""
+    (or the motion's ``separation``, if larger) from the other targets' waypoints when they
+    can, so rings rarely overlap."""
     if P[P_TGT_MODEL] == MODEL_ROUTE:
         wps[j, 0], wps[j, 1] = route[idx % route.shape[0], 0], route[idx % route.shape[0], 1]
         return
-    sep = 2.0 * P[P_RING_OUT]
+    sep = max(2.0 * P[P_RING_OUT], P[P_TGT_SEP])
     for t in range(16):
         x = uniform(key, counter + 2 * t, P[P_TGT_RX0], P[P_TGT_RX1])
         y = uniform(key, counter + 2 * t + 1, P[P_TGT_RY0], P[P_TGT_RY1])
@@ -133,7 +135,7 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
     """Draw a fresh episode into one env's arrays."""
     N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
     c = 0
-    sep = 2.0 * P[P_RING_OUT]
+    sep = max(2.0 * P[P_RING_OUT], P[P_TGT_SEP])
     for j in range(T):
         for _ in range(32):  # targets start two ring radii apart when they can
             x = uniform(key, c, P[P_TGT_SX0], P[P_TGT_SX1])
@@ -231,8 +233,25 @@ def move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
         if norm2(wp[j, 0] - tgt[j, S_X], wp[j, 1] - tgt[j, S_Y]) < P[P_WP_R]:
             wp_idx[j] += 1
             _draw_waypoint(key, _WP_STREAM + step * 1024 + j * 32, P, route, j, wp_idx[j], wp)
-        psi = math.atan2(wp[j, 1] - tgt[j, S_Y], wp[j, 0] - tgt[j, S_X])
-        step_one(tgt[j], psi, tlim[L_VMAX], 0.0, tlim, dt)
+        dx, dy = wp[j, 0] - tgt[j, S_X], wp[j, 1] - tgt[j, S_Y]
+        d = norm2(dx, dy)
+        ux, uy = (dx / d, dy / d) if d > 1e-9 else (0.0, 0.0)
+        v = tlim[L_VMAX]
+        sep = P[P_TGT_SEP]
+        if sep > 0.0:
+            # Steer away from targets nearer than `sep`: the push outweighs the pull of
+            # the waypoint once the gap is under 3/4 of `sep`, so head-on targets stop
+            # (or slide past) near that gap instead of driving through each other's rings.
+            for q in range(tgt.shape[0]):
+                if q != j:
+                    ex, ey = tgt[j, S_X] - tgt[q, S_X], tgt[j, S_Y] - tgt[q, S_Y]
+                    g = norm2(ex, ey)
+                    if g < sep:
+                        k = 4.0 * (sep - g) / (sep * max(g, 1e-9))
+                        ux, uy = ux + k * ex, uy + k * ey
+            v *= min(norm2(ux, uy), 1.0)
+        psi = math.atan2(uy, ux) if norm2(ux, uy) > 1e-9 else tgt[j, S_PSI]
+        step_one(tgt[j], psi, v, 0.0, tlim, dt)
         tgt[j, S_X] = min(max(tgt[j, S_X], P[P_XMIN]), P[P_XMAX])
         tgt[j, S_Y] = min(max(tgt[j, S_Y], P[P_YMIN]), P[P_YMAX])
 

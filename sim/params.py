@@ -74,7 +74,8 @@ P_ORND_Y1 = 55
 P_ORND_CLEAR = 56
 P_SPAWN_SEP = 57
 P_WITH_FORCE = 58
-P_DIM = 59
+P_TGT_SEP = 59
+P_DIM = 60
 
 KIND_ENCIRCLE, KIND_REACH = 0, 1
 MODEL_STATIC, MODEL_ROUTE, MODEL_RANDOM = 0, 1, 2
@@ -128,6 +129,7 @@ def pack(m: Mission, with_force: bool = True) -> Packed:
     P[P_TGT_MODEL] = {"static": MODEL_STATIC, "route": MODEL_ROUTE,
                       "random_waypoints": MODEL_RANDOM}[mo.model]
     P[P_WP_R] = mo.waypoint_radius
+    P[P_TGT_SEP] = mo.separation or 0.0
     reg = mo.region or m.targets.spawn
     P[P_TGT_RX0], P[P_TGT_RX1], P[P_TGT_RY0], P[P_TGT_RY1] = reg.x.min, reg.x.max, reg.y.min, reg.y.max
     s = m.targets.spawn

@@ -141,6 +141,10 @@ class Motion(_Float):
     region: Region | None = None
     """``random_waypoints``: where waypoints are drawn; default: the spawn region."""
     waypoint_radius: PosPositive = 0.05
+    separation: PosPositive | None = None
+    """Moving targets steer apart when closer than this (u); unset: they ignore each other.
+    Two rings can both be flown only if their targets are ≥ 2 × ``ring.outer`` apart
+    (a UAV counts for its nearest target)."""
 
     @model_validator(mode="after")
     def _need_waypoints(self) -> Motion:
@@ -294,7 +298,12 @@ class Mission(_Strict):
         return self._hash(exclude={"apf"})
 
     def _hash(self, exclude: set[str] | None = None) -> str:
-        blob = json.dumps(self.model_dump(mode="json", exclude=exclude), sort_keys=True).encode()
+        ex: dict = {k: True for k in exclude or ()}
+        # Fields added after a mission format shipped are left out while unset, so the
+        # missions (and checkpoints) that predate them keep their hashes.
+        if self.targets.motion.separation is None:
+            ex["targets"] = {"motion": {"separation"}}
+        blob = json.dumps(self.model_dump(mode="json", exclude=ex), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()
 
     @property
