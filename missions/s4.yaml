@@ -33,7 +33,7 @@ targets:
   spawn: {x: [-0.55, 0.55], y: [0.1, 0.6]}
   # targets steer apart under 0.75 u, so they stay about 2 × ring.outer apart and every
   # ring can be flown (a UAV counts for its nearest target); apf expert on 500 episodes
-  # 0.863 / 69.9 -> 0.890 / 66.2
+  # 0.863 / 69.9 -> 0.886 / 66.4
   motion: {model: random_waypoints, region: {x: [-0.55, 0.55], y: [0.1, 0.6]}, waypoint_radius: 0.05,
            separation: 0.75}
 obstacles:
