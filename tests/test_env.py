@@ -259,3 +259,36 @@ def test_without_force_same_episodes_zero_force():
         ob, rb, db, ib = b.step(act)
         assert np.array_equal(oa, ob) and np.array_equal(ra, rb) and np.array_equal(da, db)
     assert np.abs(a.force).sum() > 0 and not b.force.any()
+
+
+def _min_target_gap(mission, episodes=60, steps=200):
+    from uavbridge.sitl.world import World
+
+    gaps = []
+    for ep in range(episodes):
+        w = World(mission, mission.uav.count, seed=7, env=0, episode=ep)
+        g = math.inf
+        for _ in range(steps):
+            d = w.tgt[:, None, :2] - w.tgt[None, :, :2]
+            dist = np.hypot(d[..., 0], d[..., 1]) + np.eye(len(w.tgt)) * 9.0
+            g = min(g, float(dist.min()))
+            w.move_targets()
+        gaps.append(g)
+    return np.array(gaps)
+
+
+@pytest.mark.parametrize("name", ["s4", "s5"])
+def test_targets_keep_their_separation(name):
+    """With `separation` 0.75 u targets start that far apart and, steering apart, stay at
+    least about 2 × ring.outer (0.56 u) apart, so every ring can be flown; without it
+    they drive through each other."""
+    from uavbridge.mission import load_mission
+
+    m = load_mission(name)
+    assert m.targets.motion.separation == 0.75
+    with_sep = _min_target_gap(m)
+    assert np.percentile(with_sep, 5) >= 0.5 and with_sep.min() >= 0.45, with_sep.min()
+    motion = m.targets.motion.model_copy(update={"separation": None})
+    free = _min_target_gap(m.model_copy(update={"targets": m.targets.model_copy(
+        update={"motion": motion})}))
+    assert np.percentile(free, 25) < 0.4

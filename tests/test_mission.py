@@ -35,6 +35,23 @@ def test_content_hash_ignores_formatting():
     assert a.content_hash == b.content_hash != c.content_hash
 
 
+def test_unset_separation_leaves_the_hash_alone():
+    # s1-s3 were trained before `targets.motion.separation` existed: their checkpoints
+    # recorded the mission hash of that time, which must still match.
+    import torch
+
+    for name in ("s1", "s2", "s3"):
+        meta = torch.load(Path(__file__).parents[1] / "policies" / f"{name}.pt",
+                          weights_only=True)["meta"]
+        assert load_mission(name).targets.motion.separation is None
+        assert meta["mission_hash"] == load_mission(name).content_hash, name
+    text = (MISSIONS_DIR / "s4.yaml").read_text()
+    assert "separation: 0.75" in text
+    assert (parse_mission(text).content_hash
+            != parse_mission(text.replace("separation: 0.75", "separation: 0.6")).content_hash
+            != parse_mission(text.replace(",\n           separation: 0.75", "")).content_hash)
+
+
 def test_corpus_is_large_enough():
     assert len(BAD) >= 20
 
