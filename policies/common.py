@@ -36,7 +36,7 @@ from torch import nn
 
 from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import Mission, load_mission
-from uavbridge.sim.obs_spec import OBS_DIM, spec_dict
+from uavbridge.sim.obs_spec import OBS_DIM, field_names, spec_dict
 
 FORMAT = "uavbridge-policy"
 FORMAT_VERSION = 1
@@ -66,8 +66,57 @@ def mlp(sizes: list[int], out_act: nn.Module | None = None) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
-def actor_net(hidden: list[int]) -> nn.Sequential:
-    """The shared per-UAV actor: local obs → tanh-bounded 2-D action."""
+ACTOR_FRAMES = ("world", "body")
+"""How an actor reads its observation: ``world`` as it comes; ``body`` (:class:`BodyFrameActor`)
+turned into the UAV's own frame first."""
+
+
+def _vector_pairs() -> tuple[list[int], list[int]]:
+    """Indices (x part, y part) of every relative vector in the observation: each target's,
+    neighbour's and obstacle's offset, and the targets' and neighbours' velocities."""
+    names = field_names()
+    y_of = {"dx": "dy", "vx": "vy", "dvx": "dvy"}
+    xs = [i for i, n in enumerate(names) if n.partition(".")[2] in y_of]
+    ys = [names.index(f"{names[i].partition('.')[0]}.{y_of[names[i].partition('.')[2]]}")
+          for i in xs]
+    return xs, ys
+
+
+class BodyFrameActor(nn.Sequential):
+    """An MLP that sees the world from the UAV: every relative vector of the observation is
+    turned by −ψ (so "obstacle ahead, a little left" is one input, not a product of the
+    heading with an offset, which an MLP fits poorly), and its output, a velocity in the
+    body frame, is turned back by +ψ and kept in the unit disc (|a| ≥ 1 is full speed
+    anyway). Own position, bounds and heading stay as they are: the bounds are the one
+    thing in the world that is not rotation-free. Same parameters as :func:`mlp`, so a
+    checkpoint's weights load into either; ``meta["actor_frame"]`` says which it is."""
+
+    def __init__(self, sizes: list[int]):
+        super().__init__(*mlp(sizes, nn.Tanh()))
+        xs, ys = _vector_pairs()
+        self.register_buffer("ix", torch.tensor(xs), persistent=False)
+        self.register_buffer("iy", torch.tensor(ys), persistent=False)
+        names = field_names()
+        self.ic, self.isn = names.index("own.cos_psi"), names.index("own.sin_psi")
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        c, s = obs[..., self.ic:self.ic + 1], obs[..., self.isn:self.isn + 1]
+        x, y = obs[..., self.ix], obs[..., self.iy]
+        o = obs.clone()
+        o[..., self.ix], o[..., self.iy] = c * x + s * y, c * y - s * x
+        b = super().forward(o)
+        f, l = b[..., 0:1], b[..., 1:2]
+        a = torch.cat([c * f - s * l, s * f + c * l], dim=-1)
+        return a / a.norm(dim=-1, keepdim=True).clamp(min=1.0)
+
+
+def actor_net(hidden: list[int], frame: str = "world") -> nn.Sequential:
+    """The shared per-UAV actor: local obs → tanh-bounded 2-D action (``frame``: one of
+    :data:`ACTOR_FRAMES`)."""
+    if frame == "body":
+        return BodyFrameActor([OBS_DIM, *hidden, 2])
+    if frame != "world":
+        raise ValueError(f"actor frame must be one of {ACTOR_FRAMES}, got {frame!r}")
     return mlp([OBS_DIM, *hidden, 2], nn.Tanh())
 
 
@@ -222,8 +271,9 @@ def git_revision() -> str:
 
 def checkpoint_meta(mission: Mission, algo: str, args: dict, actor_layers: list[int],
                     env_steps: int, wall_time_s: float, eval_figures: dict | None,
-                    git_rev: str | None = None) -> dict:
-    """``git_rev``: the code the run started on (default: HEAD now)."""
+                    git_rev: str | None = None, actor_frame: str = "world") -> dict:
+    """``git_rev``: the code the run started on (default: HEAD now). ``actor_frame`` is
+    recorded only when it is not ``world``, so older checkpoints read as they always did."""
     return {
         "algo": algo, "args": args, "mission": mission.name,
         "mission_hash": mission.content_hash, "flight_hash": mission.flight_hash,
@@ -233,6 +283,7 @@ def checkpoint_meta(mission: Mission, algo: str, args: dict, actor_layers: list[
         "wall_time_s": float(wall_time_s), "eval": eval_figures or {},
         "git_rev": git_rev or git_revision(),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **({} if actor_frame == "world" else {"actor_frame": actor_frame}),
     }
 
 
@@ -319,7 +370,11 @@ def load_policy(path: str | Path, mission: Mission, strict_mission: bool = True,
     if (not isinstance(layers, list) or len(layers) < 2 or layers[0] != OBS_DIM
             or layers[-1] != 2 or not all(isinstance(x, int) and x > 0 for x in layers)):
         raise CheckpointError(f"{path}: bad actor layer sizes {layers}")
-    actor = mlp(layers, nn.Tanh())
+    frame = meta.get("actor_frame", "world")
+    if frame not in ACTOR_FRAMES:
+        raise CheckpointError(f"{path}: unknown actor frame {frame!r} "
+                              f"(this version knows {', '.join(ACTOR_FRAMES)})")
+    actor = actor_net(layers[1:-1], frame)
     try:
         actor.load_state_dict(blob["actor"])
     except (RuntimeError, KeyError, TypeError) as e:

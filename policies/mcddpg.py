@@ -30,7 +30,7 @@ from torch import nn
 from uavbridge.errors import UserError
 from uavbridge.mission import Mission, load_mission
 from uavbridge.policies.common import (
-    RESUME_SAME, OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore,
+    ACTOR_FRAMES, RESUME_SAME, OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore,
     env_snapshot, mlp, read_resume, soft_update,
 )
 from uavbridge.policies.runlog import Run, set_threads
@@ -60,6 +60,10 @@ class Args(OffPolicyArgs):
     ``velocity``: ``q_F = −‖a − F/max(|F|, 1)‖²``, the action's distance to the field's own
     velocity setpoint (the apf expert's action): direction and speed, and every sample
     weighs the same, where eq15's gradient is dominated by the large |F| next to obstacles"""
+    actor_frame: str = "world"
+    """``world``: the actor reads the observation as it is; ``body``: it reads every relative
+    vector turned into the UAV's own frame and answers in it (``BodyFrameActor`` in
+    policies/common.py; the checkpoint records which)"""
     c2_obstacle_weight: float = 0.0
     """``velocity`` form only: a sample whose nearest obstacle is closer than
     ``c2_obstacle_range`` weighs up to ``1 + c2_obstacle_weight`` (linearly in the gap).
@@ -253,8 +257,11 @@ def train(args: Args, log=print) -> dict:
     perm = cyclic_perm(N).to(dev)
     use_c1 = beta_fixed is None or beta_fixed > 0
 
-    actor = actor_net(args.actor_hidden).to(dev)
-    actor_t = actor_net(args.actor_hidden).to(dev)
+    if args.actor_frame not in ACTOR_FRAMES:
+        raise UserError(f"--set actor_frame={args.actor_frame}: must be one of "
+                        f"{', '.join(ACTOR_FRAMES)}")
+    actor = actor_net(args.actor_hidden, args.actor_frame).to(dev)
+    actor_t = actor_net(args.actor_hidden, args.actor_frame).to(dev)
     actor_t.load_state_dict(actor.state_dict())
     c_in = OBS_DIM + S + 2 * N
     critic = mlp([c_in, *args.critic_hidden, 1]).to(dev)

@@ -242,12 +242,14 @@ class Run:
 
     def write_policy(self, actor_state: dict, figures: dict | None) -> None:
         hidden = list(self.args.actor_hidden)
+        frame = getattr(self.args, "actor_frame", "world")
         with torch.random.fork_rng(devices=[]):  # a fresh net's init must not move the
-            tmp = actor_net(hidden)               # learner's random stream (exact resume)
+            tmp = actor_net(hidden, frame)        # learner's random stream (exact resume)
         tmp.load_state_dict(actor_state)
         meta = checkpoint_meta(self.mission, self.algo, asdict(self.args),
                                [OBS_DIM, *hidden, 2], self.counters["env_steps"],
-                               self.counters["wall"], figures, git_rev=self.git_rev)
+                               self.counters["wall"], figures, git_rev=self.git_rev,
+                               actor_frame=frame)
         save_checkpoint(self.args.out, tmp, meta)
 
     def maybe_checkpoint(self, write_resume: Callable[[], None]) -> None:

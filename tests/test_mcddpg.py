@@ -285,3 +285,54 @@ def test_cap_ramp_and_lr_final_checked(tmp_path):
                {"beta_floor": 0.5, "beta_cap_final": 0.3}):
         with pytest.raises(UserError):
             train(small_args(tmp_path, **kw))
+
+
+def _rotate_world(obs: torch.Tensor, th: float) -> torch.Tensor:
+    """The same situation with the whole world turned by ``th`` (relative vectors and the
+    heading; own position and bounds kept, which the body frame leaves alone too)."""
+    from uavbridge.policies.common import _vector_pairs
+    from uavbridge.sim.obs_spec import field_names
+    names = field_names()
+    xs, ys = _vector_pairs()
+    pairs = list(zip(xs, ys)) + [(names.index("own.cos_psi"), names.index("own.sin_psi"))]
+    c, s = math.cos(th), math.sin(th)
+    o = obs.clone()
+    for ix, iy in pairs:
+        o[:, ix], o[:, iy] = c * obs[:, ix] - s * obs[:, iy], s * obs[:, ix] + c * obs[:, iy]
+    return o
+
+
+def test_body_frame_actor_turns_with_the_world():
+    from uavbridge.sim.env import UavEnv
+    torch.manual_seed(0)
+    body, world = actor_net([64, 64], "body"), actor_net([64, 64])
+    with torch.no_grad():   # blind both to the absolute heading: what is left is equivariant
+        body[0].weight[:, [body.ic, body.isn]] = 0.0
+    world.load_state_dict(body.state_dict())       # same parameters, either frame
+    obs = torch.from_numpy(UavEnv("s5", num_envs=4, seed=1).reset()).reshape(-1, 81)
+    th = 0.7
+    a, a_rot = body(obs), body(_rotate_world(obs, th))
+    turned = torch.stack([math.cos(th) * a[:, 0] - math.sin(th) * a[:, 1],
+                          math.sin(th) * a[:, 0] + math.cos(th) * a[:, 1]], -1)
+    assert torch.allclose(a_rot, turned, atol=1e-5)          # equivariant
+    assert (a.norm(dim=-1) <= 1 + 1e-6).all()
+    w, w_rot = world(obs), world(_rotate_world(obs, th))
+    assert not torch.allclose(w_rot, torch.stack(
+        [math.cos(th) * w[:, 0] - math.sin(th) * w[:, 1],
+         math.sin(th) * w[:, 0] + math.cos(th) * w[:, 1]], -1), atol=1e-3)  # the test can fail
+    with pytest.raises(ValueError, match="frame"):
+        actor_net([8], "polar")
+
+
+def test_smoke_body_frame_checkpoint_round_trip(tmp_path):
+    from uavbridge.mission import load_mission
+    from uavbridge.policies.common import BodyFrameActor, load_policy
+    from uavbridge.sim.env import UavEnv
+    a = small_args(tmp_path, critic2="velocity", actor_frame="body")
+    assert train(a)["updates"] > 0
+    actor, meta = load_policy(tmp_path / "p.pt", load_mission("s3"))
+    assert meta["actor_frame"] == "body" and isinstance(actor, BodyFrameActor)
+    obs = torch.from_numpy(UavEnv("s3", num_envs=2, seed=0).reset())
+    assert actor(obs).shape == (2, 3, 2)
+    with pytest.raises(Exception, match="actor_frame"):
+        train(small_args(tmp_path, actor_frame="polar"))
