@@ -217,3 +217,12 @@ def test_field_change_keeps_checkpoint_loadable(ckpt):
     load_policy(old_path, m)
     with pytest.raises(CheckpointError, match="changed since training"):
         load_policy(old_path, tuned)
+
+
+@pytest.mark.parametrize("name", ["s1", "s2", "s3", "s4", "s5"])
+def test_shipped_policy_flies_its_packaged_mission(name):
+    # a mission edit that changes its flight hash strands the shipped actor: this catches
+    # one that was not retrained
+    from uavbridge.policies.common import POLICIES_DIR
+    actor, meta = load_policy(POLICIES_DIR / f"{name}.pt", load_mission(name))
+    assert meta["mission"] == name
