@@ -33,7 +33,7 @@ def main() -> None:
     torch.set_num_threads(1)
     m = load_mission(a.mission)
     env = UavEnv(m, num_envs=a.episodes, seed=a.seed, with_force=True)
-    obs = env.reset()
+    obs = env.obs  # episode 0 of each env: eval's set (reset() would draw the next)
     actor = None if a.policy == "apf" else load_policy(resolve_policy_path(a.policy), m)[0]
     r_uav = m.uav.radius
     alive = np.ones(a.episodes, bool)

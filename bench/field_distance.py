@@ -35,7 +35,7 @@ def main() -> None:
     m = load_mission(a.mission)
     actor = load_policy(resolve_policy_path(a.policy), m)[0]
     env = UavEnv(m, num_envs=a.episodes, seed=a.seed, with_force=True)
-    obs = env.reset()
+    obs = env.obs  # episode 0 of each env: eval's set (reset() would draw the next)
     gaps, dist, dpsi = [], [], []
     # finished envs restart at once, so every step is a UAV-step of some episode
     for _ in range(m.world.max_steps):

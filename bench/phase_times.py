@@ -36,7 +36,7 @@ def main() -> None:
     policy = (apf_policy if a.policy == "apf"
               else torch_policy(load_policy(resolve_policy_path(a.policy), m)[0]))
     rin, rout = m.task.ring.inner, m.task.ring.outer
-    obs = env.reset()
+    obs = env.obs  # episode 0 of each env: eval's set (reset() would draw the next)
     arrive = np.full((E, env.num_uavs), -1)   # first step within ring.outer of a target
     in_band = np.full(E, -1)                  # first step with every UAV inside a band
     alive, success, length = np.ones(E, bool), np.zeros(E, bool), np.zeros(E, int)

@@ -32,8 +32,8 @@ targets:
   max_turn_rate_deg: 45
   spawn: {x: [-0.55, 0.55], y: [0.1, 0.6]}
   # targets steer apart under 0.75 u, so they stay about 2 × ring.outer apart and every
-  # ring can be flown (a UAV counts for its nearest target); apf expert on 500 episodes
-  # 0.863 / 69.9 -> 0.886 / 66.4
+  # ring can be flown (a UAV counts for its nearest target); apf expert, 1000 episodes
+  # seed 7: 0.863 / 69.9 -> 0.869 / 66.3
   motion: {model: random_waypoints, region: {x: [-0.55, 0.55], y: [0.1, 0.6]}, waypoint_radius: 0.05,
            separation: 0.75}
 obstacles:

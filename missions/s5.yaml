@@ -34,8 +34,8 @@ targets:
   # success 0.14 with x [-0.7, 0.7], y [0.1, 0.75]; 0.27 with this one)
   spawn: {x: [-0.9, 0.9], y: [0.0, 0.9]}
   # targets steer apart under 0.75 u, so they stay about 2 × ring.outer apart and every
-  # ring can be flown (a UAV counts for its nearest target); apf expert on 500 episodes
-  # 0.738 / 111.6 -> 0.788 / 86.5
+  # ring can be flown (a UAV counts for its nearest target); apf expert, 1000 episodes
+  # seed 7: 0.738 / 111.6 -> 0.792 / 84.5
   motion: {model: random_waypoints, region: {x: [-0.9, 0.9], y: [0.0, 0.9]}, waypoint_radius: 0.05,
            separation: 0.75}
 obstacles:
