@@ -1,7 +1,7 @@
-"""Pieces shared by the learning algorithms: MLPs, the centralized critics' input, a replay
-buffer, env snapshots, the checkpoint format, the evaluation glue, and the plumbing the
-off-policy baselines (MADDPG, MASAC, ISAC) share: their common arguments, storing a step,
-n-step TD targets and exact resume.
+"""Pieces shared by the learning algorithms (their networks: ``policies/nets.py``): the
+centralized critics' input, a replay buffer, env snapshots, the checkpoint format, the
+evaluation glue, and the plumbing the off-policy baselines (MADDPG, MASAC, ISAC) share:
+their common arguments, storing a step, n-step TD targets and exact resume.
 
 Checkpoint format (a ``.pt`` written by :func:`save_checkpoint`, read back with
 ``torch.load(weights_only=True)`` only — no arbitrary unpickling)::
@@ -10,7 +10,7 @@ Checkpoint format (a ``.pt`` written by :func:`save_checkpoint`, read back with
      "actor": {state_dict of the actor MLP},
      "meta": {"algo", "args", "mission", "mission_hash", "flight_hash", "obs_spec",
               "action_spec", "actor_layers", "env_steps", "wall_time_s", "eval", "git_rev",
-              "created"}}
+              "created", and "actor_frame" when it is not "world"}}
 
 ``mission_hash`` covers the whole mission; ``flight_hash`` all of it but the training-only
 ``apf:`` field, and is what :func:`load_policy` checks (older checkpoints without it are
@@ -36,7 +36,8 @@ from torch import nn
 
 from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import Mission, load_mission
-from uavbridge.sim.obs_spec import OBS_DIM, field_names, spec_dict
+from uavbridge.policies.nets import ACTOR_FRAMES, actor_net
+from uavbridge.sim.obs_spec import OBS_DIM, spec_dict
 
 FORMAT = "uavbridge-policy"
 FORMAT_VERSION = 1
@@ -51,73 +52,6 @@ ACTION_SPEC = {
 EVAL_SEED_OFFSET = 10_000
 """Evaluation during training uses env seed ``EVAL_SEED_OFFSET + train seed``: episodes
 drawn from a seed no training env uses."""
-
-
-# -- networks ----------------------------------------------------------------------------
-def mlp(sizes: list[int], out_act: nn.Module | None = None) -> nn.Sequential:
-    """Linear layers with ReLU between them; ``out_act`` after the last (if given)."""
-    layers: list[nn.Module] = []
-    for i in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
-        if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
-    if out_act is not None:
-        layers.append(out_act)
-    return nn.Sequential(*layers)
-
-
-ACTOR_FRAMES = ("world", "body")
-"""How an actor reads its observation: ``world`` as it comes; ``body`` (:class:`BodyFrameActor`)
-turned into the UAV's own frame first."""
-
-
-def _vector_pairs() -> tuple[list[int], list[int]]:
-    """Indices (x part, y part) of every relative vector in the observation: each target's,
-    neighbour's and obstacle's offset, and the targets' and neighbours' velocities."""
-    names = field_names()
-    y_of = {"dx": "dy", "vx": "vy", "dvx": "dvy"}
-    xs = [i for i, n in enumerate(names) if n.partition(".")[2] in y_of]
-    ys = [names.index(f"{names[i].partition('.')[0]}.{y_of[names[i].partition('.')[2]]}")
-          for i in xs]
-    return xs, ys
-
-
-class BodyFrameActor(nn.Sequential):
-    """An MLP that sees the world from the UAV: every relative vector of the observation is
-    turned by −ψ (so "obstacle ahead, a little left" is one input, not a product of the
-    heading with an offset, which an MLP fits poorly), and its output, a velocity in the
-    body frame, is turned back by +ψ and kept in the unit disc (|a| ≥ 1 is full speed
-    anyway). Own position, bounds and heading stay as they are: the bounds are the one
-    thing in the world that is not rotation-free. Same parameters as :func:`mlp`, so a
-    checkpoint's weights load into either; ``meta["actor_frame"]`` says which it is."""
-
-    def __init__(self, sizes: list[int]):
-        super().__init__(*mlp(sizes, nn.Tanh()))
-        xs, ys = _vector_pairs()
-        self.register_buffer("ix", torch.tensor(xs), persistent=False)
-        self.register_buffer("iy", torch.tensor(ys), persistent=False)
-        names = field_names()
-        self.ic, self.isn = names.index("own.cos_psi"), names.index("own.sin_psi")
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        c, s = obs[..., self.ic:self.ic + 1], obs[..., self.isn:self.isn + 1]
-        x, y = obs[..., self.ix], obs[..., self.iy]
-        o = obs.clone()
-        o[..., self.ix], o[..., self.iy] = c * x + s * y, c * y - s * x
-        b = super().forward(o)
-        f, l = b[..., 0:1], b[..., 1:2]
-        a = torch.cat([c * f - s * l, s * f + c * l], dim=-1)
-        return a / a.norm(dim=-1, keepdim=True).clamp(min=1.0)
-
-
-def actor_net(hidden: list[int], frame: str = "world") -> nn.Sequential:
-    """The shared per-UAV actor: local obs → tanh-bounded 2-D action (``frame``: one of
-    :data:`ACTOR_FRAMES`)."""
-    if frame == "body":
-        return BodyFrameActor([OBS_DIM, *hidden, 2])
-    if frame != "world":
-        raise ValueError(f"actor frame must be one of {ACTOR_FRAMES}, got {frame!r}")
-    return mlp([OBS_DIM, *hidden, 2], nn.Tanh())
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:

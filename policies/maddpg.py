@@ -51,9 +51,10 @@ import torch
 from torch import nn
 
 from uavbridge.policies.common import (
-    OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_step_and_learn, mlp,
-    sample_batch, soft_update, start_or_resume, td_target, training_state,
+    OffPolicyArgs, ReplayBuffer, critic_input, cyclic_perm, env_step_and_learn, sample_batch,
+    soft_update, start_or_resume, td_target, training_state,
 )
+from uavbridge.policies.nets import actor_net, mlp
 from uavbridge.policies.runlog import Run
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM

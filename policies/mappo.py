@@ -64,7 +64,8 @@ import torch
 
 from uavbridge.errors import UserError
 from uavbridge.mission import Mission, load_mission
-from uavbridge.policies.common import env_restore, env_snapshot, mlp, read_resume
+from uavbridge.policies.common import env_restore, env_snapshot, read_resume
+from uavbridge.policies.nets import mlp
 from uavbridge.policies.onpolicy import (
     GaussianPolicy, NoNorm, Rollout, ValueNorm, explained_variance, gae, ortho_init, ppo_update,
 )

@@ -30,9 +30,10 @@ from torch import nn
 from uavbridge.errors import UserError
 from uavbridge.mission import Mission, load_mission
 from uavbridge.policies.common import (
-    ACTOR_FRAMES, RESUME_SAME, OffPolicyArgs, ReplayBuffer, actor_net, critic_input, cyclic_perm, env_restore,
-    env_snapshot, mlp, read_resume, soft_update,
+    RESUME_SAME, OffPolicyArgs, ReplayBuffer, critic_input, cyclic_perm, env_restore,
+    env_snapshot, read_resume, soft_update,
 )
+from uavbridge.policies.nets import ACTOR_FRAMES, actor_net, mlp
 from uavbridge.policies.runlog import Run, set_threads
 from uavbridge.sim.apf import q_f
 from uavbridge.sim.env import UavEnv
@@ -63,7 +64,7 @@ class Args(OffPolicyArgs):
     actor_frame: str = "world"
     """``world``: the actor reads the observation as it is; ``body``: it reads every relative
     vector turned into the UAV's own frame and answers in it (``BodyFrameActor`` in
-    policies/common.py; the checkpoint records which)"""
+    policies/nets.py; the checkpoint records which)"""
     c2_obstacle_weight: float = 0.0
     """``velocity`` form only: a sample whose nearest obstacle is closer than
     ``c2_obstacle_range`` weighs up to ``1 + c2_obstacle_weight`` (linearly in the gap).

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from uavbridge.policies.common import actor_net
+from uavbridge.policies.nets import actor_net
 
 LOG_2PI = math.log(2.0 * math.pi)
 

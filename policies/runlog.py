@@ -33,9 +33,9 @@ from torch import nn
 
 from uavbridge.mission import Mission
 from uavbridge.policies.common import (
-    EVAL_SEED_OFFSET, actor_net, checkpoint_meta, eval_figures, git_revision, save_checkpoint,
-    torch_policy,
+    EVAL_SEED_OFFSET, checkpoint_meta, eval_figures, git_revision, save_checkpoint, torch_policy,
 )
+from uavbridge.policies.nets import actor_net
 from uavbridge.policies.curves import plot_curves
 from uavbridge.sim.obs_spec import OBS_DIM
 

@@ -10,9 +10,8 @@ from mcddpg_args import small_args
 from uavbridge.cli import main
 from uavbridge.errors import CheckpointError
 from uavbridge.mission import load_mission, parse_mission, resolve_mission_path
-from uavbridge.policies.common import (
-    FORMAT, ReplayBuffer, actor_net, load_policy, read_checkpoint,
-)
+from uavbridge.policies.common import FORMAT, ReplayBuffer, load_policy, read_checkpoint
+from uavbridge.policies.nets import actor_net
 from uavbridge.policies.mcddpg import train
 from uavbridge.sim.obs_spec import spec_dict
 

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from mcddpg_args import small_args
-from uavbridge.policies.common import actor_net
+from uavbridge.policies.nets import actor_net
 from uavbridge.policies.mcddpg import (
     DDP, actor_action_grad, critic_input, cyclic_perm, train,
 )
@@ -290,7 +290,7 @@ def test_cap_ramp_and_lr_final_checked(tmp_path):
 def _rotate_world(obs: torch.Tensor, th: float) -> torch.Tensor:
     """The same situation with the whole world turned by ``th`` (relative vectors and the
     heading; own position and bounds kept, which the body frame leaves alone too)."""
-    from uavbridge.policies.common import _vector_pairs
+    from uavbridge.policies.nets import _vector_pairs
     from uavbridge.sim.obs_spec import field_names
     names = field_names()
     xs, ys = _vector_pairs()
@@ -326,7 +326,8 @@ def test_body_frame_actor_turns_with_the_world():
 
 def test_smoke_body_frame_checkpoint_round_trip(tmp_path):
     from uavbridge.mission import load_mission
-    from uavbridge.policies.common import BodyFrameActor, load_policy
+    from uavbridge.policies.common import load_policy
+    from uavbridge.policies.nets import BodyFrameActor
     from uavbridge.sim.env import UavEnv
     a = small_args(tmp_path, critic2="velocity", actor_frame="body")
     assert train(a)["updates"] > 0

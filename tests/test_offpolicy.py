@@ -12,7 +12,8 @@ import torch
 from uavbridge.cli import main
 from uavbridge.errors import CheckpointError
 from uavbridge.mission import load_mission
-from uavbridge.policies.common import actor_net, load_policy, torch_policy
+from uavbridge.policies.common import load_policy, torch_policy
+from uavbridge.policies.nets import actor_net
 from uavbridge.policies.masac import (
     export_deterministic, gaussian_actor, policy_losses, sample_action,
 )
