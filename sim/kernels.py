@@ -133,21 +133,23 @@ def _draw_waypoint(key, counter, P, route, j, idx, wps):
 @jit
 def _draw_target_set(key, c, P, sep, tgt):
     """Start positions of all targets at once, ``sep`` apart: the best of 64 whole sets
-    (one at a time fails when the first lands mid-region). Returns the next counter."""
+    (one at a time fails when the first lands mid-region; one target takes the first
+    draw). Returns the next counter."""
     T = tgt.shape[0]
+    pos = np.empty((T, 2))
     best = -1.0
     for _ in range(64):
         gap = math.inf
         for j in range(T):
-            tgt[j, S_ALT] = uniform(key, c + 2 * j, P[P_TGT_SX0], P[P_TGT_SX1])  # scratch
-            tgt[j, S_W] = uniform(key, c + 2 * j + 1, P[P_TGT_SY0], P[P_TGT_SY1])
+            pos[j, 0] = uniform(key, c + 2 * j, P[P_TGT_SX0], P[P_TGT_SX1])
+            pos[j, 1] = uniform(key, c + 2 * j + 1, P[P_TGT_SY0], P[P_TGT_SY1])
             for q in range(j):
-                gap = min(gap, norm2(tgt[j, S_ALT] - tgt[q, S_ALT], tgt[j, S_W] - tgt[q, S_W]))
+                gap = min(gap, norm2(pos[j, 0] - pos[q, 0], pos[j, 1] - pos[q, 1]))
         c += 2 * T
         if gap > best:
             best = gap
             for j in range(T):
-                tgt[j, S_X], tgt[j, S_Y] = tgt[j, S_ALT], tgt[j, S_W]
+                tgt[j, S_X], tgt[j, S_Y] = pos[j, 0], pos[j, 1]
         if best >= sep:
             break
     return c
@@ -157,23 +159,8 @@ def _draw_target_set(key, c, P, sep, tgt):
 def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, obst_ok):
     """Draw a fresh episode into one env's arrays."""
     N, T, M = uav.shape[0], tgt.shape[0], obst.shape[0]
-    c = 0
-    sep = max(2.0 * P[P_RING_OUT], P[P_TGT_SEP])
-    if P[P_TGT_SEP] > 0.0:
-        c = _draw_target_set(key, c, P, sep, tgt)
+    c = _draw_target_set(key, 0, P, max(2.0 * P[P_RING_OUT], P[P_TGT_SEP]), tgt)
     for j in range(T):
-        if P[P_TGT_SEP] == 0.0:
-            for _ in range(32):  # targets start two ring radii apart when they can
-                x = uniform(key, c, P[P_TGT_SX0], P[P_TGT_SX1])
-                y = uniform(key, c + 1, P[P_TGT_SY0], P[P_TGT_SY1])
-                c += 2
-                ok = True
-                for q in range(j):
-                    if norm2(x - tgt[q, S_X], y - tgt[q, S_Y]) < sep:
-                        ok = False
-                if ok:
-                    break
-            tgt[j, S_X], tgt[j, S_Y] = x, y
         tgt[j, S_PSI] = uniform(key, c, -math.pi, math.pi)
         tgt[j, S_ALT] = 0.0
         tgt[j, S_W] = 0.0
