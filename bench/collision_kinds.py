@@ -11,42 +11,25 @@ test: the classing is geometric and approximate (the env reports only *that* a U
 
 from __future__ import annotations
 
-import argparse
 from collections import Counter
 
 import numpy as np
-import torch
+from _policy import parse
 
-from uavbridge.mission import load_mission
-from uavbridge.policies.common import load_policy, resolve_policy_path
-from uavbridge.sim.apf import apf_action
 from uavbridge.sim.env import UavEnv
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mission", default="s5")
-    ap.add_argument("--policy", default="apf", help="a checkpoint, or apf")
-    ap.add_argument("--episodes", type=int, default=500)
-    ap.add_argument("--seed", type=int, default=7)
-    a = ap.parse_args()
-    torch.set_num_threads(1)
-    m = load_mission(a.mission)
-    env = UavEnv(m, num_envs=a.episodes, seed=a.seed, with_force=True)
+    a, m, policy = parse(__doc__, "apf", 500)
+    env = UavEnv(m, num_envs=a.episodes, seed=a.seed, with_force=a.policy == "apf")
     obs = env.obs  # episode 0 of each env: eval's set (reset() would draw the next)
-    actor = None if a.policy == "apf" else load_policy(resolve_policy_path(a.policy), m)[0]
     r_uav = m.uav.radius
     alive = np.ones(a.episodes, bool)
     kinds: Counter = Counter()
     for _ in range(m.world.max_steps):
         u, tg = env.uav[:, :, :2].copy(), env.tgt[:, :, :2].copy()
         ob, ok = env.obst.copy(), env.obst_ok.copy()
-        if actor is None:
-            act = apf_action(env.force.copy())
-        else:
-            with torch.no_grad():
-                act = actor(torch.from_numpy(np.ascontiguousarray(obs))).numpy()
-        obs, _, done, info = env.step(act)
+        obs, _, done, info = env.step(policy(obs, env))
         for e in np.nonzero(done & alive & info["collision"])[0]:
             n = u.shape[1]
             uu = np.linalg.norm(u[e, :, None] - u[e, None], axis=-1) - 2 * r_uav + np.eye(n) * 9

@@ -10,13 +10,10 @@ heading difference, in bins of the observation's ``obstacle0.gap`` (/ L).
 
 from __future__ import annotations
 
-import argparse
 
 import numpy as np
-import torch
+from _policy import parse
 
-from uavbridge.mission import load_mission
-from uavbridge.policies.common import load_policy, resolve_policy_path
 from uavbridge.sim.apf import apf_action
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_OFF
@@ -25,23 +22,14 @@ BINS = ((-1.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4), (0.4, np.inf))
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mission", default="s5")
-    ap.add_argument("--policy", default="s5.pt")
-    ap.add_argument("--episodes", type=int, default=200)
-    ap.add_argument("--seed", type=int, default=7)
-    a = ap.parse_args()
-    torch.set_num_threads(1)
-    m = load_mission(a.mission)
-    actor = load_policy(resolve_policy_path(a.policy), m)[0]
+    a, m, policy = parse(__doc__, "s5.pt", 200)
     env = UavEnv(m, num_envs=a.episodes, seed=a.seed, with_force=True)
     obs = env.obs  # episode 0 of each env: eval's set (reset() would draw the next)
     gaps, dist, dpsi = [], [], []
     # finished envs restart at once, so every step is a UAV-step of some episode
     for _ in range(m.world.max_steps):
         want = apf_action(env.force.copy())
-        with torch.no_grad():
-            act = actor(torch.from_numpy(np.ascontiguousarray(obs))).numpy()
+        act = policy(obs, env)
         gaps.append(np.where(obs[..., OBS_OFF] > 0, obs[..., OBS_OFF + 3], np.inf).ravel())
         dist.append(np.linalg.norm(act - want, axis=-1).ravel())
         turn = np.arctan2(act[..., 1], act[..., 0]) - np.arctan2(want[..., 1], want[..., 0])

@@ -11,30 +11,17 @@ slots plus the ``hold_steps``). A diagnostic, not a test.
 
 from __future__ import annotations
 
-import argparse
 
 import numpy as np
-import torch
+from _policy import parse
 
-from uavbridge.mission import load_mission
-from uavbridge.policies.common import load_policy, resolve_policy_path, torch_policy
 from uavbridge.sim.env import UavEnv
-from uavbridge.sim.rollout import apf_policy
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--mission", default="s5")
-    ap.add_argument("--policy", default="apf", help="a checkpoint, or apf")
-    ap.add_argument("--episodes", type=int, default=500)
-    ap.add_argument("--seed", type=int, default=7)
-    a = ap.parse_args()
-    torch.set_num_threads(1)
-    m = load_mission(a.mission)
+    a, m, policy = parse(__doc__, "apf", 500)
     E = a.episodes
     env = UavEnv(m, num_envs=E, seed=a.seed, with_force=a.policy == "apf")
-    policy = (apf_policy if a.policy == "apf"
-              else torch_policy(load_policy(resolve_policy_path(a.policy), m)[0]))
     rin, rout = m.task.ring.inner, m.task.ring.outer
     obs = env.obs  # episode 0 of each env: eval's set (reset() would draw the next)
     arrive = np.full((E, env.num_uavs), -1)   # first step within ring.outer of a target

@@ -1,0 +1,27 @@
+"""What the policy diagnostics in bench/ share: their command line and the policy to fly."""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from uavbridge.mission import Mission, load_mission
+from uavbridge.policies.common import load_policy, resolve_policy_path, torch_policy
+from uavbridge.sim.rollout import Policy, apf_policy
+
+
+def parse(doc: str, policy: str = "apf", episodes: int = 500) -> tuple:
+    """``--mission --policy --episodes --seed`` → (args, mission, policy). ``--policy`` is a
+    checkpoint or ``apf`` (the field itself, which needs the env's force)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--mission", default="s5")
+    ap.add_argument("--policy", default=policy, help="a checkpoint, or apf")
+    ap.add_argument("--episodes", type=int, default=episodes)
+    ap.add_argument("--seed", type=int, default=7)
+    a = ap.parse_args()
+    torch.set_num_threads(1)
+    m: Mission = load_mission(a.mission)
+    fly: Policy = (apf_policy if a.policy == "apf"
+                   else torch_policy(load_policy(resolve_policy_path(a.policy), m)[0]))
+    return a, m, fly
