@@ -230,6 +230,22 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
     return ux * amag, uy * amag
 
 
+
+@jit(inline="always")
+def _arrival_offset(px: float, py: float, sd: float, r_c: float, omega: float, ivmax: float,
+                    r_out: float) -> tuple:
+    """The offset from the target at which a UAV in transit (``r > r_out``) would be on
+    the orbit now had it arrived already: its tangent point on the circle of radius
+    ``r_c``, turned back by ``omega`` times its time to get there at full speed. A UAV on
+    the ring: its own offset."""
+    r = norm2(px, py)
+    if r <= r_out:
+        return px, py
+    a = sd * (math.acos(min(r_c / r, 1.0)) - omega * math.sqrt(max(r * r - r_c * r_c, 0.0)) * ivmax)
+    ca, sa = math.cos(a), math.sin(a)
+    return px * ca - py * sa, px * sa + py * ca
+
+
 SWITCH_GAIN = 0.1
 """Allocation hysteresis, env units of summed UAV–target distance (see :func:`apf_force`)."""
 
@@ -310,7 +326,6 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         for i in range(N):
             if assign[i] == j:
                 px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
-                bear[i] = _pseudo_angle(px, py)
                 spin += (px * kin[i, 3] - py * kin[i, 2]) / max(norm2(px, py), 1e-9)
                 n += 1
         if n == 0:
@@ -318,19 +333,6 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         # Orbit the way the UAVs already turn about the target (their mean angular
         # momentum): no UAV is ever told to reverse a turn it has started.
         sd = 1.0 if spin >= 0.0 else -1.0
-        # Slots: the m-th UAV by bearing gets φ₀ + 2πm/n, φ₀ the circular mean offset.
-        c1, s1 = math.cos(2.0 * math.pi / n), math.sin(2.0 * math.pi / n)
-        fx, fy = 0.0, 0.0
-        for i in range(N):
-            if assign[i] == j:
-                rank[i] = _bearing_rank(assign, bear, i, j, N)
-                px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
-                ir = 1.0 / max(norm2(px, py), 1e-9)
-                c, sn = _rot_pow(c1, s1, rank[i])
-                fx += (px * c + py * sn) * ir      # e^{i(bearing − 2πm/n)}
-                fy += (py * c - px * sn) * ir
-        fn = norm2(fx, fy)
-        fx, fy = (fx / fn, fy / fn) if fn > 1e-9 else (1.0, 0.0)
         tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
         # The circles' radii: inside the ring band, and inside half the distance to the
         # nearest other target (the success test counts a UAV for its nearest target).
@@ -347,6 +349,30 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
         lo = P[P_RING_IN] + RING_MARGIN * P[P_UAV_R]
         hi = max(hi, lo)
         r_c, band = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        # A UAV still in transit counts at the offset where it would be on the orbit now
+        # had it arrived already (see _arrival_offset), so its ring-mates make room for
+        # it before it comes in instead of starting the spacing then (apf s5, 1000
+        # episodes seed 8: 82.9 -> 80.4 steps; its tangent point without the turn back: 93.5).
+        omega = s_orbit / (ivmax * r_c)  # the orbit's angular rate, rad/s
+        for i in range(N):
+            if assign[i] == j:
+                px, py = _arrival_offset(uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y],
+                                         sd, r_c, omega, ivmax, P[P_RING_OUT])
+                bear[i] = _pseudo_angle(px, py)
+        # Slots: the m-th UAV by bearing gets φ₀ + 2πm/n, φ₀ the circular mean offset.
+        c1, s1 = math.cos(2.0 * math.pi / n), math.sin(2.0 * math.pi / n)
+        fx, fy = 0.0, 0.0
+        for i in range(N):
+            if assign[i] == j:
+                rank[i] = _bearing_rank(assign, bear, i, j, N)
+                px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+                px, py = _arrival_offset(px, py, sd, r_c, omega, ivmax, P[P_RING_OUT])
+                ir = 1.0 / max(norm2(px, py), 1e-9)
+                c, sn = _rot_pow(c1, s1, rank[i])
+                fx += (px * c + py * sn) * ir      # e^{i(bearing − 2πm/n)}
+                fy += (py * c - px * sn) * ir
+        fn = norm2(fx, fy)
+        fx, fy = (fx / fn, fy / fn) if fn > 1e-9 else (1.0, 0.0)
         for i in range(N):
             if assign[i] != j:
                 continue
@@ -355,7 +381,8 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
             c, sn = _rot_pow(c1, s1, rank[i])
             sx, sy = fx * c - fy * sn, fx * sn + fy * c  # the slot's direction
             # > 0: ahead of the slot in the orbit's direction (n = 1: never ahead)
-            err = 0.0 if n == 1 else sd * math.atan2(sx * py - sy * px, sx * px + sy * py)
+            ax, ay = _arrival_offset(px, py, sd, r_c, omega, ivmax, P[P_RING_OUT])
+            err = 0.0 if n == 1 else sd * math.atan2(sx * ay - sy * ax, sx * ax + sy * ay)
             rc = r_c + band * min(max(eps * err, -1.0), 1.0)
             if r >= rc:
                 # outside: along the tangent to the circle that joins it in the orbit's

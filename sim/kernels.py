@@ -17,6 +17,7 @@ from uavbridge.sim.jit import jit
 from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.params import (
     MODEL_ROUTE,
+    MODEL_RANDOM,
     MODEL_STATIC,
     P_DET_R,
     P_DT,
@@ -264,7 +265,14 @@ def move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
                         ux, uy = ux + k * ex, uy + k * ey
             v *= min(norm2(ux, uy), 1.0)
         psi = math.atan2(uy, ux) if norm2(ux, uy) > 1e-9 else tgt[j, S_PSI]
+        x0, y0 = tgt[j, S_X], tgt[j, S_Y]
         step_one(tgt[j], psi, v, 0.0, tlim, dt)
+        if sep > 0.0 and P[P_TGT_MODEL] == MODEL_RANDOM:
+            # The push must not carry a target out of its motion region (the pull toward
+            # a waypoint never does): near a bound its ring would leave the world. It
+            # did in 17 % of s5 episodes, which then took 115 steps against 79 (apf).
+            tgt[j, S_X] = min(max(tgt[j, S_X], min(x0, P[P_TGT_RX0])), max(x0, P[P_TGT_RX1]))
+            tgt[j, S_Y] = min(max(tgt[j, S_Y], min(y0, P[P_TGT_RY0])), max(y0, P[P_TGT_RY1]))
         tgt[j, S_X] = min(max(tgt[j, S_X], P[P_XMIN]), P[P_XMAX])
         tgt[j, S_Y] = min(max(tgt[j, S_Y], P[P_YMIN]), P[P_YMAX])
 
