@@ -55,5 +55,9 @@ rewards:            # paper Table II
   collision: -1.0
   out_of_bounds: -1.0
 apf:                # the potential field (sim/apf.py), Critic2 and the apf expert
-  repulsion: 0.012  # defaults 0.024 / 0.3 (the fields s1–s3 were trained with): ring-mates
-  d0_uav: 0.15      # 120° apart are 0.35 u apart and pushed each other out of the band
+  # defaults 0.024 / 0.3 (the fields s1–s3 were trained with). Ring-mates 120° apart are
+  # 0.35 u apart, and UAVs of the other ring pass close: a steep repulsion threw them out
+  # of the band (apf, 1000 episodes seed 8: 0.012 / 0.15 -> 0.857 / 64.8 steps,
+  # 0.006 / 0.25 -> 0.858 / 62.6)
+  repulsion: 0.006
+  d0_uav: 0.25

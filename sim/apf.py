@@ -9,7 +9,9 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   allocation is kept unless the new one is ``SWITCH_GAIN`` shorter (moving targets would
   otherwise make UAVs swap back and forth). The ``n`` UAVs of a target, sorted by bearing,
   get slots ``φ₀ + 2πm/n``, ``φ₀`` the circular mean of their offsets, so slots move as
-  little as possible. The attraction's *direction* is a guidance field onto a circle
+  little as possible. A UAV still in transit (beyond ``ring.outer``) counts at the offset
+  where it would be on the orbit now had it arrived already, so its ring-mates are spaced
+  for it when it comes in. The attraction's *direction* is a guidance field onto a circle
   around the target: outside it, along the tangent that joins the circle in the orbit's
   direction (a fixed wing arrives already turning, without overshoot); inside, outward
   and then tangential. Each target's orbit turns the way its UAVs already turn about it

@@ -86,3 +86,23 @@ def test_apf_action_is_bounded_and_aligned():
     F = np.array([[[3.0, 4.0], [0.3, 0.0]]], np.float32)
     a = apf.apf_action(F)
     assert np.allclose(a[0, 0], [0.6, 0.8]) and np.allclose(a[0, 1], [0.3, 0.0])
+
+
+def test_arrival_offset_moves_like_an_orbiting_ring_mate():
+    """A UAV in transit is slotted where it would be on the orbit now: its tangent point,
+    turned back by the orbit's rate times its time to get there. Flying that tangent at
+    full speed, its virtual bearing therefore advances at the orbit's rate, like a UAV
+    already on the circle; on the ring it is its own offset."""
+    r_c, r_out, vmax, s_orbit = 0.2, 0.28, 0.08, 0.725
+    omega, ivmax = s_orbit * vmax / r_c, 1.0 / vmax
+    assert apf._arrival_offset(0.1, 0.2, 1.0, r_c, omega, ivmax, r_out) == (0.1, 0.2)
+    for sd in (1.0, -1.0):
+        p = np.array([0.9, 0.0])
+        a = math.acos(r_c / 0.9)
+        tp = r_c * np.array([math.cos(a), sd * math.sin(a)])  # the tangent point
+        u = (tp - p) / np.linalg.norm(tp - p)
+        b0 = math.atan2(*apf._arrival_offset(*p, sd, r_c, omega, ivmax, r_out)[::-1])
+        dt = 2.0
+        p1 = p + u * vmax * dt
+        b1 = math.atan2(*apf._arrival_offset(*p1, sd, r_c, omega, ivmax, r_out)[::-1])
+        assert math.isclose(b1 - b0, sd * omega * dt, rel_tol=1e-6)

@@ -261,20 +261,39 @@ def test_without_force_same_episodes_zero_force():
     assert np.abs(a.force).sum() > 0 and not b.force.any()
 
 
-def _min_target_gap(mission, episodes=60, steps=200):
+def _target_paths(mission, episodes=60, steps=200):
+    """[episodes, steps, T, 2] target positions, flown by the SITL's world."""
     from uavbridge.sitl.world import World
 
-    gaps = []
+    paths = []
     for ep in range(episodes):
         w = World(mission, mission.uav.count, seed=7, env=0, episode=ep)
-        g = math.inf
+        path = []
         for _ in range(steps):
-            d = w.tgt[:, None, :2] - w.tgt[None, :, :2]
-            dist = np.hypot(d[..., 0], d[..., 1]) + np.eye(len(w.tgt)) * 9.0
-            g = min(g, float(dist.min()))
+            path.append(w.tgt[:, :2].copy())
             w.move_targets()
-        gaps.append(g)
-    return np.array(gaps)
+        paths.append(path)
+    return np.array(paths)
+
+
+def _min_target_gap(mission, episodes=60, steps=200):
+    p = _target_paths(mission, episodes, steps)
+    d = p[:, :, :, None] - p[:, :, None, :]
+    dist = np.hypot(d[..., 0], d[..., 1]) + np.eye(p.shape[2]) * 9.0
+    return dist.min(axis=(1, 2, 3))
+
+
+@pytest.mark.parametrize("name", ["s4", "s5"])
+def test_targets_stay_in_their_region(name):
+    """The separation push never carries a target out of its motion region: near a bound
+    its ring would leave the world (it did in 17 % of s5 episodes before the clamp)."""
+    from uavbridge.mission import load_mission
+
+    m = load_mission(name)
+    r = m.targets.motion.region
+    p = _target_paths(m)
+    assert p[..., 0].min() >= r.x.min - 1e-9 and p[..., 0].max() <= r.x.max + 1e-9
+    assert p[..., 1].min() >= r.y.min - 1e-9 and p[..., 1].max() <= r.y.max + 1e-9
 
 
 @pytest.mark.parametrize("name", ["s4", "s5"])

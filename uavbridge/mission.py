@@ -142,7 +142,8 @@ class Motion(_Float):
     """``random_waypoints``: where waypoints are drawn; default: the spawn region."""
     waypoint_radius: PosPositive = 0.05
     separation: PosPositive | None = None
-    """Moving targets steer apart when closer than this (u); unset: they ignore each other.
+    """Moving targets steer apart when closer than this (u), never out of ``region``;
+    unset: they ignore each other.
     Two rings can both be flown only if their targets are ≥ 2 × ``ring.outer`` apart
     (a UAV counts for its nearest target)."""
 
