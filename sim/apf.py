@@ -232,7 +232,6 @@ def _steer_round(i, fx, fy, uav, obst, obst_ok, g_uo, kin, P) -> tuple:
     return ux * amag, uy * amag
 
 
-
 @jit(inline="always")
 def _arrival_offset(px: float, py: float, sd: float, r_c: float, omega: float, ivmax: float,
                     r_out: float) -> tuple:
