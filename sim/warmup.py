@@ -18,6 +18,12 @@ def main() -> None:
     wv.geometry()
     wv.check()
     wv.observe(0)
+    # the realistic vehicle (guidance, airframe, wind, sensors)
+    from uavbridge.sim.fleet import RealisticFleet
+    fleet = RealisticFleet(env.mission, 2)
+    fleet.reset(np.zeros((2, 6)) + [0.0, 0.0, 60.0, 0.0, 0.05, 0.0])
+    fleet.step(np.zeros((2, 3)) + [0.0, 0.05, 60.0])
+    fleet.set_param(0, fleet.Q[0, 0])
     # the SITL's own kernels (guided env-step response, derived telemetry): compiled on
     # first use otherwise, which delays a fresh `uavbridge sitl`'s start and its Ctrl-C
     from uavbridge.sitl import telemetry as tm

@@ -18,9 +18,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from uavbridge.errors import MissionError
+from uavbridge.mission_realism import Response, Sensors, Wind
+from uavbridge.mission_types import NonNeg, Pos, PosPositive, Range, _Float, _Strict
 
 
 def _missions_dir() -> Path:
@@ -32,46 +34,6 @@ def _missions_dir() -> Path:
 
 
 MISSIONS_DIR = _missions_dir()
-
-Pos = Annotated[float, Field(allow_inf_nan=False)]
-PosPositive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
-
-
-class _Float(_Strict):
-    # YAML writes 1 for 1.0; accept ints where floats are meant (strict mode would not).
-    model_config = ConfigDict(extra="forbid", strict=False, frozen=True)
-
-
-class Range(_Float):
-    """A closed interval ``[min, max]`` written as a two-element list."""
-
-    min: Pos
-    max: Pos
-
-    @model_validator(mode="before")
-    @classmethod
-    def _from_list(cls, v: Any) -> Any:
-        if isinstance(v, (list, tuple)):
-            if len(v) != 2:
-                raise ValueError("expected [min, max]")
-            if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-                raise ValueError("expected two numbers [min, max]")
-            return {"min": v[0], "max": v[1]}
-        if not isinstance(v, dict):
-            raise ValueError("expected [min, max]")
-        return v
-
-    @model_validator(mode="after")
-    def _ordered(self) -> Range:
-        if self.max < self.min:
-            raise ValueError(f"max ({self.max}) is below min ({self.min})")
-        return self
-
 
 class Region(_Float):
     """An axis-aligned box in env units."""
@@ -100,6 +62,8 @@ class World(_Float):
     metres_per_unit: Annotated[float, Field(gt=0, le=100_000)]
     altitude: Annotated[float, Field(gt=0, le=5000)]
     """Cruise altitude above the origin, metres (the plane the 2-D task lives in)."""
+    wind: Wind | None = None
+    """Mean wind and gusts (``uavbridge/mission_realism.py``); absent: calm air."""
 
 
 class Limits(_Float):
@@ -132,6 +96,8 @@ class UavSpec(Limits):
     """Minimum distance between UAVs at spawn (when the region allows)."""
     spawn_heading_deg: Annotated[float, Field(ge=-360, le=360)] | None = None
     """Initial heading (0 = +x, counter-clockwise); None draws it at random."""
+    response: Response | None = None
+    """Airframe response (``uavbridge/mission_realism.py``); absent: ArduPlane's defaults."""
 
 
 class Motion(_Float):
@@ -246,6 +212,8 @@ class Mission(_Strict):
     task: Task
     rewards: Rewards = Rewards()
     apf: Apf = Apf()
+    sensors: Sensors | None = None
+    """GPS and attitude sensing (``uavbridge/mission_realism.py``); absent: ArduPilot's defaults."""
 
     @model_validator(mode="after")
     def _consistent(self) -> Mission:
@@ -304,6 +272,12 @@ class Mission(_Strict):
         # missions (and checkpoints) that predate them keep their hashes.
         if self.targets.motion.separation is None:
             ex["targets"] = {"motion": {"separation"}}
+        if self.world.wind is None:
+            ex["world"] = {"wind"}
+        if self.uav.response is None:
+            ex["uav"] = {"response"}
+        if self.sensors is None:
+            ex["sensors"] = True
         blob = json.dumps(self.model_dump(mode="json", exclude=ex), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()
 

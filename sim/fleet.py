@@ -1,0 +1,108 @@
+"""The realistic vehicle of one world, batched over its vehicles: wind → guidance →
+airframe → sensors, one physics step per call (the SITL's tick loop drives it).
+
+:func:`fleet_step` is the compiled step; every piece it calls is an inlined per-vehicle
+function, so a batched env can call the same pieces inside its own kernels. A world's
+parameters are drawn once per episode (:meth:`RealisticFleet.reset`) from the mission's
+ranges; each vehicle has its own row, so a parameter can later differ per vehicle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavbridge.mission import Mission
+from uavbridge.sim.airframe import AF_DIM, airframe_reset, airframe_step, ground_track
+from uavbridge.sim.guidance import guide
+from uavbridge.sim.jit import jit
+from uavbridge.sim.kernels import episode_key
+from uavbridge.sim.noise import STREAM_SENSORS, STREAM_WIND, stream_key
+from uavbridge.sim.realism_params import (
+    Q_DIM,
+    Q_WIND_E,
+    Q_WIND_N,
+    derive_row,
+    draw_row,
+    max_lag_ticks,
+    pack_ranges,
+)
+from uavbridge.sim.sensors import new_sensor_state, sense_batch, sense_reset_batch
+from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_X, S_Y
+from uavbridge.sim.wind import WS_DIM, WS_E, WS_N, wind_reset_batch, wind_step_one
+
+
+@jit
+def fleet_reset(seed, episode, lo, hi, Q, init, st, WS, keys, hist, sensed):
+    """Draw the world's row, put every vehicle in level flight at ``init[i]`` (vehicle.py
+    layout: x, y, alt, ψ, v) and start its gusts and sensors."""
+    wkey = episode_key(seed, 0, episode)
+    draw_row(wkey, lo, hi, Q[0])
+    for i in range(Q.shape[0]):
+        Q[i, :] = Q[0, :]
+        keys[i, 0] = stream_key(wkey, i, STREAM_WIND)
+        keys[i, 1] = stream_key(wkey, i, STREAM_SENSORS)
+        airframe_reset(st[i], init[i, S_X], init[i, S_Y], init[i, S_ALT], init[i, S_PSI],
+                       init[i, S_V], Q[i, Q_WIND_E], Q[i, Q_WIND_N])
+    wind_reset_batch(WS, Q, keys[:, 0])
+    for i in range(Q.shape[0]):  # level start in the wind actually felt
+        airframe_reset(st[i], init[i, S_X], init[i, S_Y], init[i, S_ALT], init[i, S_PSI],
+                       init[i, S_V], WS[i, WS_E], WS[i, WS_N])
+    sense_reset_batch(hist, sensed, st)
+
+
+@jit
+def fleet_step(st, setpoints, mask, Q, WS, keys, hist, sensed, demands, tick):
+    """One physics step of the vehicles in ``mask`` toward ``setpoints[N, 3]`` (course rad,
+    airspeed u/s, altitude m); every vehicle's sensors update. ``tick`` ≥ 1."""
+    for i in range(st.shape[0]):
+        if not mask[i]:
+            continue
+        wind_step_one(WS[i], Q[i], st[i, S_V], keys[i, 0], tick)
+        course, vg = ground_track(st[i])
+        b, v, a = guide(setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], course, vg, Q[i])
+        demands[i, 0], demands[i, 1], demands[i, 2] = b, v, a
+        airframe_step(st[i], b, v, a, WS[i, WS_E], WS[i, WS_N], Q[i])
+    sense_batch(hist, sensed, st, Q, keys[:, 1], tick)
+
+
+class RealisticFleet:
+    """Arrays of ``n`` realistic vehicles of one mission world.
+
+    ``state`` (true, ``AF_DIM`` columns), ``sensed`` (what telemetry reports), ``Q`` (one
+    parameter row per vehicle), ``wind`` (``WS_DIM``: the wind each vehicle feels),
+    ``demands`` (the last guidance output: bank, airspeed, altitude).
+    """
+
+    def __init__(self, mission: Mission, n: int, profile: str = "ardupilot",
+                 physics_hz: float = 50.0, seed: int | None = None) -> None:
+        self.mission, self.n = mission, n
+        self.seed = mission.seed if seed is None else seed
+        self.lo, self.hi = pack_ranges(mission, profile, physics_hz)
+        self.h = 1.0 / physics_hz
+        self.Q = np.zeros((n, Q_DIM))
+        self.state = np.zeros((n, AF_DIM))
+        self.wind = np.zeros((n, WS_DIM))
+        self.keys = np.zeros((n, 2), np.uint64)
+        self.hist, self.sensed = new_sensor_state(n, max_lag_ticks(self.hi))
+        self.demands = np.zeros((n, 3))
+        self.mask = np.ones(n, np.bool_)
+        self.tick = 0
+
+    def reset(self, init: np.ndarray, episode: int = 0) -> None:
+        """New episode: draw its parameters, start level at ``init[n, ≥5]`` (vehicle.py layout)."""
+        fleet_reset(np.uint64(self.seed), np.uint64(episode), self.lo, self.hi, self.Q,
+                    np.ascontiguousarray(init, np.float64), self.state, self.wind, self.keys,
+                    self.hist, self.sensed)
+        self.tick = 0
+
+    def step(self, setpoints: np.ndarray) -> None:
+        self.tick += 1
+        fleet_step(self.state, setpoints, self.mask, self.Q, self.wind, self.keys, self.hist,
+                   self.sensed, self.demands, self.tick)
+
+    def set_param(self, index: int, value: float, vehicle: int | None = None) -> None:
+        """Change one parameter column (all vehicles, or one) and re-derive its row."""
+        rows = range(self.n) if vehicle is None else (vehicle,)
+        for i in rows:
+            self.Q[i, index] = value
+            derive_row(self.Q[i])

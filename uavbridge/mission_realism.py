@@ -1,0 +1,81 @@
+"""The mission blocks of the realistic vehicle: airframe response, wind, sensors.
+
+Each block is optional. An absent block means "ArduPlane's / ArduPilot SITL's defaults"
+(the values below) and leaves the mission's hashes unchanged, so missions and checkpoints
+that predate these blocks keep loading. Unlike the rest of the mission these blocks are in
+SI units (metres, m/s, seconds, degrees), the units autopilot parameters use; the packing
+(``sim/realism_params.py``) converts them to env units once.
+
+A field typed :func:`~uavbridge.mission_types.spread` takes one number or ``[min, max]``:
+each episode draws its value uniformly from the range (from the episode's seed).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import ConfigDict, Field
+
+from uavbridge.mission_types import _Float, spread
+
+
+class _Block(_Float):
+    # defaults are written as numbers / lists: validate them into Ranges like file input
+    model_config = ConfigDict(extra="forbid", strict=False, frozen=True, validate_default=True)
+
+
+class Response(_Block):
+    """``uav.response``: how the airframe answers guidance (``sim/guidance.py``,
+    ``sim/airframe.py``). Bank limit, speed range, acceleration and climb limits come from
+    the ``uav:`` block itself (``max_bank_deg`` 0 means ArduPlane's 45°)."""
+
+    roll_tau: spread(0.0, 5.0, lo_open=True) = [0.5, 0.5]
+    """s, ArduPlane ``RLL2SRV_TCONST``: bank follows its demand with this time constant."""
+    roll_rate_max_deg: Annotated[float, Field(ge=0, le=720)] = 0.0
+    """deg/s, ArduPlane ``RLL2SRV_RMAX``; 0 = no limit (ArduPlane's default)."""
+    airspeed_tau: Annotated[float, Field(gt=0, le=60)] = 5.0
+    """s, ArduPlane ``TECS_TIME_CONST``: airspeed follows its demand (within ``max_accel``)."""
+    altitude_tau: Annotated[float, Field(gt=0, le=60)] = 5.0
+    """s, TECS's height loop (``TECS_TIME_CONST``), within ``max_climb_rate``."""
+    l1_period: Annotated[float, Field(ge=1, le=60)] = 17.0
+    """s, ArduPlane ``NAVL1_PERIOD``."""
+    l1_damping: Annotated[float, Field(ge=0.6, le=1.0)] = 0.75
+    """ArduPlane ``NAVL1_DAMPING``."""
+    px4_roll_tau: spread(0.0, 5.0, lo_open=True) = [0.4, 0.4]
+    """s, PX4 ``FW_R_TC``: the PX4 profile's bank time constant."""
+    npfg_period: Annotated[float, Field(ge=1, le=60)] = 10.0
+    """s, PX4 ``NPFG_PERIOD``."""
+    npfg_damping: Annotated[float, Field(ge=0.1, le=1.0)] = 0.7
+    """PX4 ``NPFG_DAMPING``."""
+
+
+class Wind(_Block):
+    """``world.wind``: mean wind plus Dryden gusts (``sim/wind.py``), drawn per episode."""
+
+    speed: spread(0.0, 40.0) = [0.0, 0.0]
+    """m/s, the mean wind (ArduPilot ``SIM_WIND_SPD``)."""
+    direction_deg: spread(0.0, 360.0) = [0.0, 360.0]
+    """deg, meteorological: where the wind blows FROM, clockwise from north (270 = a west
+    wind, blowing toward the east); ArduPilot ``SIM_WIND_DIR``."""
+    gusts: spread(0.0, 10.0) = [0.0, 0.0]
+    """m/s, the Dryden horizontal gust intensity σ_u = σ_v (ArduPilot ``SIM_WIND_TURB``).
+    MIL-F-8785C at 60 m: light turbulence ≈ 1.2, moderate ≈ 2.4."""
+
+
+class Sensors(_Block):
+    """``sensors``: what the autopilot senses (``sim/sensors.py``); telemetry is built from it."""
+
+    gps_rate_hz: Annotated[float, Field(ge=1, le=50)] = 5.0
+    """GPS fixes per second (ArduPilot ``SIM_GPS_HZ``)."""
+    gps_lag_ms: spread(0.0, 1000.0) = [100.0, 100.0]
+    """A fix reports the position of this long ago (``SIM_GPS_LAG_MS``)."""
+    gps_noise_m: spread(0.0, 50.0) = [0.0, 0.0]
+    """σ of the horizontal position noise per axis, metres (``SIM_GPS_NOISE``)."""
+    gps_vel_noise: Annotated[float, Field(ge=0, le=10)] = 0.0
+    """σ of the GPS ground-velocity noise per axis, m/s."""
+    alt_noise_m: Annotated[float, Field(ge=0, le=50)] = 0.0
+    """σ of the barometric altitude noise, metres (``SIM_BARO_RND``)."""
+    heading_noise_deg: Annotated[float, Field(ge=0, le=45)] = 0.0
+    """σ of the heading noise (compass / AHRS yaw)."""
+    attitude_noise_deg: Annotated[float, Field(ge=0, le=45)] = 0.0
+    """σ of the roll noise (AHRS)."""
