@@ -15,7 +15,7 @@ from uavbridge.mission import Mission
 from uavbridge.sim.airframe import AF_DIM, airframe_reset, airframe_step, ground_track
 from uavbridge.sim.guidance import guide
 from uavbridge.sim.jit import jit
-from uavbridge.sim.kernels import episode_key
+from uavbridge.sim.rng import episode_key
 from uavbridge.sim.noise import STREAM_SENSORS, STREAM_WIND, stream_key
 from uavbridge.sim.realism_params import (
     Q_DIM,
@@ -74,7 +74,10 @@ class RealisticFleet:
     """
 
     def __init__(self, mission: Mission, n: int, profile: str = "ardupilot",
-                 physics_hz: float = 50.0, seed: int | None = None) -> None:
+                 physics_hz: float = 50.0, seed: int | None = None,
+                 max_lag_s: float | None = None) -> None:
+        if not 50.0 <= physics_hz <= 1000.0:
+            raise ValueError(f"physics rate must lie in 50…1000 Hz, got {physics_hz:g}")
         self.mission, self.n = mission, n
         self.seed = mission.seed if seed is None else seed
         self.lo, self.hi = pack_ranges(mission, profile, physics_hz)
@@ -83,13 +86,17 @@ class RealisticFleet:
         self.state = np.zeros((n, AF_DIM))
         self.wind = np.zeros((n, WS_DIM))
         self.keys = np.zeros((n, 2), np.uint64)
-        self.hist, self.sensed = new_sensor_state(n, max_lag_ticks(self.hi))
+        # the ring buffer covers the mission's largest latency, or ``max_lag_s`` (a SITL
+        # whose latency can be raised at run time)
+        lag = max_lag_ticks(self.hi) if max_lag_s is None else int(round(max_lag_s * physics_hz))
+        self.hist, self.sensed = new_sensor_state(n, max(lag, max_lag_ticks(self.hi)))
         self.demands = np.zeros((n, 3))
         self.mask = np.ones(n, np.bool_)
         self.tick = 0
 
     def reset(self, init: np.ndarray, episode: int = 0) -> None:
-        """New episode: draw its parameters, start level at ``init[n, ≥5]`` (vehicle.py layout)."""
+        """New episode: draw its parameters; start level at ``init[n, ≥5]`` (vehicle.py
+        layout)."""
         fleet_reset(np.uint64(self.seed), np.uint64(episode), self.lo, self.hi, self.Q,
                     np.ascontiguousarray(init, np.float64), self.state, self.wind, self.keys,
                     self.hist, self.sensed)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from uavbridge.sim.jit import jit
-from uavbridge.sim.kernels import _mix, uniform
+from uavbridge.sim.rng import _mix, uniform
 
 STREAM_WIND, STREAM_SENSORS = 1, 2
 

@@ -17,7 +17,7 @@ import numpy as np
 from uavbridge.mission import Mission
 from uavbridge.mission_realism import Response, Sensors, Wind
 from uavbridge.sim.jit import jit
-from uavbridge.sim.kernels import uniform
+from uavbridge.sim.rng import uniform
 from uavbridge.sim.vehicle import G
 
 _NAMES = (

@@ -203,3 +203,22 @@ def test_fleet_turns_to_a_new_course_with_lag():
     # a 90° turn at a 60°/s env rate takes 1.5 s; L1 + roll lag take longer
     assert abs(wrap_angle(psi[int(1.5 * HZ)] - math.pi / 2)) > math.radians(20)
     assert np.array_equal(f.state[0, [S_PSI, S_V]], f.state[1, [S_PSI, S_V]])
+
+
+def test_physics_rate_barely_changes_the_flight():
+    """The first-order steps are exact; only the turn's midpoint rule depends on h."""
+    ends = []
+    for hz in (50.0, 200.0):
+        f = RealisticFleet(M, 1, physics_hz=hz)
+        init = np.zeros((1, STATE_DIM))
+        init[0, S_ALT], init[0, S_V] = 60.0, 12.0 / MPU
+        f.reset(init)
+        sp = np.array([[2.0, 18.0 / MPU, 70.0]])
+        for _ in range(int(10 * hz)):
+            f.step(sp)
+        ends.append(f.state[0].copy())
+    a, b = ends
+    assert math.hypot(*(a[[S_X, S_Y]] - b[[S_X, S_Y]])) * MPU < 0.5  # metres after 10 s
+    assert abs(wrap_angle(a[S_PSI] - b[S_PSI])) < math.radians(0.5)
+    with pytest.raises(ValueError, match="50"):
+        RealisticFleet(M, 1, physics_hz=20.0)

@@ -95,7 +95,8 @@ def test_draws_stay_in_the_ranges_and_vary_by_seed():
     rows = np.zeros((200, Q_DIM))
     for k in range(200):
         draw_row(np.uint64(k), lo, hi, rows[k])
-    spd, d, sig = rows[:, Q_WIND_SPD] * mpu, np.degrees(rows[:, Q_WIND_DIR]), rows[:, Q_GUST_SIG] * mpu
+    spd, sig = rows[:, Q_WIND_SPD] * mpu, rows[:, Q_GUST_SIG] * mpu
+    d = np.degrees(rows[:, Q_WIND_DIR])
     assert spd.min() >= 2 and spd.max() <= 7 and spd.std() > 1
     assert d.min() >= 90 and d.max() <= 180
     assert sig.min() >= 0.5 and sig.max() <= 1.5
