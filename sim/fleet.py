@@ -16,7 +16,7 @@ from uavbridge.sim.airframe import AF_DIM, airframe_reset, airframe_step, ground
 from uavbridge.sim.guidance import guide
 from uavbridge.sim.jit import jit
 from uavbridge.sim.rng import episode_key
-from uavbridge.sim.noise import STREAM_SENSORS, STREAM_WIND, stream_key
+from uavbridge.sim.noise import STREAM_PARAMS, STREAM_SENSORS, STREAM_WIND, stream_key
 from uavbridge.sim.realism_params import (
     Q_DIM,
     Q_WIND_E,
@@ -32,10 +32,12 @@ from uavbridge.sim.wind import WS_DIM, WS_E, WS_N, wind_reset_batch, wind_step_o
 
 
 @jit
-def fleet_reset(seed, episode, lo, hi, Q, init, st, WS, keys, hist, sensed):
+def fleet_reset(world_key, lo, hi, Q, init, st, WS, keys, hist, sensed):
     """Draw the world's row, put every vehicle in level flight at ``init[i]`` (vehicle.py
-    layout: x, y, alt, ψ, v) and start its gusts and sensors."""
-    wkey = episode_key(seed, 0, episode)
+    layout: x, y, alt, ψ, v) and start its gusts and sensors. ``world_key``: the episode's
+    key (``rng.episode_key``, as the env's world draw), so env and SITL draw the same
+    realism for the same episode."""
+    wkey = stream_key(world_key, 0, STREAM_PARAMS)
     draw_row(wkey, lo, hi, Q[0])
     for i in range(Q.shape[0]):
         Q[i, :] = Q[0, :]
@@ -94,10 +96,11 @@ class RealisticFleet:
         self.mask = np.ones(n, np.bool_)
         self.tick = 0
 
-    def reset(self, init: np.ndarray, episode: int = 0) -> None:
-        """New episode: draw its parameters; start level at ``init[n, ≥5]`` (vehicle.py
-        layout)."""
-        fleet_reset(np.uint64(self.seed), np.uint64(episode), self.lo, self.hi, self.Q,
+    def reset(self, init: np.ndarray, env: int = 0, episode: int = 0) -> None:
+        """New episode (env ``env``'s ``episode``-th, as ``rng.episode_key`` numbers them):
+        draw its parameters; start level at ``init[n, ≥5]`` (vehicle.py layout)."""
+        key = np.uint64(episode_key(np.uint64(self.seed), np.uint64(env), np.uint64(episode)))
+        fleet_reset(key, self.lo, self.hi, self.Q,
                     np.ascontiguousarray(init, np.float64), self.state, self.wind, self.keys,
                     self.hist, self.sensed)
         self.tick = 0

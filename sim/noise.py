@@ -11,7 +11,7 @@ import numpy as np
 from uavbridge.sim.jit import jit
 from uavbridge.sim.rng import _mix, uniform
 
-STREAM_WIND, STREAM_SENSORS = 1, 2
+STREAM_PARAMS, STREAM_WIND, STREAM_SENSORS = 1, 2, 3
 
 
 @jit(inline="always")

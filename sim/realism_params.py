@@ -69,14 +69,21 @@ def dryden_scales(alt_m: float) -> tuple[float, float]:
     return lu_ft * 0.3048, 0.5 * lu_ft * 0.3048
 
 
-def nav_gain(m: Mission, profile: str) -> float:
+def nav_k(profile: str, period: float, damping: float) -> float:
     """``K`` of ``a = K · V · sin η``. ArduPlane's L1: ``a = 2V²/L1 · sin η`` with
     ``L1 = period·damping·V/π``, so ``K = 2π / (period·damping)``. PX4 (NPFG-like
     proportional course gain): ``K = 4π·damping / period``."""
+    if profile == "px4":
+        return 4.0 * math.pi * damping / period
+    return 2.0 * math.pi / (period * damping)
+
+
+def nav_gain(m: Mission, profile: str) -> float:
+    """The mission's ``K`` (``uav.response``'s L1 or NPFG period and damping)."""
     r = m.uav.response or Response()
     if profile == "px4":
-        return 4.0 * math.pi * r.npfg_damping / r.npfg_period
-    return 2.0 * math.pi / (r.l1_period * r.l1_damping)
+        return nav_k(profile, r.npfg_period, r.npfg_damping)
+    return nav_k(profile, r.l1_period, r.l1_damping)
 
 
 def pack_ranges(m: Mission, profile: str = "ardupilot", physics_hz: float = 50.0,
