@@ -87,7 +87,7 @@ def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
 def test_checkpoint_policy_flies(sitl_env):
     from pathlib import Path
 
-    from uavbridge.policies.common import resolve_policy_path
+    from uavbridge.policies.checkpoint import resolve_policy_path
     if not Path(resolve_policy_path("s3.pt")).is_file():
         pytest.skip("no shipped s3.pt")
     sitl, connect, _ = sitl_env(start="air", speedup=20.0)
@@ -98,7 +98,7 @@ def test_checkpoint_policy_flies(sitl_env):
 def test_checkpoint_for_another_mission_is_refused(capsys):
     from pathlib import Path
 
-    from uavbridge.policies.common import resolve_policy_path
+    from uavbridge.policies.checkpoint import resolve_policy_path
     if not Path(resolve_policy_path("s3.pt")).is_file():
         pytest.skip("no shipped s3.pt")
     assert main(["fly", "--policy", "s3.pt", "--mission", "s4"]) == 2

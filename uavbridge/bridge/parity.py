@@ -18,11 +18,8 @@ from uavbridge.mission import load_mission
 
 def env_policy(mission, policy: str):
     """The env-side policy of ``eval``: ``apf`` or a checkpoint's actor."""
-    from uavbridge.sim.rollout import apf_policy
-    if policy == "apf":
-        return apf_policy
-    from uavbridge.policies.common import load_policy, torch_policy
-    return torch_policy(load_policy(policy, mission)[0])
+    from uavbridge.policies.registry import env_policy as registered
+    return registered(policy, mission)[0]
 
 
 def env_episode(mission, policy: str, seed: int) -> dict:
