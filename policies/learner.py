@@ -248,8 +248,12 @@ def restore_training_state(R: dict, parts: dict, env, run, buf: ReplayBuffer | N
         buf.load_state_dict(R["buffer"])
     env_restore(env, R["env"])
     if rng is not None:
+        if not isinstance(R.get("rng"), str):
+            raise CheckpointError("resume.pt: its RNG state is in an older layout; this run "
+                                  "cannot continue exactly (start a new one)")
         rng.bit_generator.state = json.loads(R["rng"])
-    torch.set_rng_state(R["torch_rng"])
+    if "torch_rng" in R:  # on-policy runs saved before it was kept do not draw from it
+        torch.set_rng_state(R["torch_rng"])
     run.load_state_dict(R)
     return tuple(R[k].numpy().copy() for k in arrays)
 

@@ -69,8 +69,7 @@ class Args(OffPolicyArgs):
     """``velocity`` form only: a sample whose nearest obstacle is closer than
     ``c2_obstacle_range`` weighs up to ``1 + c2_obstacle_weight`` (linearly in the gap).
     The velocity form weighs every sample alike, so the few near an obstacle — where the
-    field's steering is precise and a miss ends the episode — teach little (s5: the actor
-    hit obstacles in transit 2.5× as often as the apf expert it learns from)"""
+    field's steering is precise and a miss ends the episode — teach little"""
     c2_obstacle_range: float = 0.25
     """surface gap (/ L, the observation's ``obstacle0.gap``) where that weight starts"""
     beta_min: float = 0.05
@@ -85,8 +84,8 @@ class Args(OffPolicyArgs):
     whose slow formation phase then raises the step cost)"""
     beta_cap: float = 1.0
     """DDP mode only: β₁ never above this. DDP gives the weight to the critic whose loss
-    gradient changes most — on s4 that is a Critic1 still far from right (β₁ → 0.75), and
-    the actor, no longer held by the field, collides (0.97 collisions at 11 min)"""
+    gradient changes most — on s4 that is a Critic1 still far from right, and the actor,
+    no longer held by the field, collides"""
     beta_cap_final: float | None = None
     """DDP mode only: if set, the cap rises linearly from ``beta_cap`` to this between the
     budget fractions ``cap_ramp`` (a Critic1 trained for a while can be given more say;
