@@ -72,6 +72,12 @@ def test_resume_mismatch(tmp_path):
         train(small_args(tmp_path, env_steps=512, envs=4, resume=str(tmp_path / "run")))
     with pytest.raises(CheckpointError, match="no resume checkpoint"):
         train(small_args(tmp_path, env_steps=512, resume=str(tmp_path / "nowhere")))
+    # a resume.pt whose numpy RNG state is not the shared JSON layout cannot continue exactly
+    R = torch.load(tmp_path / "run" / "resume.pt", weights_only=True)
+    R["rng"] = {"bit_generator": "PCG64"}
+    torch.save(R, tmp_path / "run" / "resume.pt")
+    with pytest.raises(CheckpointError, match="older layout"):
+        train(small_args(tmp_path, env_steps=512, resume=str(tmp_path / "run")))
 
 
 # -- bad checkpoints ----------------------------------------------------------------------
