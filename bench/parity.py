@@ -10,7 +10,7 @@ first episode of seed s (one SITL per episode); ``--set``: the set of ``eval --e
 import argparse
 import json
 
-from uavbridge.bridge.parity import run_parity, run_parity_set
+from uavbridge.harness.parity import run_parity, run_parity_set
 
 p = argparse.ArgumentParser()
 p.add_argument("--mission", default="s4")

@@ -14,7 +14,7 @@ from bridge_helpers import fly
 
 from uavbridge.bridge.controller import FlightError
 from uavbridge.bridge.mcaplog import read
-from uavbridge.sitl.modes import Mode
+from uavbridge.mavlink.modes import Mode
 
 
 def test_lost_vehicle_is_masked_and_the_others_fly_on(sitl_env, tmp_path):

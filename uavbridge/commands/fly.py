@@ -64,7 +64,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     mission = load_mission(args.mission)
     key = None
     if args.signing_key_file:
-        from uavbridge.sitl.signing import load_key
+        from uavbridge.mavlink.signing import load_key
         key = load_key(args.signing_key_file)
     act, label = make_policy(policy, mission, strict_mission=not args.any_mission)
     many = args.episodes > 1 or seed is not None
