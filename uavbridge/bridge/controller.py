@@ -29,6 +29,7 @@ from uavbridge.bridge.worldview import WorldView
 from uavbridge.mavlink.geo import Geo
 from uavbridge.mavlink.modes import Mode, Profile
 from uavbridge.mission import Mission
+from uavbridge.sim.outcome import episode_outcome
 from uavbridge.sim.vehicle import S_X, pack_limits
 
 __all__ = ["Flight", "FlightError", "FlyOptions"]
@@ -97,6 +98,8 @@ class Flight:
         v.check()
         v.observe(0)
         self.act(v)
+        episode_outcome(0, self.m.task.hold_steps, False, False, 0,
+                        self.opt.max_steps or self.m.world.max_steps)  # this call's signature
         v.uav[:] = 0.0
         v.uav_ok[:] = False
         v.tgt_ok[:] = False
