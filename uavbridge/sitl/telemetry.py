@@ -17,7 +17,9 @@ from uavbridge.sim.jit import jit
 from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, S_X, S_Y
 
 M = mav
-_psi_to_yaw = jit(inline="always")(psi_to_yaw)  # the one definition, compiled in
+# The one definition, compiled in. numba re-validates compute_derived's cache by this file
+# only: after editing psi_to_yaw, touch this file (or clear the cache).
+_psi_to_yaw = jit(inline="always")(psi_to_yaw)
 HEARTBEAT, SYS_STATUS = M.MAVLINK_MSG_ID_HEARTBEAT, M.MAVLINK_MSG_ID_SYS_STATUS
 SYSTEM_TIME, GPS_RAW_INT = M.MAVLINK_MSG_ID_SYSTEM_TIME, M.MAVLINK_MSG_ID_GPS_RAW_INT
 ATTITUDE, LOCAL_POSITION_NED = M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED
