@@ -78,12 +78,10 @@ def nav_k(profile: str, period: float, damping: float) -> float:
     return 2.0 * math.pi / (period * damping)
 
 
-def nav_gain(m: Mission, profile: str) -> float:
-    """The mission's ``K`` (``uav.response``'s L1 or NPFG period and damping)."""
+def nav_params(m: Mission, profile: str) -> tuple[float, float]:
+    """The mission's (period, damping) of the profile's lateral guidance (L1 or NPFG)."""
     r = m.uav.response or Response()
-    if profile == "px4":
-        return nav_k(profile, r.npfg_period, r.npfg_damping)
-    return nav_k(profile, r.l1_period, r.l1_damping)
+    return (r.npfg_period, r.npfg_damping) if profile == "px4" else (r.l1_period, r.l1_damping)
 
 
 def pack_ranges(m: Mission, profile: str = "ardupilot", physics_hz: float = 50.0,
@@ -107,7 +105,7 @@ def pack_ranges(m: Mission, profile: str = "ardupilot", physics_hz: float = 50.0
     put(Q_ROLL_TAU, tau.min, tau.max)
     put(Q_ROLL_RMAX, math.radians(r.roll_rate_max_deg))
     put(Q_BANK_MAX, math.radians(m.uav.max_bank_deg or DEFAULT_BANK_DEG))
-    put(Q_NAV_K, nav_gain(m, profile))
+    put(Q_NAV_K, nav_k(profile, *nav_params(m, profile)))
     put(Q_V_TAU, r.airspeed_tau)
     put(Q_AMAX, m.uav.max_accel)
     put(Q_VMIN, m.uav.min_speed)

@@ -35,8 +35,10 @@ class Response(_Block):
     """deg/s, ArduPlane ``RLL2SRV_RMAX``; 0 = no limit (ArduPlane's default)."""
     airspeed_tau: Annotated[float, Field(gt=0, le=60)] = 5.0
     """s, ArduPlane ``TECS_TIME_CONST``: airspeed follows its demand (within ``max_accel``)."""
-    altitude_tau: Annotated[float, Field(gt=0, le=60)] = 5.0
-    """s, TECS's height loop (``TECS_TIME_CONST``), within ``max_climb_rate``."""
+    altitude_tau: Annotated[float, Field(gt=0, le=60)] = 1.0
+    """s: the height closes on its target first-order with this, the climb rate capped at
+    ``max_climb_rate`` (``TECS_CLMB_MAX``) — TECS climbs at its limit, then tracks its
+    rate-limited height demand within about a second."""
     l1_period: Annotated[float, Field(ge=1, le=60)] = 17.0
     """s, ArduPlane ``NAVL1_PERIOD``."""
     l1_damping: Annotated[float, Field(ge=0.6, le=1.0)] = 0.75

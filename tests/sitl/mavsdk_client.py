@@ -56,9 +56,9 @@ def main() -> None:
     off = Offboard(system)
     off.set_velocity_ned(VelocityNedYaw(0.0, 15.0, 0.0, 90.0))  # east at 15 m/s
     off.start()
-    time.sleep(3.0)
-    v = tel.velocity_ned()
-    assert abs(v.east_m_s - 15.0) < 1.0 and abs(v.north_m_s) < 1.0, v
+    # the realistic vehicle turns and speeds up with its guidance, roll and speed lags
+    until(lambda: (lambda v: abs(v.east_m_s - 15.0) < 1.0 and abs(v.north_m_s) < 1.0)(
+        tel.velocity_ned()), 20, "east at 15 m/s")
     assert FlightMode(tel.flight_mode()) == FlightMode.OFFBOARD, tel.flight_mode()
     off.stop()
     print("OK offboard", flush=True)

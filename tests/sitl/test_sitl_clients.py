@@ -85,7 +85,7 @@ def _mavproxy_session(tmp_path):
                 mark[0] = 0
                 expect(f"Detected vehicle {sysid}:1")
             mark[0] = 0
-            expect("Received 25 parameters")       # fetched on connect (MAVFTP NAKed → PARAM_*)
+            expect(f"Received {len(sitl.aps[0].params)} parameters")  # on connect (MAVFTP NAKed → PARAM_*)
             send("param show AIRSPEED_MAX")
             expect("AIRSPEED_MAX     20.0")
             send("fence list")

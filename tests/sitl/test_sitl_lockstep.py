@@ -16,7 +16,8 @@ from uavbridge.sitl.server import Sitl
 
 
 def _sitl(**kw) -> Sitl:
-    opt = SitlOptions(**{"n": 2, "mission": "s4", "start": "air", "gcs_port": 0, "api_port_base": 0,
+    opt = SitlOptions(**{"n": 2, "mission": "s4", "start": "air", "fidelity": "env",
+                         "gcs_port": 0, "api_port_base": 0,
                          "local_port_base": 0, "tracker_port": 0, "quiet": True, **kw})
     s = Sitl(opt)
     s.open()

@@ -109,8 +109,9 @@ def test_fuzzed_datagrams_leave_it_alive_and_serving(sitl_factory):
 
 def _trajectory(sitl_factory, speedup: float, sim_s: float = 6.0, n: int = 3):
     """Positions of n vehicles, keyed by (sysid, ms since that vehicle armed), for a fixed
-    command sequence: upload a one-waypoint mission, AUTO, arm."""
-    sitl, gcs = sitl_factory(n=n, speedup=speedup, seed=7)
+    command sequence: upload a one-waypoint mission, AUTO, arm. The env twin: the realistic
+    vehicle's GPS fixes keep their own clock, so its samples shift with the arming tick."""
+    sitl, gcs = sitl_factory(n=n, speedup=speedup, seed=7, fidelity="env")
     t_arm = {}
     for i in range(n):
         assert gcs.command(i, A.MAV_CMD_SET_MESSAGE_INTERVAL, 33, 20_000) == 0  # every tick

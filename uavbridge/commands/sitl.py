@@ -30,6 +30,17 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--log", help="write vehicle and target states to this MCAP file")
     p.add_argument("--duration", type=float, default=None, help="stop after this many sim seconds")
     p.add_argument("--quiet", action="store_true", help="no endpoint table at start")
+    p.add_argument("--fidelity", default="real", choices=["real", "env"],
+                   help="real: autopilot guidance, airframe lags, wind, sensor latency and "
+                        "noise (default); env: the env's step, the deterministic twin of eval")
+    p.add_argument("--model", default="kinematic",
+                   help="airframe under --fidelity real: kinematic (default) or jsbsim")
+    p.add_argument("--wind", type=float, default=None, metavar="M_S",
+                   help="mean wind speed, m/s (overrides the mission's world.wind)")
+    p.add_argument("--wind-dir", type=float, default=None, metavar="DEG",
+                   help="where the wind blows from, deg clockwise from north (270: a west wind)")
+    p.add_argument("--gusts", type=float, default=None, metavar="M_S",
+                   help="Dryden gust intensity, m/s (about 1.2 light, 2.4 moderate)")
     return p
 
 
@@ -43,7 +54,9 @@ def run(args: argparse.Namespace) -> int:
                       seed=args.seed, bind=args.bind, gcs_port=args.gcs_port,
                       api_port_base=args.api_port_base, local_port_base=args.port_base,
                       tracker_port=args.tracker_port, tracker_sysid=args.tracker_sysid,
-                      signing_key=key, start=args.start, log=args.log, quiet=args.quiet)
+                      signing_key=key, start=args.start, log=args.log, quiet=args.quiet,
+                      fidelity=args.fidelity, model=args.model, wind=args.wind,
+                      wind_dir=args.wind_dir, gusts=args.gusts)
     sitl = Sitl(opt)
     sitl.open()
     stop = threading.Event()

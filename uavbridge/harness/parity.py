@@ -39,7 +39,7 @@ def fly_episode(mission_name: str, policy: str, seed: int, speedup: float,
     from uavbridge.commands.fly import fly
     m = load_mission(mission_name)
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air", handshake_speedup=1.0)
+                    seed=seed, start="air", handshake_speedup=1.0, fidelity="env")
     # --seed s: the SITL's scenario reset to episode 0 of seed s (the same world, restarted
     # at the env's initial state) and lockstep, as `fly --episodes 1 --seed s`
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
@@ -103,7 +103,7 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     m = load_mission(mission_name)
     e = evaluate(m, env_policy(m, policy), episodes, seed)
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air", handshake_speedup=1.0)
+                    seed=seed, start="air", handshake_speedup=1.0, fidelity="env")
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=episodes, seed=seed, end="loiter",
                             signing_key_file=None, heartbeat_timeout=10.0, any_mission=False,

@@ -131,7 +131,8 @@ def wire_trace(mission_name: str, policy: str, episode: int = 0, episodes: int =
                          **fly_options)
         fl = Traced(m, act, label, opt)
         st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                        seed=seed, start="air", handshake_speedup=1.0, guided_response=guided_response)
+                        seed=seed, start="air", handshake_speedup=1.0, guided_response=guided_response,
+                        fidelity="env")
         probe = _Probe(st.sitl)
         with st:
             fl.opt.connect = st.connect

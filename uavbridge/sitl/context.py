@@ -21,11 +21,13 @@ from uavbridge.sitl.transport import UdpEndpoint
 
 
 class SitlControl(Protocol):
-    """The SITL-only commands (docs/sitl.md): scenario reset and lockstep."""
+    """The SITL-only commands (docs/sitl.md): scenario reset and lockstep; a parameter write
+    that changes the simulation."""
 
     def reset_episode(self, episode: int, of: int, seed: int | None = None) -> None: ...
     def lockstep_grant(self, until_ms: int) -> int: ...
     def lockstep_off(self, why: str) -> None: ...
+    def param_changed(self, i: int, name: str, value: float) -> None: ...
 
 
 @dataclass

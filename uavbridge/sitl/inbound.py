@@ -118,6 +118,7 @@ class Inbound:
         if p is None:
             self.ctx.counters["param_unknown"] += 1
             return
+        self.ctx.control.param_changed(i, p.name, p.value)
         self.ctx.broadcast(i, self._param_msg(i, pt.index[p.name]))
 
     def _param_msg(self, i: int, k: int):

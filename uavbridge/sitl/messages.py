@@ -33,7 +33,7 @@ class Messages:
         if s._dtick != s.clock.tick:
             s._dtick = s.clock.tick
             g = s.geo
-            tm.compute_derived(s.states, s.prev_alt, s.dt, g.lat0, g.lon0, g.m_per_deg_lat,
+            tm.compute_derived(s.phys.af_sensed, g.lat0, g.lon0, g.m_per_deg_lat,
                                g.m_per_deg_lon, s.mpu, s.D)
         return s.D
 
@@ -90,8 +90,8 @@ class Messages:
             fix = 0 if not ap.healthy else 3
             return M.MAVLink_gps_raw_int_message(
                 int(s.clock.sim_time * 1e6), fix, int(round(r[D.D_LAT] * 1e7)), int(round(r[D.D_LON] * 1e7)),
-                int((s.geo.alt0 + r[D.D_ALT]) * 1000), 121, 200, int(r[D.D_V] * 100),
-                int((round(math.degrees(r[D.D_HDG]) * 100) % 36000)), 12 if fix else 0)
+                int((s.geo.alt0 + r[D.D_ALT]) * 1000), 121, 200, int(r[D.D_GS] * 100),
+                int((round(math.degrees(r[D.D_COG]) * 100) % 36000)), 12 if fix else 0)
         if msgid == tm.LOCAL_POSITION_NED:
             r = self._row(i)
             return M.MAVLink_local_position_ned_message(tb, float(r[D.D_XN]), float(r[D.D_YE]), float(-r[D.D_ALT]),
@@ -100,9 +100,17 @@ class Messages:
             r = self._row(i)
             thr = 0 if not ap.flying else int(40 + 50 * (r[D.D_V] - ap.params.get("airspeed_min")) /
                                                max(ap.params.get("airspeed_max") - ap.params.get("airspeed_min"), 1e-3))
-            return M.MAVLink_vfr_hud_message(float(r[D.D_V]), float(r[D.D_V]), int((round(math.degrees(r[D.D_HDG]) * 100) % 36000) // 100),
+            return M.MAVLink_vfr_hud_message(float(r[D.D_V]), float(r[D.D_GS]), int((round(math.degrees(r[D.D_HDG]) * 100) % 36000) // 100),
                                              max(0, min(100, thr)), float(s.geo.alt0 + r[D.D_ALT]),
                                              float(r[D.D_CLIMB]))
+        if msgid == tm.WIND:  # ArduPilot: where the wind comes from, deg; speed m/s
+            wn, we = s.phys.wind_ne(i)
+            frm = math.degrees(math.atan2(-we, -wn)) % 360.0
+            return M.MAVLink_wind_message(frm, math.hypot(wn, we), 0.0)
+        if msgid == tm.WIND_COV:  # PX4: the wind velocity, NED m/s
+            wn, we = s.phys.wind_ne(i)
+            return M.MAVLink_wind_cov_message(int(s.clock.sim_time * 1e6), wn, we, 0.0, 0.0, 0.0,
+                                              float(s.geo.alt0 + self._row(i)[D.D_ALT]), 0.0, 0.0)
         if msgid == tm.SYSTEM_TIME:
             return M.MAVLink_system_time_message(int((s.unix0 + s.clock.sim_time) * 1e6), tb)
         if msgid == tm.MISSION_CURRENT:

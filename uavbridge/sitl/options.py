@@ -28,6 +28,11 @@ class SitlOptions:
     position_rate_hz: float = 10.0    # GLOBAL_POSITION_INT / ATTITUDE default rate
     log: str | None = None            # MCAP file of vehicle states
     guided_response: str = "env"      # "env": a guided setpoint flies as the env's step (response.py); "direct"
+    fidelity: str = "real"            # "real": guidance, airframe lags, wind, sensors; "env": the env's step
+    model: str = "kinematic"          # fidelity real: "kinematic" (sim/airframe.py) or "jsbsim"
+    wind: float | None = None         # m/s: overrides the mission's world.wind speed
+    wind_dir: float | None = None     # deg, where the wind blows from (270 = from the west)
+    gusts: float | None = None        # m/s, Dryden gust intensity
     quiet: bool = False
 
 
@@ -45,6 +50,18 @@ def check_options(o: SitlOptions) -> None:
         raise OptionError(f"--profile must be ardupilot or px4, got {o.profile!r}")
     if o.guided_response not in ("env", "direct"):
         raise OptionError(f"--guided-response must be env or direct, got {o.guided_response!r}")
+    if o.fidelity not in ("real", "env"):
+        raise OptionError(f"--fidelity must be real or env, got {o.fidelity!r}")
+    if o.model not in ("kinematic", "jsbsim"):
+        raise OptionError(f"--model must be kinematic or jsbsim, got {o.model!r}")
+    for flag, v, hi in (("--wind", o.wind, 40.0), ("--wind-dir", o.wind_dir, 360.0),
+                        ("--gusts", o.gusts, 10.0)):
+        if v is not None and not 0.0 <= v <= hi:
+            raise OptionError(f"{flag} must lie in 0…{hi:g}, got {v:g}")
+    if o.fidelity == "env" and o.model != "kinematic":
+        raise OptionError(f"--model {o.model} needs --fidelity real")
+    if o.fidelity == "env" and (o.wind or o.gusts):
+        raise OptionError("--wind / --gusts need --fidelity real (the env twin flies in calm air)")
     if o.start not in ("ground", "air"):
         raise OptionError(f"--start must be ground or air, got {o.start!r}")
     if o.seed is not None and o.seed < 0:

@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 REAL32 = mav.MAV_PARAM_TYPE_REAL32
 INT32 = mav.MAV_PARAM_TYPE_INT32
+INT16 = mav.MAV_PARAM_TYPE_INT16
 INT8 = mav.MAV_PARAM_TYPE_INT8
 
 
@@ -94,6 +95,22 @@ class ParamTable:
         self._by_name = {p.name: p for p in self.params}
         self._by_key = {p.key: p for p in self.params if p.key}
         self.index = {p.name: i for i, p in enumerate(self.params)}
+
+    def add_values(self, values: dict[str, tuple[float, int]]) -> None:
+        """Show (or refresh) parameters the table does not own — the realistic vehicle's
+        (``sitl/realism.py``): name → (value, type)."""
+        new = False
+        for name, (v, t) in values.items():
+            p = self._by_name.get(name)
+            if p is None:
+                p = Param(name, float(v), t)
+                self.params.append(p)
+                self._by_name[name] = p
+                new = True
+            p.value = float(v) if p.type == REAL32 else float(int(round(v)))
+        if new:
+            self.params.sort(key=lambda p: p.name)
+            self.index = {p.name: i for i, p in enumerate(self.params)}
 
     def __len__(self) -> int:
         return len(self.params)

@@ -22,7 +22,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.mission import load_mission
-from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_V, S_X, S_Y, pack_limits, step_batch
+from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_V, S_X, S_Y, pack_limits
 from uavbridge.sitl import telemetry as tm
 from uavbridge.mavlink.codec import FastFrame
 from uavbridge.sitl.messages import Messages
@@ -38,7 +38,7 @@ from uavbridge.mavlink.modes import Mode, Profile
 from uavbridge.sitl.outbound import Outbound
 from uavbridge.sitl.options import SitlOptions, check_options
 from uavbridge.sitl.params import ParamTable
-from uavbridge.sitl.response import make_response
+from uavbridge.sitl.physics import Physics
 from uavbridge.mavlink.signing import Verifier, now_timestamp, sign_outgoing
 from uavbridge.sitl.transport import UdpEndpoint, split_frames
 from uavbridge.sitl.world import World
@@ -70,10 +70,13 @@ class Sitl:
         self.profile = Profile(opt.profile)
         self.clock = SimClock(opt.tick_hz, opt.speedup)
         self.dt = self.clock.dt
-        self.states = self.world.uav0.copy()
+        self.phys = Physics(opt, mission, n, self.lim, self.dt, seed)
+        self.states = self.phys.states    # true states, [n, STATE_DIM] (a view, live)
+        self.sensed = self.phys.sensed    # what the autopilot and telemetry see
+        self.states[:] = self.world.uav0
         self.setpoints = np.zeros((n, 3))
         self.flying = np.zeros(n, dtype=np.bool_)
-        self.response = make_response(opt.guided_response, n, self.lim, w.dt, self.dt)
+        self.response = self.phys.response
         self.counters: Counter = Counter()
         vmin, vmax = mission.uav.min_speed * self.mpu, mission.uav.max_speed * self.mpu
         cruise = 0.5 * (vmin + vmax)
@@ -103,6 +106,9 @@ class Sitl:
             self.missions.append(MissionProtocol(ap, lambda msg, addr, i=i: self.reply(i, msg, addr),
                                                  self.geo))
         self.prev_alt = self.states[:, S_ALT].copy()
+        self.phys.settle(self.prev_alt)
+        for i, ap in enumerate(self.aps):
+            ap.params.add_values(self.phys.param_values(i))
         key = opt.signing_key
         self.codecs = []
         for i in range(n + 1):  # the last one is the tracker
@@ -113,7 +119,7 @@ class Sitl:
             self.codecs.append(c)
         self.decoder = mav.MAVLink(None)  # stateless decode of validated frames
         self.verifier = Verifier(key) if key else None
-        self.sched = tm.Scheduler(n, opt.tick_hz, tm.default_rates(opt.position_rate_hz))
+        self.sched = tm.Scheduler(n, opt.tick_hz, tm.default_rates(opt.position_rate_hz, opt.profile == "px4"))
         self.D = np.zeros((n, tm.D_DIM))
         self._dtick = -1
         self._fast = None if key else {tm.GLOBAL_POSITION_INT: FastFrame(M.MAVLink_global_position_int_message),
@@ -134,7 +140,7 @@ class Sitl:
                             self._fast, self.pending_oneshot)
         self.reply, self.broadcast = self.out.reply, self.out.broadcast
         self.ctx = HandlerContext(
-            n=n, aps=self.aps, states=self.states, missions=self.missions, endpoints=self.endpoints,
+            n=n, aps=self.aps, states=self.sensed, missions=self.missions, endpoints=self.endpoints,
             profile=self.profile, geo=self.geo, clock=self.clock, sched=self.sched,
             counters=self.counters, param_queue=self.param_queue, pending_oneshot=self.pending_oneshot,
             reply=self.reply, broadcast=self.broadcast, build=self.msgs.build, control=self)
@@ -142,10 +148,7 @@ class Sitl:
         self.lock = Lockstep(self.clock, self.counters, self.aps, self.out)
         # Compile (or load from numba's cache) the kernels now, not on the first tick a
         # client is already waiting on.
-        step_batch(self.states[:0], self.setpoints[:0], self.lim, self.dt)
-        if self.response is not None:
-            self.response.before(self.states[:0], self.setpoints[:0])
-            self.response.after(self.states[:0])
+        self.phys.warm(self.setpoints)
         self.msgs._d()
         self._log = None
 
@@ -184,8 +187,9 @@ class Sitl:
             ap.say(mav.MAV_SEVERITY_INFO, f"Scenario: episode {episode} of {of}, seed {seed}")
             self.flying[i] = True
         self.prev_alt[:] = self.states[:, S_ALT]
-        if self.response is not None:
-            self.response.reset()
+        self.phys.settle(self.prev_alt, env=e, episode=r)
+        for i, ap in enumerate(self.aps):
+            ap.params.add_values(self.phys.param_values(i))
         self.lock.end()  # a new episode ends any lockstep of the last one
         self.episode = (episode, of, seed)
         self.frozen_until = time.monotonic() + freeze_s
@@ -205,6 +209,12 @@ class Sitl:
 
     def lockstep_off(self, why: str) -> None:
         self.lock.off(why)
+
+    def param_changed(self, i: int, name: str, value: float) -> None:
+        """PARAM_SET: a realism parameter (``sitl/realism.py``) changes vehicle ``i``'s
+        simulation now; the table then shows the value the simulation took."""
+        if self.phys.set_param(i, name, value):
+            self.aps[i].params.add_values(self.phys.param_values(i))
 
     @property
     def hold_tick(self) -> int | None:
@@ -313,7 +323,7 @@ class Sitl:
             if self.param_queue:
                 self.inbound.send_params()
             return
-        st, sp, t = self.states, self.setpoints, self.clock.sim_time
+        st, sp, t = self.sensed, self.setpoints, self.clock.sim_time
         frozen = self._frozen(wall)
         for i, ap in enumerate(self.aps if not frozen else ()):
             s = st[i]
@@ -325,25 +335,11 @@ class Sitl:
                     self.flying[i] = False
                     continue
             self.flying[i] = True
-            psi, v, alt = ap.guidance(s, t, self.geo)
+            psi, v, alt = ap.guidance(s, t, self.geo)  # navigates on what it senses
             sp[i, 0], sp[i, 1], sp[i, 2] = psi, v, alt
-        self.prev_alt[:] = st[:, S_ALT]
-        grounded = ~self.flying
-        rs = self.response
-        if rs is not None and not frozen:
-            for i, ap in enumerate(self.aps):
-                rs.mask[i] = self.flying[i] and ap.client_velocity
-            rs.before(st, sp)
-        if frozen:
-            pass
-        elif grounded.any():
-            keep = st[grounded].copy()
-            step_batch(st, sp, self.lim, self.dt)
-            st[grounded] = keep
-        else:
-            step_batch(st, sp, self.lim, self.dt)
-        if rs is not None and not frozen:
-            rs.after(st)
+        self.prev_alt[:] = self.states[:, S_ALT]
+        client = np.fromiter((ap.client_velocity for ap in self.aps), np.bool_, self.n)
+        self.phys.step(sp, self.flying, client, frozen, self.prev_alt)
         self.clock.tick += 1
         tick = self.clock.tick
         if not frozen and self.clock.sim_time >= self._next_target_t - 1e-9:

@@ -14,7 +14,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.mavlink.geo import psi_to_yaw
 from uavbridge.sim.jit import jit
-from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, S_X, S_Y
+from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, A_VZ
+from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y
 
 M = mav
 _psi_to_yaw = jit(inline="always")(psi_to_yaw)  # the one definition, compiled in
@@ -25,20 +26,22 @@ GLOBAL_POSITION_INT, MISSION_CURRENT = M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.M
 VFR_HUD, BATTERY_STATUS = M.MAVLINK_MSG_ID_VFR_HUD, M.MAVLINK_MSG_ID_BATTERY_STATUS
 HOME_POSITION, EXTENDED_SYS_STATE = M.MAVLINK_MSG_ID_HOME_POSITION, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
 AUTOPILOT_VERSION = M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+WIND, WIND_COV = M.MAVLINK_MSG_ID_WIND, M.MAVLINK_MSG_ID_WIND_COV  # ArduPilot's, PX4's
 PROTOCOL_VERSION = 300  # MAVLink 2 common; not in this pymavlink dialect
 
 STREAMS = [HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT, ATTITUDE, LOCAL_POSITION_NED,
            GLOBAL_POSITION_INT, MISSION_CURRENT, VFR_HUD, BATTERY_STATUS, HOME_POSITION,
-           EXTENDED_SYS_STATE]
+           EXTENDED_SYS_STATE, WIND, WIND_COV]
 COL = {m: k for k, m in enumerate(STREAMS)}
 ONE_SHOT = {AUTOPILOT_VERSION, PROTOCOL_VERSION}  # REQUEST_MESSAGE only
 
 
-def default_rates(position_hz: float) -> dict[int, float]:
+def default_rates(position_hz: float, px4: bool = False) -> dict[int, float]:
+    """The streams a vehicle sends unasked; the wind estimate as its autopilot sends it."""
     return {HEARTBEAT: 1.0, SYS_STATUS: 1.0, SYSTEM_TIME: 1.0, GPS_RAW_INT: 2.0,
             ATTITUDE: position_hz, GLOBAL_POSITION_INT: position_hz, LOCAL_POSITION_NED: 2.0,
             MISSION_CURRENT: 1.0, VFR_HUD: 2.0, BATTERY_STATUS: 1.0, HOME_POSITION: 0.5,
-            EXTENDED_SYS_STATE: 1.0}
+            EXTENDED_SYS_STATE: 1.0, WIND: 0.0 if px4 else 1.0, WIND_COV: 1.0 if px4 else 0.0}
 
 
 # REQUEST_DATA_STREAM groups, as ArduPilot maps them.
@@ -47,7 +50,7 @@ DATA_STREAMS = {
     M.MAV_DATA_STREAM_POSITION: [GLOBAL_POSITION_INT, LOCAL_POSITION_NED],
     M.MAV_DATA_STREAM_EXTRA1: [ATTITUDE],
     M.MAV_DATA_STREAM_EXTRA2: [VFR_HUD],
-    M.MAV_DATA_STREAM_EXTRA3: [BATTERY_STATUS, SYSTEM_TIME, EXTENDED_SYS_STATE],
+    M.MAV_DATA_STREAM_EXTRA3: [BATTERY_STATUS, SYSTEM_TIME, EXTENDED_SYS_STATE, WIND],
 }
 DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = sorted({m for v in DATA_STREAMS.values() for m in v})
 
@@ -112,32 +115,39 @@ class Scheduler:
 
 
 # Columns of the derived-telemetry array (one row per vehicle, filled by one compiled call).
-D_LAT, D_LON, D_ALT, D_YAW, D_HDG, D_V, D_VN, D_VE, D_CLIMB, D_ROLL, D_PITCH, D_YAWRATE, D_XN, D_YE = range(14)
-D_DIM = 14
+(D_LAT, D_LON, D_ALT, D_YAW, D_HDG, D_V, D_VN, D_VE, D_CLIMB, D_ROLL, D_PITCH, D_YAWRATE, D_XN,
+ D_YE, D_GS, D_COG) = range(16)
+D_DIM = 16
 
 
 @jit
-def compute_derived(st, prev_alt, dt, lat0, lon0, m_lat, m_lon, mpu, out):
-    """Telemetry quantities of all vehicles for one tick (degrees, metres, radians)."""
-    for i in range(st.shape[0]):
-        psi = st[i, S_PSI]
-        v = st[i, S_V] * mpu
-        out[i, D_LAT] = lat0 + st[i, S_Y] * mpu / m_lat
-        out[i, D_LON] = lon0 + st[i, S_X] * mpu / m_lon
-        out[i, D_ALT] = st[i, S_ALT]
+def compute_derived(af, lat0, lon0, m_lat, m_lon, mpu, out):
+    """Telemetry quantities of all vehicles for one tick (degrees, metres, radians) from
+    their sensed rows (``sim/airframe.py`` layout): ``D_V`` is the airspeed, ``D_VN``/``D_VE``
+    and ``D_GS``/``D_COG`` the ground velocity (they differ by the wind)."""
+    for i in range(af.shape[0]):
+        psi = af[i, S_PSI]
+        v = af[i, S_V] * mpu
+        out[i, D_LAT] = lat0 + af[i, S_Y] * mpu / m_lat
+        out[i, D_LON] = lon0 + af[i, S_X] * mpu / m_lon
+        out[i, D_ALT] = af[i, S_ALT]
         yaw = _psi_to_yaw(psi)
         out[i, D_HDG] = yaw
         out[i, D_YAW] = yaw - 2.0 * math.pi if yaw > math.pi else yaw
         out[i, D_V] = v
-        out[i, D_VN] = v * math.sin(psi)
-        out[i, D_VE] = v * math.cos(psi)
-        climb = (st[i, S_ALT] - prev_alt[i]) / dt
+        vn, ve = af[i, A_VGY] * mpu, af[i, A_VGX] * mpu
+        out[i, D_VN] = vn
+        out[i, D_VE] = ve
+        gs = math.sqrt(vn * vn + ve * ve)
+        out[i, D_GS] = gs
+        out[i, D_COG] = _psi_to_yaw(math.atan2(vn, ve)) if gs > 1e-6 else yaw
+        climb = af[i, A_VZ]
         out[i, D_CLIMB] = climb
-        out[i, D_ROLL] = -math.atan2(v * st[i, S_W], G)  # a right (clockwise) turn banks right
+        out[i, D_ROLL] = af[i, A_PHI]
         out[i, D_PITCH] = math.atan2(climb, max(v, 1e-3))
-        out[i, D_YAWRATE] = -st[i, S_W]
-        out[i, D_XN] = st[i, S_Y] * mpu
-        out[i, D_YE] = st[i, S_X] * mpu
+        out[i, D_YAWRATE] = -af[i, S_W]
+        out[i, D_XN] = af[i, S_Y] * mpu
+        out[i, D_YE] = af[i, S_X] * mpu
 
 
 def heading_deg(yaw_rad: float) -> int:
