@@ -13,7 +13,7 @@ import numpy as np
 
 from uavbridge.mission import Mission
 from uavbridge.sim.airframe import AF_DIM, airframe_reset, airframe_step, ground_track
-from uavbridge.sim.guidance import guide
+from uavbridge.sim.guidance import LAW_HOLD_HEADING, guide
 from uavbridge.sim.jit import jit
 from uavbridge.sim.rng import episode_key
 from uavbridge.sim.noise import STREAM_PARAMS, STREAM_SENSORS, STREAM_WIND, stream_key
@@ -53,15 +53,19 @@ def fleet_reset(world_key, lo, hi, Q, init, st, WS, keys, hist, sensed):
 
 
 @jit
-def fleet_step(st, setpoints, mask, Q, WS, keys, hist, sensed, demands, tick):
+def fleet_step(st, setpoints, law, accel, mask, Q, WS, keys, hist, sensed, demands, tick):
     """One physics step of the vehicles in ``mask`` toward ``setpoints[N, 3]`` (course rad,
-    airspeed u/s, altitude m); every vehicle's sensors update. ``tick`` ≥ 1."""
+    airspeed u/s, altitude m) by guidance law ``law[N]`` (``guidance.LAW_*``; a hold's
+    acceleration limit ``accel[N]``, u/s²); every vehicle's sensors update. ``tick`` ≥ 1."""
     for i in range(st.shape[0]):
         if not mask[i]:
             continue
         wind_step_one(WS[i], Q[i], st[i, S_V], keys[i, 0], tick)
         course, vg = ground_track(st[i])
-        b, v, a = guide(setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], course, vg, Q[i])
+        if law[i] == LAW_HOLD_HEADING:
+            course = st[i, S_PSI]
+        b, v, a = guide(setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], course, vg, Q[i],
+                        law[i], accel[i])
         demands[i, 0], demands[i, 1], demands[i, 2] = b, v, a
         airframe_step(st[i], b, v, a, WS[i, WS_E], WS[i, WS_N], Q[i])
     sense_batch(hist, sensed, st, Q, keys[:, 1], tick)
@@ -94,6 +98,8 @@ class RealisticFleet:
         self.hist, self.sensed = new_sensor_state(n, max(lag, max_lag_ticks(self.hi)))
         self.demands = np.zeros((n, 3))
         self.mask = np.ones(n, np.bool_)
+        self.law = np.zeros(n, np.int64)       # guidance.LAW_* per vehicle (default: track)
+        self.accel = np.full(n, np.inf)        # a hold's acceleration limit, u/s²
         self.tick = 0
 
     def reset(self, init: np.ndarray, env: int = 0, episode: int = 0) -> None:
@@ -106,9 +112,10 @@ class RealisticFleet:
         self.tick = 0
 
     def step(self, setpoints: np.ndarray) -> None:
+        """One physics step toward ``setpoints[n, 3]`` by ``law`` / ``accel`` (set them first)."""
         self.tick += 1
-        fleet_step(self.state, setpoints, self.mask, self.Q, self.wind, self.keys, self.hist,
-                   self.sensed, self.demands, self.tick)
+        fleet_step(self.state, setpoints, self.law, self.accel, self.mask, self.Q, self.wind,
+                   self.keys, self.hist, self.sensed, self.demands, self.tick)
 
     def set_param(self, index: int, value: float, vehicle: int | None = None) -> None:
         """Change one parameter column (all vehicles, or one) and re-derive its row."""

@@ -27,6 +27,7 @@ _NAMES = (
     "ROLL_RMAX",   # rad/s, bank rate limit (0 = none)
     "BANK_MAX",    # rad, bank demand limit (LIM_ROLL_CD)
     "NAV_K",       # 1/s, lateral guidance gain: a = NAV_K · V · sin η
+    "HDG_P",       # rad of bank per rad of heading error (ArduPlane GUIDED_P, held heading)
     "V_TAU",       # s, airspeed time constant
     "AMAX",        # u/s², airspeed rate limit
     "VMIN",        # u/s, airspeed demand limits (ARSPD_FBW_MIN / MAX)
@@ -49,7 +50,7 @@ _NAMES = (
     "HDG_NOISE",   # rad
     "ATT_NOISE",   # rad
 )
-(Q_H, Q_G, Q_ROLL_TAU, Q_ROLL_RMAX, Q_BANK_MAX, Q_NAV_K, Q_V_TAU, Q_AMAX, Q_VMIN, Q_VMAX,
+(Q_H, Q_G, Q_ROLL_TAU, Q_ROLL_RMAX, Q_BANK_MAX, Q_NAV_K, Q_HDG_P, Q_V_TAU, Q_AMAX, Q_VMIN, Q_VMAX,
  Q_ALT_TAU, Q_CLIMB, Q_WIND_SPD, Q_WIND_DIR, Q_WIND_E, Q_WIND_N, Q_GUST_SIG, Q_GUST_LU,
  Q_GUST_LV, Q_GPS_EVERY, Q_GPS_LAG, Q_GPS_LAG_TICKS, Q_GPS_NOISE, Q_VEL_NOISE, Q_ALT_NOISE,
  Q_HDG_NOISE, Q_ATT_NOISE) = range(len(_NAMES))
@@ -58,6 +59,16 @@ Q_INDEX = {n: k for k, n in enumerate(_NAMES)}
 
 PROFILES = ("ardupilot", "px4")
 DEFAULT_BANK_DEG = 45.0  # ArduPlane's LIM_ROLL_CD = 4500 where the mission sets no bank limit
+
+
+def bank_limit_deg(m: Mission) -> float:
+    """The vehicle's bank limit: the mission's ``max_bank_deg``, else ArduPlane's 45°."""
+    return m.uav.max_bank_deg or DEFAULT_BANK_DEG
+
+
+def lateral_accel_limit(m: Mission) -> float:
+    """m/s²: the centripetal acceleration of a level turn at the bank limit, ``g·tan φ``."""
+    return G * math.tan(math.radians(bank_limit_deg(m)))
 
 
 def dryden_scales(alt_m: float) -> tuple[float, float]:
@@ -104,8 +115,9 @@ def pack_ranges(m: Mission, profile: str = "ardupilot", physics_hz: float = 50.0
     tau = r.px4_roll_tau if profile == "px4" else r.roll_tau
     put(Q_ROLL_TAU, tau.min, tau.max)
     put(Q_ROLL_RMAX, math.radians(r.roll_rate_max_deg))
-    put(Q_BANK_MAX, math.radians(m.uav.max_bank_deg or DEFAULT_BANK_DEG))
+    put(Q_BANK_MAX, math.radians(bank_limit_deg(m)))
     put(Q_NAV_K, nav_k(profile, *nav_params(m, profile)))
+    put(Q_HDG_P, math.radians(r.guided_p / 100.0))
     put(Q_V_TAU, r.airspeed_tau)
     put(Q_AMAX, m.uav.max_accel)
     put(Q_VMIN, m.uav.min_speed)

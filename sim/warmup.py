@@ -21,6 +21,8 @@ def main() -> None:
     fleet = RealisticFleet(env.mission, 2)
     fleet.reset(np.zeros((2, 6)) + [0.0, 0.0, 60.0, 0.0, 0.05, 0.0])
     fleet.step(np.zeros((2, 3)) + [0.0, 0.05, 60.0])
+    fleet.law[:] = 1
+    fleet.step(np.zeros((2, 3)) + [0.0, 0.05, 60.0])
     fleet.set_param(0, fleet.Q[0, 0])
 
 

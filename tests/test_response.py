@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM, airframe_reset, airframe_step
 from uavbridge.sim.fleet import RealisticFleet
-from uavbridge.sim.guidance import guide
+from uavbridge.sim.guidance import LAW_HOLD, guide
 from uavbridge.sim.realism_params import (
     Q_BANK_MAX,
     Q_DIM,
@@ -222,3 +222,18 @@ def test_physics_rate_barely_changes_the_flight():
     assert abs(wrap_angle(a[S_PSI] - b[S_PSI])) < math.radians(0.5)
     with pytest.raises(ValueError, match="50"):
         RealisticFleet(M, 1, physics_hz=20.0)
+
+
+def test_held_guided_heading_is_arduplanes_p_controller():
+    """MAV_CMD_GUIDED_CHANGE_HEADING: bank = GUIDED_P × error, ≤ atan(accel_limit / g)."""
+    q = row()
+    v = 15.0 / MPU
+    p = math.radians(5000 / 100)  # GUIDED_P 5000 cd of bank per rad
+    for err_deg in (5.0, 20.0, 40.0, 170.0):
+        b, _, _ = guide(math.radians(err_deg), v, 60.0, 0.0, v, q, LAW_HOLD)
+        assert b == pytest.approx(-min(p * math.radians(err_deg), q[Q_BANK_MAX]), rel=1e-9)
+    b, _, _ = guide(math.radians(90), v, 60.0, 0.0, v, q, LAW_HOLD, 2.0 / MPU)
+    assert b == pytest.approx(-math.atan(2.0 / 9.80665), rel=1e-9)
+    # the same error under L1 banks less: L1 caps the error at 90° and scales with speed
+    assert abs(guide(math.radians(90), v, 60.0, 0.0, v, q)[0]) < abs(
+        guide(math.radians(90), v, 60.0, 0.0, v, q, LAW_HOLD)[0])

@@ -43,6 +43,9 @@ class Response(_Block):
     """s, ArduPlane ``NAVL1_PERIOD``."""
     l1_damping: Annotated[float, Field(ge=0.6, le=1.0)] = 0.75
     """ArduPlane ``NAVL1_DAMPING``."""
+    guided_p: Annotated[float, Field(gt=0, le=100_000)] = 5000.0
+    """ArduPlane ``GUIDED_P``, centidegrees of bank per radian of error: a held guided
+    heading (``MAV_CMD_GUIDED_CHANGE_HEADING``) is flown by this P controller, not by L1."""
     px4_roll_tau: spread(0.0, 5.0, lo_open=True) = [0.4, 0.4]
     """s, PX4 ``FW_R_TC``: the PX4 profile's bank time constant."""
     npfg_period: Annotated[float, Field(ge=1, le=60)] = 10.0

@@ -177,7 +177,8 @@ def test_guided_reposition_heading_speed_altitude(sitl_factory):
     assert r == A.MAV_RESULT_ACCEPTED
     gcs.wait("GLOBAL_POSITION_INT", 1, lambda m: _dist_m(sitl, m, lat, lon) < 150 and
              abs(m.relative_alt - 50000) < 2000, timeout=20)
-    assert gcs.command(0, A.MAV_CMD_GUIDED_CHANGE_HEADING, 1, 270) == A.MAV_RESULT_ACCEPTED
+    # param3: the turn's lateral acceleration (ArduPlane floors it at 0.05 m/s²: barely a bank)
+    assert gcs.command(0, A.MAV_CMD_GUIDED_CHANGE_HEADING, 1, 270, 8.0) == A.MAV_RESULT_ACCEPTED
     gcs.wait("VFR_HUD", 1, lambda m: abs(m.heading - 270) <= 2, timeout=10)
     assert gcs.command(0, A.MAV_CMD_GUIDED_CHANGE_SPEED, 0, 12) == A.MAV_RESULT_ACCEPTED
     gcs.wait("VFR_HUD", 1, lambda m: abs(m.airspeed - 12) < 0.3, timeout=10)

@@ -29,6 +29,7 @@ from uavbridge.bridge.worldview import WorldView
 from uavbridge.mavlink.geo import Geo
 from uavbridge.mavlink.modes import Mode, Profile
 from uavbridge.mission import Mission
+from uavbridge.sim.realism_params import lateral_accel_limit
 from uavbridge.sim.vehicle import S_X, pack_limits
 
 __all__ = ["Flight", "FlightError", "FlyOptions"]
@@ -122,7 +123,8 @@ class Flight:
             if detected and detected != self.profile:
                 self.notes.append(f"--profile {self.profile} but HEARTBEAT says {detected}")
         self.modes = Profile(self.profile)
-        self.stream.wire = for_profile(self.profile, link, self.geo.mpu)
+        self.stream.wire = for_profile(self.profile, link, self.geo.mpu,
+                                       lateral_accel_limit(self.m))
         self.wait_world()
 
     def wait_world(self, after: float = -np.inf) -> None:

@@ -1,7 +1,9 @@
 """Setpoints on the wire, per autopilot profile.
 
 ArduPilot (ArduPlane GUIDED): MAV_CMD_GUIDED_CHANGE_HEADING (43002, param1 0 = course over
-ground, param2 compass degrees) and MAV_CMD_GUIDED_CHANGE_SPEED (43000, param1 0 =
+ground, param2 compass degrees, param3 the lateral acceleration allowed — ArduPlane limits
+the bank to atan(param3 / g) and floors param3 at 0.05 m/s², so 0 would barely turn it; we
+send the mission's bank limit's g·tan φ) and MAV_CMD_GUIDED_CHANGE_SPEED (43000, param1 0 =
 airspeed, param2 m/s), as COMMAND_LONG.
 PX4 (OFFBOARD): SET_POSITION_TARGET_LOCAL_NED, frame LOCAL_NED, velocity only
 (vx north, vy east, vz 0) — the commanded heading and speed as a velocity vector.
@@ -25,11 +27,11 @@ VEL_MASK = 0b110111000111
 class ArduPilotSetpoints:
     name = "ardupilot"
 
-    def __init__(self, link, mpu: float) -> None:
-        self.link, self.mpu = link, mpu
+    def __init__(self, link, mpu: float, accel_mps2: float) -> None:
+        self.link, self.mpu, self.accel = link, mpu, accel_mps2
 
     def send(self, i: int, psi: float, v: float, alt: float) -> None:
-        self.link.command(i, CMD_GUIDED_HEADING, 0, psi_to_yaw_deg(psi), 0)
+        self.link.command(i, CMD_GUIDED_HEADING, 0, psi_to_yaw_deg(psi), self.accel)
         self.link.command(i, CMD_GUIDED_SPEED, 0, v * self.mpu, 0)
 
 
@@ -48,8 +50,9 @@ class Px4Setpoints:
             0, 0, 0, 0, 0))
 
 
-def for_profile(profile: str, link, mpu: float):
-    return Px4Setpoints(link, mpu) if profile == "px4" else ArduPilotSetpoints(link, mpu)
+def for_profile(profile: str, link, mpu: float, accel_mps2: float):
+    """``accel_mps2``: the turn's lateral acceleration limit (ArduPilot's param3)."""
+    return Px4Setpoints(link, mpu) if profile == "px4" else ArduPilotSetpoints(link, mpu, accel_mps2)
 
 
 class SetpointStream:

@@ -1,5 +1,7 @@
-"""``uavbridge demo``: start the SITL for s4 (6 vehicles) in-process, fly the shipped s4
-policy at a speedup, write flight.mcap and flight.png, print the report; exit 0 on success."""
+"""``uavbridge demo``: start the SITL for s4 (6 vehicles) in-process — the realistic one:
+autopilot guidance, airframe lags, sensor latency, calm air — fly the shipped s4 policy at
+a speedup, write flight.mcap and flight.png, print the report (with the SITL's fidelity and
+weather); exit 0 on success."""
 
 from __future__ import annotations
 
@@ -49,9 +51,11 @@ def run(args: argparse.Namespace) -> int:
     report = out["reports"][0]
     render(args.log, args.png)
     report["png"] = args.png
+    report["sitl"] = sitl = st.sitl.phys.describe()
     if args.json:
         print(json.dumps(report))
     else:
         print(format_report(report))
+        print(f"  SITL           fidelity {sitl['fidelity']} ({sitl['model']}) · {sitl['weather']}")
         print(f"  wrote {args.log} and {args.png}")
     return 0 if report.get("success") else 1

@@ -79,6 +79,8 @@ class Autopilot:
     radius_m: float | None = None  # loiter radius override (command), None: parameter
     alt_target: float = 0.0
     heading_hold: float | None = None        # GUIDED heading (math psi), None: circle centre
+    heading_on_course: bool = True           # GUIDED_CHANGE_HEADING param1: 0 course, 1 heading
+    heading_accel: float = 0.05              # its param3, m/s² (ArduPlane floors it at 0.05)
     speed_override: float | None = None      # DO_CHANGE_SPEED, m/s
     takeoff_alt: float = 0.0
     takeoff_psi: float = 0.0

@@ -182,8 +182,13 @@ def _g_alt(ctx, i, c, addr):
 def _g_heading(ctx, i, c, addr):
     if not math.isfinite(c.p[1]):
         return DENIED
-    ctx.aps[i].sp = None
-    ctx.aps[i].heading_hold = yaw_to_psi(math.radians(c.p[1]))
+    ap = ctx.aps[i]
+    ap.sp = None
+    ap.heading_hold = yaw_to_psi(math.radians(c.p[1]))
+    # ArduPlane: param1 0 = course over ground, 1 = heading; the bank is limited to
+    # atan(param3 / g), param3 (m/s²) floored at 0.05 — a client that sends 0 barely turns
+    ap.heading_on_course = c.p[0] != mav.HEADING_TYPE_HEADING
+    ap.heading_accel = max(c.p[2], 0.05) if math.isfinite(c.p[2]) else 0.05
     _guided_setpoint(ctx.aps[i])
     return ACCEPTED
 

@@ -23,8 +23,9 @@ from uavbridge.mission import Mission
 from uavbridge.mission_realism import Wind
 from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, A_VZ, AF_DIM
 from uavbridge.sim.fleet import RealisticFleet
+from uavbridge.sim.guidance import LAW_HOLD, LAW_HOLD_HEADING, LAW_TRACK
 from uavbridge.sim.jit import jit
-from uavbridge.sim.realism_params import derive_row, nav_params
+from uavbridge.sim.realism_params import Q_GUST_SIG, Q_WIND_DIR, Q_WIND_SPD, derive_row, nav_params
 from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, STATE_DIM, step_batch
 from uavbridge.sim.wind import WS_E, WS_N
 from uavbridge.sitl.options import SitlOptions
@@ -65,6 +66,7 @@ class Physics:
     def __init__(self, opt: SitlOptions, mission: Mission, n: int, lim: np.ndarray,
                  tick_dt: float, seed: int) -> None:
         self.real = opt.fidelity == "real"
+        self.model = opt.model
         self.mpu, self.dt, self.lim = mission.world.metres_per_unit, tick_dt, lim
         self.mission = with_wind(mission, opt.wind, opt.wind_dir, opt.gusts)
         self.fleet: RealisticFleet | None = None
@@ -74,11 +76,13 @@ class Physics:
             self.fleet = RealisticFleet(self.mission, n, opt.profile, physics_hz=1.0 / tick_dt,
                                         seed=seed, max_lag_s=MAX_LAG_S)
             self.af, self.af_sensed = self.fleet.state, self.fleet.sensed
+            self.law, self.accel = self.fleet.law, self.fleet.accel
             self.params = RealismParams(opt.profile, self.mpu,
                                         nav_params(self.mission, opt.profile))
             self.user: list[dict[str, float]] = [{} for _ in range(n)]
         else:
             self.af = np.zeros((n, AF_DIM))
+            self.law, self.accel = np.zeros(n, np.int64), np.zeros(n)  # the twin ignores them
             self.af_sensed = self.af
             self.response = make_response(opt.guided_response, n, lim, mission.world.dt, tick_dt)
         self.states = self.af[:, :STATE_DIM]
@@ -105,6 +109,13 @@ class Physics:
             for name, value in user.items():
                 self._apply(i, name, value)
 
+    def guided_hold(self, i: int, hold: bool, on_course: bool = True,
+                    accel_mps2: float = 0.05) -> None:
+        """Vehicle ``i``'s lateral law this tick: a held guided heading (ArduPlane's
+        GUIDED_CHANGE_HEADING P controller, bank ≤ atan(accel / g)) or course tracking."""
+        self.law[i] = (LAW_TRACK if not hold else LAW_HOLD if on_course else LAW_HOLD_HEADING)
+        self.accel[i] = accel_mps2 / self.mpu
+
     def step(self, sp: np.ndarray, flying: np.ndarray, client: np.ndarray, frozen: bool,
              prev_alt: np.ndarray) -> None:
         """One tick: the vehicles in ``flying`` fly toward ``sp`` (course/heading rad,
@@ -129,6 +140,18 @@ class Physics:
         if rs is not None:
             rs.after(st)
         env_columns(self.af, prev_alt, self.dt, self.mpu)
+
+    def describe(self) -> dict:
+        """Which vehicle flew, for reports: fidelity, airframe and the weather of vehicle 1."""
+        if self.fleet is None:
+            return {"fidelity": "env", "model": "env step", "weather": "calm (env twin)"}
+        q = self.fleet.Q[0]
+        spd, gust = q[Q_WIND_SPD] * self.mpu, q[Q_GUST_SIG] * self.mpu
+        weather = "calm air" if spd == 0 and gust == 0 else (
+            f"wind {spd:.1f} m/s from {math.degrees(q[Q_WIND_DIR]) % 360:.0f}°, "
+            f"gusts {gust:.1f} m/s")
+        return {"fidelity": "real", "model": self.model, "weather": weather,
+                "wind_mps": round(float(spd), 2), "gusts_mps": round(float(gust), 2)}
 
     # -- wind and parameters ------------------------------------------------------------
     def wind_ne(self, i: int) -> tuple[float, float]:

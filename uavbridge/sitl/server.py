@@ -324,6 +324,7 @@ class Sitl:
                 self.inbound.send_params()
             return
         st, sp, t = self.sensed, self.setpoints, self.clock.sim_time
+        phys, px4 = self.phys, self.profile.is_px4
         frozen = self._frozen(wall)
         for i, ap in enumerate(self.aps if not frozen else ()):
             s = st[i]
@@ -337,6 +338,8 @@ class Sitl:
             self.flying[i] = True
             psi, v, alt = ap.guidance(s, t, self.geo)  # navigates on what it senses
             sp[i, 0], sp[i, 1], sp[i, 2] = psi, v, alt
+            hold = ap.heading_hold is not None and ap.mode is Mode.GUIDED and not px4
+            phys.guided_hold(i, hold, ap.heading_on_course, ap.heading_accel)
         self.prev_alt[:] = self.states[:, S_ALT]
         client = np.fromiter((ap.client_velocity for ap in self.aps), np.bool_, self.n)
         self.phys.step(sp, self.flying, client, frozen, self.prev_alt)
