@@ -35,12 +35,17 @@ class Response(_Block):
     """deg/s, ArduPlane ``RLL2SRV_RMAX``; 0 = no limit (ArduPlane's default)."""
     airspeed_tau: Annotated[float, Field(gt=0, le=60)] = 5.0
     """s, ArduPlane ``TECS_TIME_CONST``: airspeed follows its demand (within ``max_accel``)."""
-    altitude_tau: Annotated[float, Field(gt=0, le=60)] = 5.0
-    """s, TECS's height loop (``TECS_TIME_CONST``), within ``max_climb_rate``."""
+    altitude_tau: Annotated[float, Field(gt=0, le=60)] = 1.0
+    """s: the height closes on its target first-order with this, the climb rate capped at
+    ``max_climb_rate`` (``TECS_CLMB_MAX``) — TECS climbs at its limit, then tracks its
+    rate-limited height demand within about a second."""
     l1_period: Annotated[float, Field(ge=1, le=60)] = 17.0
     """s, ArduPlane ``NAVL1_PERIOD``."""
     l1_damping: Annotated[float, Field(ge=0.6, le=1.0)] = 0.75
     """ArduPlane ``NAVL1_DAMPING``."""
+    guided_p: Annotated[float, Field(gt=0, le=100_000)] = 5000.0
+    """ArduPlane ``GUIDED_P``, centidegrees of bank per radian of error: a held guided
+    heading (``MAV_CMD_GUIDED_CHANGE_HEADING``) is flown by this P controller, not by L1."""
     px4_roll_tau: spread(0.0, 5.0, lo_open=True) = [0.4, 0.4]
     """s, PX4 ``FW_R_TC``: the PX4 profile's bank time constant."""
     npfg_period: Annotated[float, Field(ge=1, le=60)] = 10.0
