@@ -20,14 +20,15 @@ def with_blocks(wind="", response="", sensors=""):
     return parse_mission(t)
 
 
-def test_absent_blocks_leave_both_hashes_alone():
+def test_absent_blocks_leave_both_hashes_alone_present_ones_only_the_content_hash():
     m = load_mission("s4")
     assert m.world.wind is None and m.uav.response is None and m.sensors is None
     assert with_blocks().content_hash == m.content_hash
     for kw in ({"wind": "{speed: 3}"}, {"response": "{roll_tau: 0.7}"},
                {"sensors": "{gps_lag_ms: 150}"}):
         b = with_blocks(**kw)
-        assert b.content_hash != m.content_hash and b.flight_hash != m.flight_hash, kw
+        # a new world (resuming a run checks it); the same actor interface (a checkpoint does)
+        assert b.content_hash != m.content_hash and b.flight_hash == m.flight_hash, kw
 
 
 def test_defaults_are_ardupilots():

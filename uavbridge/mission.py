@@ -260,23 +260,25 @@ class Mission(_Strict):
 
     @property
     def flight_hash(self) -> str:
-        """sha256 of the canonical JSON form without ``apf:``. The field is training-only
-        (Critic2 and the apf expert read it; an actor does not), so a policy checkpoint
-        checks this hash: tuning the field leaves trained actors loadable. Resuming a run
-        still checks :attr:`content_hash`, since the run's Critic2 would change."""
-        return self._hash(exclude={"apf"})
+        """sha256 of the canonical JSON form without ``apf:`` and the realism blocks. The
+        field is training-only (Critic2 and the apf expert read it; an actor does not), and
+        wind, airframe response and sensors change the world an actor flies, not what it
+        sees or commands; so a policy checkpoint checks this hash: tuning the field or the
+        weather leaves trained actors loadable. Resuming a run still checks
+        :attr:`content_hash`, since the run's world would change."""
+        return self._hash(exclude={"apf"}, realism=False)
 
-    def _hash(self, exclude: set[str] | None = None) -> str:
+    def _hash(self, exclude: set[str] | None = None, realism: bool = True) -> str:
         ex: dict = {k: True for k in exclude or ()}
         # Fields added after a mission format shipped are left out while unset, so the
         # missions (and checkpoints) that predate them keep their hashes.
         if self.targets.motion.separation is None:
             ex["targets"] = {"motion": {"separation"}}
-        if self.world.wind is None:
+        if self.world.wind is None or not realism:
             ex["world"] = {"wind"}
-        if self.uav.response is None:
+        if self.uav.response is None or not realism:
             ex["uav"] = {"response"}
-        if self.sensors is None:
+        if self.sensors is None or not realism:
             ex["sensors"] = True
         blob = json.dumps(self.model_dump(mode="json", exclude=ex), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()

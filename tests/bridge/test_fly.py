@@ -78,10 +78,19 @@ def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
     rep = json.loads(capsys.readouterr().out)
     assert rep["mission"] == "s4" and "s4.pt" in rep["policy"], rep["policy"]
     assert rc == 0 and rep["success"], (rep["outcome"], rep["steps"], rep["notes"])
+    assert rep["sitl"]["fidelity"] == "env"
     assert (tmp_path / "flight.mcap").stat().st_size > 10_000
     assert (tmp_path / "flight.png").stat().st_size > 1000
     assert main(["replay", "flight.mcap", "--gif", "f.gif", "--frames", "8"]) == 0
     assert (tmp_path / "f.gif").stat().st_size > 1000
+
+
+def test_demo_reports_the_realistic_sitl(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc = main(["demo", "--json", "--fidelity", "real", "--speedup", "50"])
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["sitl"]["fidelity"] == "real" and rep["sitl"]["weather"] == "calm air"
+    assert rc == (0 if rep["success"] else 1) and rep["steps"] >= 1
 
 
 def test_checkpoint_policy_flies(sitl_env):

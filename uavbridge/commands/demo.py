@@ -1,7 +1,11 @@
-"""``uavbridge demo``: start the SITL for s4 (6 vehicles) in-process — the realistic one:
-autopilot guidance, airframe lags, sensor latency, calm air — fly the shipped s4 policy at
-a speedup, write flight.mcap and flight.png, print the report (with the SITL's fidelity and
-weather); exit 0 on success."""
+"""``uavbridge demo``: start the SITL for s4 (6 vehicles) in-process, fly the shipped s4
+policy at a speedup, write flight.mcap and flight.png, print the report (with the SITL's
+fidelity and weather); exit 0 on success.
+
+``--fidelity env`` (the default until policies trained for a real autopilot ship) flies
+the env's own step; ``--fidelity real`` the realistic SITL in calm air: ArduPlane's
+guided-heading controller, roll and airspeed lags, GPS latency — where the shipped s4
+policy, trained on the ideal step, mostly fails (docs/sitl.md)."""
 
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="world seed (default: the mission's)")
     p.add_argument("--log", default="flight.mcap")
     p.add_argument("--png", default="flight.png")
+    p.add_argument("--fidelity", default="env", choices=["env", "real"],
+                   help="env: the env's step (default); real: the realistic SITL, calm air")
     p.add_argument("--json", action="store_true")
     return p
 
@@ -39,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     if policy is None:
         policy, note = default_policy(mission)
     st = SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
-                    speedup=args.speedup, seed=args.seed, handshake_speedup=1.0)
+                    speedup=args.speedup, seed=args.seed, handshake_speedup=1.0,
+                    fidelity=args.fidelity)
     # The SITL's scenario reset starts the episode at the env's own initial state (episode
     # 0 of `eval --seed S`) and holds the world until every vehicle is handed over; without
     # it the first vehicles airborne fly on while the others arm and take off.
