@@ -1,0 +1,304 @@
+"""A fleet of JSBSim 6-DOF airframes flying guidance demands: the SITL's ``--model jsbsim``.
+
+One ``jsbsim.FGFDMExec`` per vehicle, stepped at the physics rate (``dt``, default 1/120 s)
+with the inner loops of ``inner_loops.py`` closing roll, pitch / TECS-like and throttle on
+each step. :meth:`JsbsimFleet.step` takes the guidance demands of all vehicles (bank rad,
++ right wing down; airspeed m/s; altitude m above the origin) and the wind each one feels
+(NED, m/s, the air's velocity), and returns the state arrays in the project's conventions:
+``x``/``y`` metres east/north of the origin, ``alt`` metres above it, ``psi`` the heading
+(rad, 0 = east, counter-clockwise, as in ``sim/vehicle.py``), ``vt`` the airspeed, ``vn``/
+``ve``/``vd`` the ground velocity (NED, m/s), ``phi``/``theta`` roll and pitch (rad).
+
+Wind and gusts enter through JSBSim's atmosphere (``atmosphere/wind-*-fps``); turbulence is
+injected as part of that wind (the caller adds its Dryden gusts, ``sim/wind.py``), so the
+kinematic and the 6-DOF models feel the same seeded gust realization; JSBSim's own
+turbulence model stays off.
+
+A vehicle whose state turns non-finite, or that touches the ground after it has flown, is
+flagged in ``crashed`` and no longer stepped; the others fly on.
+
+``jsbsim`` is imported lazily: a missing package or an airframe that fails to load raises a
+one-line :class:`~uavbridge.errors.UserError` naming the file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from uavbridge.errors import UserError
+from uavbridge.sim.inner_loops import InnerLoops, LoopGains
+from uavbridge.sitl.geo import Geo
+
+FT = 0.3048
+AIRCRAFT_DIR = Path(__file__).resolve().parent / "aircraft"
+DEFAULT_AIRFRAME = "aerosonde"
+DEFAULT_DT = 1.0 / 120.0
+_AIRBORNE_AGL = 3.0     # m: above this a ground-started vehicle counts as flown
+_CRASH_AGL = 0.3        # m: a flown vehicle this low has hit the ground
+_ROTATE_FRAC = 0.9      # takeoff: rotate at this fraction of the demanded airspeed's floor
+_TAKEOFF_PITCH = 0.17   # rad: climb-out pitch until airborne
+_SPIN_UP_S = 1.0        # s of propeller spin-up before an airborne start
+# Starting values of the inner loops' integrators (angle of attack, elevator, throttle of
+# level flight near 20 m/s); they settle to the true trim within a few seconds.
+_ALPHA_GUESS = 0.15
+_ELEVATOR_GUESS = -0.45
+_THROTTLE_GUESS = 0.16
+
+# Read every step, in this order (one pre-fetched property node per name and vehicle).
+_READ = ("attitude/phi-rad", "attitude/theta-rad", "attitude/psi-rad",
+         "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+         "velocities/vt-fps", "position/h-sl-ft", "velocities/h-dot-fps", "aero/alpha-rad",
+         "position/lat-geod-deg", "position/long-gc-deg",
+         "velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps",
+         "position/h-agl-ft")
+_COLS = ("phi", "theta", "yaw", "p", "q", "r", "vt", "h_sl", "hdot", "alpha",
+         "lat", "lon", "vn", "ve", "vd", "agl")
+_SCALE = {"vt": FT, "h_sl": FT, "hdot": FT, "vn": FT, "ve": FT, "vd": FT, "agl": FT}
+_CONTROLS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
+             "fcs/throttle-cmd-norm")
+_WIND = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """An initial condition: metres east/north of the origin, altitude above it, heading
+    (rad, 0 = east, CCW), airspeed m/s; ``on_ground`` starts at rest on the runway."""
+
+    x: float = 0.0
+    y: float = 0.0
+    alt: float = 60.0
+    psi: float = 0.5 * math.pi
+    airspeed: float = 20.0
+    on_ground: bool = False
+
+
+def _import_jsbsim():
+    try:
+        import jsbsim
+    except ImportError:
+        raise UserError("--model jsbsim needs the jsbsim package: pip install 'uavbridge[jsbsim]'"
+                        ) from None
+    return jsbsim
+
+
+def airframe_file(airframe: str | os.PathLike) -> Path:
+    """A bundled airframe's name (``aerosonde``) or a path to a JSBSim aircraft XML."""
+    p = Path(airframe)
+    if p.suffix == ".xml":
+        return p.resolve()
+    return AIRCRAFT_DIR / str(airframe) / f"{airframe}.xml"
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """JSBSim prints its banner and load report on fd 1, past Python's sys.stdout."""
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+class JsbsimFleet:
+    """``n`` JSBSim vehicles at physics step ``dt`` about a geographic ``origin``
+    (lat, lon deg, altitude m AMSL of the ground)."""
+
+    def __init__(self, n: int, airframe: str | os.PathLike = DEFAULT_AIRFRAME,
+                 dt: float = DEFAULT_DT, origin: tuple[float, float, float] = (47.397742,
+                                                                              8.545594, 488.0),
+                 gains: LoopGains | None = None) -> None:
+        if not 1.0 / 200.0 <= dt <= 1.0 / 50.0:
+            raise UserError(f"jsbsim physics step {dt} s: must be 1/200 .. 1/50 s")
+        self.n, self.dt = n, dt
+        self.file = airframe_file(airframe)
+        self.geo = Geo(origin[0], origin[1], origin[2], 1.0)
+        self.loops = InnerLoops(n, gains)
+        self._fdm, self._rd, self._wr, self._wind_nodes = [], [], [], []
+        jsbsim = _import_jsbsim()
+        for _ in range(n):
+            self._add(jsbsim)
+        self.cols = {c: np.zeros(n) for c in _COLS}
+        self.raw = np.zeros((n, len(_READ)))
+        self.controls = np.zeros((n, len(_CONTROLS)))
+        self.wind = np.full((n, 3), np.nan)
+        self.crashed = np.zeros(n, bool)
+        self.flown = np.zeros(n, bool)
+        self.takeoff = np.zeros(n, bool)
+        self.time = 0.0
+
+    def _add(self, jsbsim) -> None:
+        f = self.file
+        if not f.is_file():
+            raise UserError(f"{f}: no such JSBSim airframe")
+        with _quiet_stdout():
+            fdm = jsbsim.FGFDMExec(root_dir=jsbsim.get_default_root_dir())
+            fdm.set_debug_level(0)
+            fdm.set_aircraft_path(str(f.parent.parent))
+            try:
+                ok = fdm.load_model(f.stem)
+            except Exception as e:  # jsbsim raises BaseError subclasses with the parser's text
+                raise UserError(f"{f}: JSBSim could not load it: {str(e).strip()}") from None
+        if not ok:
+            raise UserError(f"{f}: JSBSim could not load it (see its XML)")
+        fdm.set_dt(self.dt)
+        pm = fdm.get_property_manager()
+
+        def node(name):
+            nd = pm.get_node(name, False)
+            if nd is None:
+                raise UserError(f"{f}: the airframe has no property {name}")
+            return nd
+
+        self._fdm.append(fdm)
+        self._rd.append([node(p).get_double_value for p in _READ])
+        self._wr.append([node(p).set_double_value for p in _CONTROLS])
+        self._wind_nodes.append([node(p).set_double_value for p in _WIND])
+
+    # -- initial conditions ------------------------------------------------------------
+    def reset(self, i: int, pose: Pose) -> None:
+        """Place vehicle ``i`` at ``pose``: airborne, wings level at its airspeed with the
+        propeller turning (the inner loops trim it within seconds), or at rest on the
+        ground for a takeoff."""
+        fdm = self._fdm[i]
+        for set_wind in self._wind_nodes[i]:
+            set_wind(0.0)
+        self.wind[i] = 0.0
+        thr = 0.0 if pose.on_ground else _THROTTLE_GUESS
+        self._initial_conditions(fdm, pose)
+        if not pose.on_ground:
+            # JSBSim keeps the propeller's RPM across run_ic: spin it up to cruise, then
+            # place the vehicle again, so it does not start with a dead propeller
+            fdm["fcs/throttle-cmd-norm"] = thr
+            for _ in range(round(_SPIN_UP_S / self.dt)):
+                fdm.run()
+            self._initial_conditions(fdm, pose)
+        self.loops.reset(i, alpha_trim=_ALPHA_GUESS, elevator_trim=_ELEVATOR_GUESS,
+                         throttle_trim=thr)
+        self.crashed[i] = False
+        self.flown[i] = not pose.on_ground
+        self.takeoff[i] = pose.on_ground
+        self._read(i)
+        if not np.isfinite(self.raw[i]).all():
+            self.crashed[i] = True
+
+    def _initial_conditions(self, fdm, pose: Pose) -> None:
+        lat, lon = self.geo.to_latlon(pose.x, pose.y)
+        ground = self.geo.alt0
+        fdm["ic/terrain-elevation-ft"] = ground / FT
+        fdm["ic/lat-geod-deg"] = lat
+        fdm["ic/long-gc-deg"] = lon
+        fdm["ic/psi-true-deg"] = math.degrees(0.5 * math.pi - pose.psi) % 360.0
+        fdm["ic/phi-deg"] = 0.0
+        if pose.on_ground:
+            fdm["ic/h-agl-ft"] = 0.3 / FT
+            fdm["ic/vt-fps"] = 0.0
+            fdm["ic/theta-deg"] = 0.0
+        else:
+            fdm["ic/h-sl-ft"] = (ground + pose.alt) / FT
+            fdm["ic/vt-fps"] = pose.airspeed / FT
+            fdm["ic/gamma-deg"] = 0.0
+            fdm["ic/alpha-deg"] = math.degrees(_ALPHA_GUESS)
+        with _quiet_stdout():
+            fdm.run_ic()
+
+    # -- stepping -----------------------------------------------------------------------
+    def _read(self, i: int) -> None:
+        row = self.raw[i]
+        for k, get in enumerate(self._rd[i]):
+            row[k] = get()
+
+    def _columns(self) -> dict:
+        c = self.cols
+        for k, name in enumerate(_COLS):
+            np.multiply(self.raw[:, k], _SCALE.get(name, 1.0), out=c[name])
+        c["alt"] = c["h_sl"] - self.geo.alt0
+        return c
+
+    def step(self, demands: np.ndarray, wind_ned: np.ndarray | None = None,
+             n_steps: int = 1) -> dict:
+        """Advance every live vehicle ``n_steps`` physics steps; ``demands[N, 3]`` = bank
+        (rad), airspeed (m/s), altitude (m above the origin); ``wind_ned[N, 3]`` or ``[3]``
+        m/s (None: calm). Returns :meth:`state`."""
+        if wind_ned is not None:
+            self._set_wind(np.broadcast_to(np.asarray(wind_ned, float), (self.n, 3)))
+        dem = np.array(demands, float)
+        for _ in range(n_steps):
+            self._one_step(dem)
+        return self.state()
+
+    def _set_wind(self, w: np.ndarray) -> None:
+        changed = np.flatnonzero(np.any(w != self.wind, axis=1) & ~self.crashed)
+        for i in changed:
+            nodes = self._wind_nodes[i]
+            for k in range(3):
+                nodes[k](w[i, k] / FT)
+        self.wind[changed] = w[changed]
+
+    def _one_step(self, dem: np.ndarray) -> None:
+        live = ~self.crashed
+        c = self._columns()
+        if self.takeoff.any():
+            dem = self._takeoff_demands(dem, c)
+        self.loops.step(c, dem, self.dt, self.controls, live)
+        if self.takeoff.any():
+            self._takeoff_controls(c, dem)
+        ctl = self.controls.tolist()
+        raw = self.raw
+        for i in np.flatnonzero(live):
+            for set_ctl, u in zip(self._wr[i], ctl[i]):
+                set_ctl(u)
+            try:
+                ok = self._fdm[i].run()
+            except Exception:  # a diverged FDM may raise; it must not stop the fleet
+                ok = False
+            row = raw[i]
+            for k, get in enumerate(self._rd[i]):
+                row[k] = get()
+            if not ok or not np.isfinite(row).all():
+                self.crashed[i] = True
+        agl = raw[:, _COLS.index("agl")] * FT
+        self.flown |= agl > _AIRBORNE_AGL
+        self.takeoff &= ~self.flown
+        self.crashed |= self.flown & (agl < _CRASH_AGL)
+        self.time += self.dt
+
+    def _takeoff_demands(self, dem: np.ndarray, c: dict) -> np.ndarray:
+        """A ground-started vehicle: wings level, full climb to its demanded altitude."""
+        dem = dem.copy()
+        t = self.takeoff
+        dem[t, 0] = 0.0
+        return dem
+
+    def _takeoff_controls(self, c: dict, dem: np.ndarray) -> None:
+        """Ground roll at full throttle; rotate to the climb-out pitch at the rotate speed."""
+        t = self.takeoff
+        u = self.controls
+        u[t, 3] = 1.0
+        u[t, 2] = 0.0
+        rotate = t & (c["vt"] > _ROTATE_FRAC * dem[:, 1])
+        u[t & ~rotate, 1] = 0.0
+        u[rotate, 1] = np.clip(-2.0 * (_TAKEOFF_PITCH - c["theta"][rotate])
+                               + 0.5 * c["q"][rotate], -1.0, 1.0)
+
+    # -- state ---------------------------------------------------------------------------
+    def state(self) -> dict:
+        """Arrays over vehicles (copies): x, y, alt (m), psi (rad, 0 = east, CCW), vt
+        (airspeed, m/s), vn, ve, vd (ground velocity, m/s), phi, theta (rad), p, q, r
+        (rad/s), crashed (bool)."""
+        c = self._columns()
+        x, y = self.geo.from_latlon(c["lat"], c["lon"])
+        return {"x": x, "y": y, "alt": c["alt"].copy(),
+                "psi": np.mod(0.5 * np.pi - c["yaw"] + np.pi, 2.0 * np.pi) - np.pi,
+                "vt": c["vt"].copy(), "vn": c["vn"].copy(), "ve": c["ve"].copy(),
+                "vd": c["vd"].copy(), "phi": c["phi"].copy(), "theta": c["theta"].copy(),
+                "p": c["p"].copy(), "q": c["q"].copy(), "r": c["r"].copy(),
+                "crashed": self.crashed.copy()}
