@@ -24,8 +24,11 @@ one-line :class:`~uavbridge.errors.UserError` naming the file.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import math
 import os
+import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,6 +46,7 @@ _AIRBORNE_AGL = 3.0     # m: above this a ground-started vehicle counts as flown
 _CRASH_AGL = 0.3        # m: a flown vehicle this low has hit the ground
 _ROTATE_FRAC = 0.9      # takeoff: rotate at this fraction of the demanded airspeed's floor
 _TAKEOFF_PITCH = 0.17   # rad: climb-out pitch until airborne
+_CLIMB_THROTTLE = 0.6   # throttle the loops start from after a takeoff
 _SPIN_UP_S = 1.0        # s of propeller spin-up before an airborne start
 # Starting values of the inner loops' integrators (angle of attack, elevator, throttle of
 # level flight near 20 m/s); they settle to the true trim within a few seconds.
@@ -60,6 +64,7 @@ _READ = ("attitude/phi-rad", "attitude/theta-rad", "attitude/psi-rad",
 _COLS = ("phi", "theta", "yaw", "p", "q", "r", "vt", "h_sl", "hdot", "alpha",
          "lat", "lon", "vn", "ve", "vd", "agl")
 _SCALE = {"vt": FT, "h_sl": FT, "hdot": FT, "vn": FT, "ve": FT, "vd": FT, "agl": FT}
+_LIBC = ctypes.CDLL(None)
 _CONTROLS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
              "fcs/throttle-cmd-norm")
 _WIND = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
@@ -96,16 +101,30 @@ def airframe_file(airframe: str | os.PathLike) -> Path:
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
-    """JSBSim prints its banner and load report on fd 1, past Python's sys.stdout."""
+def _captured_stdout():
+    """JSBSim prints its banner, load report and parse errors on fd 1, past Python's
+    sys.stdout: capture them; the yielded list receives the text."""
+    text: list[str] = []
     saved = os.dup(1)
     try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            yield
+        with tempfile.TemporaryFile(mode="w+") as tmp:
+            os.dup2(tmp.fileno(), 1)
+            try:
+                yield text
+            finally:
+                _LIBC.fflush(None)  # C++ iostreams write through C stdio's buffer
+                os.dup2(saved, 1)
+                tmp.seek(0)
+                text.append(tmp.read())
     finally:
-        os.dup2(saved, 1)
         os.close(saved)
+
+
+def _last_error(text: str) -> str:
+    """The load report's last non-blank line, ANSI colours stripped, for a one-line error."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln).strip() for ln in text.splitlines()]
+    lines = [ln for ln in lines if ln]
+    return lines[-1] if lines else "no reason given"
 
 
 class JsbsimFleet:
@@ -122,10 +141,10 @@ class JsbsimFleet:
         self.file = airframe_file(airframe)
         self.geo = Geo(origin[0], origin[1], origin[2], 1.0)
         self.loops = InnerLoops(n, gains)
-        self._fdm, self._rd, self._wr, self._wind_nodes = [], [], [], []
-        jsbsim = _import_jsbsim()
-        for _ in range(n):
-            self._add(jsbsim)
+        self._jsbsim = _import_jsbsim()
+        self._fdm, self._rd, self._wr, self._wind_nodes = [None] * n, [None] * n, [None] * n, [None] * n
+        for i in range(n):
+            self._load(i)
         self.cols = {c: np.zeros(n) for c in _COLS}
         self.raw = np.zeros((n, len(_READ)))
         self.controls = np.zeros((n, len(_CONTROLS)))
@@ -135,20 +154,22 @@ class JsbsimFleet:
         self.takeoff = np.zeros(n, bool)
         self.time = 0.0
 
-    def _add(self, jsbsim) -> None:
-        f = self.file
+    def _load(self, i: int) -> None:
+        """A fresh FDM for vehicle ``i``, with its property nodes pre-fetched."""
+        jsbsim, f = self._jsbsim, self.file
         if not f.is_file():
             raise UserError(f"{f}: no such JSBSim airframe")
-        with _quiet_stdout():
+        err = None
+        with _captured_stdout() as out:
             fdm = jsbsim.FGFDMExec(root_dir=jsbsim.get_default_root_dir())
             fdm.set_debug_level(0)
             fdm.set_aircraft_path(str(f.parent.parent))
             try:
                 ok = fdm.load_model(f.stem)
             except Exception as e:  # jsbsim raises BaseError subclasses with the parser's text
-                raise UserError(f"{f}: JSBSim could not load it: {str(e).strip()}") from None
+                ok, err = False, " ".join(str(e).split())
         if not ok:
-            raise UserError(f"{f}: JSBSim could not load it (see its XML)")
+            raise UserError(f"{f}: JSBSim could not load it: {err or _last_error(out[0])}")
         fdm.set_dt(self.dt)
         pm = fdm.get_property_manager()
 
@@ -158,29 +179,34 @@ class JsbsimFleet:
                 raise UserError(f"{f}: the airframe has no property {name}")
             return nd
 
-        self._fdm.append(fdm)
-        self._rd.append([node(p).get_double_value for p in _READ])
-        self._wr.append([node(p).set_double_value for p in _CONTROLS])
-        self._wind_nodes.append([node(p).set_double_value for p in _WIND])
+        self._fdm[i] = fdm
+        self._rd[i] = [node(p).get_double_value for p in _READ]
+        self._wr[i] = [node(p).set_double_value for p in _CONTROLS]
+        self._wind_nodes[i] = [node(p).set_double_value for p in _WIND]
 
     # -- initial conditions ------------------------------------------------------------
     def reset(self, i: int, pose: Pose) -> None:
         """Place vehicle ``i`` at ``pose``: airborne, wings level at its airspeed with the
         propeller turning (the inner loops trim it within seconds), or at rest on the
-        ground for a takeoff."""
+        ground for a takeoff. A crashed vehicle gets a fresh FDM (a diverged one keeps NaNs
+        in its propeller and servo states across run_ic)."""
+        if self.crashed[i]:
+            self._load(i)
         fdm = self._fdm[i]
         for set_wind in self._wind_nodes[i]:
             set_wind(0.0)
         self.wind[i] = 0.0
-        thr = 0.0 if pose.on_ground else _THROTTLE_GUESS
+        thr = self.loops.g.thr_min if pose.on_ground else _THROTTLE_GUESS
+        # JSBSim's propeller torque reaction is power / max(omega, 0.01): a propeller
+        # driven from rest kicks the airframe over in one step. JSBSim keeps the RPM across
+        # run_ic, so spin it up first, in flight (on the gear the kick diverges), then
+        # place the vehicle.
+        self._initial_conditions(fdm, Pose(pose.x, pose.y, max(pose.alt, 100.0), pose.psi,
+                                           max(pose.airspeed, 20.0)))
+        fdm["fcs/throttle-cmd-norm"] = thr
+        for _ in range(round(_SPIN_UP_S / self.dt)):
+            fdm.run()
         self._initial_conditions(fdm, pose)
-        if not pose.on_ground:
-            # JSBSim keeps the propeller's RPM across run_ic: spin it up to cruise, then
-            # place the vehicle again, so it does not start with a dead propeller
-            fdm["fcs/throttle-cmd-norm"] = thr
-            for _ in range(round(_SPIN_UP_S / self.dt)):
-                fdm.run()
-            self._initial_conditions(fdm, pose)
         self.loops.reset(i, alpha_trim=_ALPHA_GUESS, elevator_trim=_ELEVATOR_GUESS,
                          throttle_trim=thr)
         self.crashed[i] = False
@@ -207,7 +233,7 @@ class JsbsimFleet:
             fdm["ic/vt-fps"] = pose.airspeed / FT
             fdm["ic/gamma-deg"] = 0.0
             fdm["ic/alpha-deg"] = math.degrees(_ALPHA_GUESS)
-        with _quiet_stdout():
+        with _captured_stdout():
             fdm.run_ic()
 
     # -- stepping -----------------------------------------------------------------------
@@ -252,22 +278,29 @@ class JsbsimFleet:
         if self.takeoff.any():
             self._takeoff_controls(c, dem)
         ctl = self.controls.tolist()
-        raw = self.raw
-        for i in np.flatnonzero(live):
+        idx = np.flatnonzero(live).tolist()
+        vals = []
+        for i in idx:  # the hot loop: pre-fetched property nodes, no string lookups
             for set_ctl, u in zip(self._wr[i], ctl[i]):
                 set_ctl(u)
             try:
-                ok = self._fdm[i].run()
+                if not self._fdm[i].run():
+                    self.crashed[i] = True
             except Exception:  # a diverged FDM may raise; it must not stop the fleet
-                ok = False
-            row = raw[i]
-            for k, get in enumerate(self._rd[i]):
-                row[k] = get()
-            if not ok or not np.isfinite(row).all():
                 self.crashed[i] = True
-        agl = raw[:, _COLS.index("agl")] * FT
+            vals.extend([get() for get in self._rd[i]])
+        if idx:
+            raw = self.raw
+            raw[idx] = np.array(vals).reshape(len(idx), len(_READ))
+            self.crashed[idx] |= ~np.isfinite(raw[idx]).all(axis=1)
+        agl = self.raw[:, _COLS.index("agl")] * FT
         self.flown |= agl > _AIRBORNE_AGL
-        self.takeoff &= ~self.flown
+        done = self.takeoff & self.flown
+        for i in np.flatnonzero(done):  # hand the climb-out over to the loops, bumplessly
+            self.loops.reset(i, alpha_trim=float(self.cols["alpha"][i]),
+                             elevator_trim=float(self.controls[i, 1]),
+                             throttle_trim=_CLIMB_THROTTLE)
+        self.takeoff &= ~done
         self.crashed |= self.flown & (agl < _CRASH_AGL)
         self.time += self.dt
 
@@ -279,14 +312,16 @@ class JsbsimFleet:
         return dem
 
     def _takeoff_controls(self, c: dict, dem: np.ndarray) -> None:
-        """Ground roll at full throttle; rotate to the climb-out pitch at the rotate speed."""
+        """Ground roll at full throttle with the surfaces neutral (the gear holds the
+        wings level; near zero airspeed the loops' gains are meaningless); from the rotate
+        speed on, climb out at a fixed pitch with the roll loop engaged."""
         t = self.takeoff
         u = self.controls
         u[t, 3] = 1.0
         u[t, 2] = 0.0
         rotate = t & (c["vt"] > _ROTATE_FRAC * dem[:, 1])
-        u[t & ~rotate, 1] = 0.0
-        u[rotate, 1] = np.clip(-2.0 * (_TAKEOFF_PITCH - c["theta"][rotate])
+        u[t & ~rotate, :2] = 0.0
+        u[rotate, 1] = np.clip(-5.0 * (_TAKEOFF_PITCH - c["theta"][rotate])
                                + 0.5 * c["q"][rotate], -1.0, 1.0)
 
     # -- state ---------------------------------------------------------------------------

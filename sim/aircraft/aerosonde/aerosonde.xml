@@ -97,8 +97,6 @@
 
   <propulsion>
     <engine file="aerosonde_motor">
-      <location unit="M"> <x> -0.5 </x> <y> 0 </y> <z> 0 </z> </location>
-      <orient unit="DEG"> <roll> 0 </roll> <pitch> 0 </pitch> <yaw> 0 </yaw> </orient>
       <!-- JSBSim's bundled APC 18x8E (measured APC PER3 data); Aerosonde flies a ~20 in prop. -->
       <thruster file="APC_18x8E">
         <location unit="M"> <x> -0.55 </x> <y> 0 </y> <z> 0 </z> </location>
