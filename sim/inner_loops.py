@@ -11,6 +11,7 @@ way ArduPlane's lower layers do, in a simplified form:
 - yaw: a washed-out yaw-rate damper on the rudder (turn coordination is left to the
   airframe's weathercock stability, as on a plane without a rudder loop).
 
+At low airspeed the bank demand is limited as ArduPlane's ``STALL_PREVENTION`` does.
 Surface effectiveness scales with dynamic pressure, so the surface gains are scheduled
 with ``(v_ref / V)²``. Integrators do not wind up while their output is saturated.
 Commands are normalized (-1..1, throttle 0..1) with the airframe's sign conventions
@@ -51,6 +52,10 @@ class LoopGains:
     k_yaw_damp: float = 0.3      # rudder per rad/s of washed-out yaw rate
     yaw_washout_s: float = 1.0   # s: steady turns keep their yaw rate
     bank_max: float = 1.05       # rad: the airframe's structural bank limit
+    # ArduPlane's STALL_PREVENTION: the bank limit keeps the load factor 1/cos(bank) under
+    # (V / stall_speed)², and is never below bank_floor
+    stall_speed: float = 18.0    # m/s: the airframe's 1 g minimum (its ARSPD_FBW_MIN)
+    bank_floor: float = 0.436    # rad (25°)
 
 
 class InnerLoops:
@@ -82,7 +87,9 @@ class InnerLoops:
         v = np.maximum(s["vt"], 1.0)
         alt, hdot, alpha = s["alt"], s["hdot"], s["alpha"]
         sched = np.clip((g.v_ref / v) ** 2, 0.3, 3.0)
-        bank_d = np.clip(demands[:, 0], -g.bank_max, g.bank_max)
+        n_max = np.maximum((v / g.stall_speed) ** 2, 1.0)
+        bank_lim = np.clip(np.arccos(1.0 / n_max), g.bank_floor, g.bank_max)
+        bank_d = np.clip(demands[:, 0], -bank_lim, bank_lim)
 
         e_phi = bank_d - phi
         ail_raw = sched * (g.k_roll * e_phi - g.k_roll_rate * p) + self.i_roll

@@ -13,6 +13,7 @@ import pytest
 pytest.importorskip("jsbsim", reason="jsbsim not installed: pip install 'uavbridge[jsbsim]'")
 
 from uavbridge.errors import UserError  # noqa: E402
+from uavbridge.mission import MISSIONS_DIR, load_mission  # noqa: E402
 from uavbridge.sim.jsbsim_airframe import JsbsimFleet, Pose  # noqa: E402
 
 TICK = 12  # physics steps per call: a 10 Hz outer loop at 120 Hz physics
@@ -120,6 +121,32 @@ def test_flying_into_the_ground_is_a_crash():
     fleet.reset(1, Pose(x=200.0, alt=60.0, airspeed=V))
     s = _fly(fleet, 15.0, [[0.0, V, -50.0], [0.0, V, 60.0]])
     assert s["crashed"].tolist() == [True, False]
+
+
+@pytest.mark.parametrize("name", ["s3", "s4", "s5"])
+def test_aerosonde_variant_missions_differ_only_in_the_flight_envelope(name):
+    base = load_mission(name)
+    var = load_mission(MISSIONS_DIR / "variants" / f"{name}_aerosonde.yaml")
+    envelope = {"min_speed", "max_speed", "max_accel", "max_turn_rate_deg", "max_bank_deg"}
+    ex = {"name": True, "description": True, "uav": envelope}
+    assert var.model_dump(exclude=ex) == base.model_dump(exclude=ex)
+    assert var.uav.min_speed > base.uav.min_speed
+
+
+def test_aerosonde_flies_the_variant_envelope():
+    """At the variants' lowest speed and bank limit, and at their top speed, it holds altitude."""
+    m = load_mission(MISSIONS_DIR / "variants" / "s4_aerosonde.yaml")
+    mpu = m.world.metres_per_unit
+    lo, hi, bank = m.uav.min_speed * mpu, m.uav.max_speed * mpu, math.radians(m.uav.max_bank_deg)
+    fleet = JsbsimFleet(2)
+    fleet.reset(0, Pose(alt=60.0, airspeed=lo))
+    fleet.reset(1, Pose(x=300.0, alt=60.0, airspeed=hi))
+    dem = [[bank, lo, 60.0], [-bank, hi, 60.0]]
+    rec = []
+    _fly(fleet, 20.0, dem, record=rec)
+    assert not rec[-1]["crashed"].any()
+    assert max(abs(s["alt"] - 60.0).max() for s in rec) < 5.0
+    assert abs(rec[-1]["vt"] - [lo, hi]).max() < 1.5
 
 
 def test_missing_or_broken_airframe_is_a_one_line_user_error(tmp_path):

@@ -1,0 +1,57 @@
+# s3_aerosonde: s3 for the JSBSim Aerosonde (sim/aircraft/aerosonde), which cannot fly
+# s3's 9-20 m/s: its 1 g minimum is about 17 m/s (13.5 kg on 0.55 m^2) and the turns
+# at the bank limit need margin above that. Only the uav: speed, acceleration, turn
+# and bank limits differ from s3.yaml: 20-30 m/s, 2 m/s^2 (about its full-throttle
+# acceleration in level flight), 45 deg bank, 30 deg/s.
+# Scenario 3: dynamic target, 3 UAVs vs 1 moving target (paper Table V).
+# Schema: uavbridge/mission.py. Units: env units (u), s, deg; 1 u = 250 m.
+name: s3_aerosonde
+description: "Scenario 3: dynamic target, 3 UAVs vs 1 moving target (paper Table V); speed limits of the JSBSim Aerosonde."
+seed: 3
+world:
+  bounds: {x: [-1.0, 1.0], y: [-1.0, 1.0]}
+  dt: 0.5              # s per env step (the bridge's decision period)
+  max_steps: 200       # paper: STEPS = 200
+  origin: {lat: 47.397742, lon: 8.545594, alt: 488.0}   # PX4's default SITL home
+  metres_per_unit: 250.0
+  altitude: 60.0       # cruise, metres above the origin
+uav:
+  count: 3
+  radius: 0.035        # paper r_s (8.75 m)
+  min_speed: 0.08      # 20 m/s
+  max_speed: 0.12      # 30 m/s
+  max_accel: 0.008     # 2 m/s²
+  max_turn_rate_deg: 30
+  max_bank_deg: 45
+  max_climb_rate: 4.0
+  detection_radius: 0.5   # paper r_d = r_s × d = 0.07 would see nothing; 125 m
+  view_angle_deg: 120     # paper c
+  spawn: {x: [-0.8, 0.8], y: [-0.95, -0.8]}
+  spawn_heading_deg: 90   # north, into the field
+targets:
+  count: 1
+  radius: 0.035
+  min_speed: 0.0
+  max_speed: 0.02        # 5 m/s ground vehicle
+  max_accel: 0.01
+  max_turn_rate_deg: 45
+  spawn: {x: [-0.55, 0.55], y: [0.1, 0.6]}
+  motion: {model: random_waypoints, region: {x: [-0.55, 0.55], y: [0.1, 0.6]}, waypoint_radius: 0.05}
+obstacles:
+  random:
+    count: 3
+    radius: [0.06, 0.12]
+    region: {x: [-0.85, 0.85], y: [-0.5, -0.05]}
+    clearance: 0.1
+task:
+  kind: encircle
+  uavs_per_target: 3
+  ring: {inner: 0.12, outer: 0.28}
+  angle_tolerance_deg: 25
+  hold_steps: 5
+rewards:            # paper Table II
+  task_completion: 10.0
+  target_detection: 1.0
+  step: -0.1
+  collision: -1.0
+  out_of_bounds: -1.0
