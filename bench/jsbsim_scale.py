@@ -32,9 +32,9 @@ NAV_K = 2.0 * math.pi / 20.0  # NAVL1_PERIOD 20 s, damping 1: a = K·V·sin(η)
 
 
 def _bank_demand(course_cmd: np.ndarray, s: dict) -> np.ndarray:
-    course = np.arctan2(s["vn"], s["ve"])  # ground track, rad, 0 = east, CCW
-    gs = np.maximum(np.hypot(s["vn"], s["ve"]), 1.0)
-    eta = np.clip((course_cmd - course + np.pi) % (2 * np.pi) - np.pi, -np.pi / 2, np.pi / 2)
+    gs = np.maximum(s["gs"], 1.0)
+    eta = np.clip((course_cmd - s["course"] + np.pi) % (2 * np.pi) - np.pi, -np.pi / 2,
+                  np.pi / 2)
     return np.clip(-np.arctan(NAV_K * gs * np.sin(eta) / 9.80665), -BANK_MAX, BANK_MAX)
 
 

@@ -3,10 +3,11 @@
 They fly the demands of lateral guidance (``guidance.guide``: bank, airspeed, altitude) the
 way ArduPlane's lower layers do, in a simplified form:
 
-- roll: bank error → aileron, with roll-rate damping (``AP_RollController``'s P + D);
+- roll: bank error → aileron (PI), with roll-rate damping (``AP_RollController``'s P, I, D);
 - pitch (TECS-like): altitude error → a climb-rate demand within the climb / sink limits;
   pitch demand = the demanded flight-path angle + a PI on the climb-rate error (its
-  integral learns the angle of attack of level flight); pitch error → elevator (PI, with pitch-rate damping);
+  integral learns the angle of attack of level flight); pitch error → elevator (PI, with
+  pitch-rate damping);
 - throttle: PI on the airspeed error plus a feed-forward for the demanded climb;
 - yaw: a washed-out yaw-rate damper on the rudder (turn coordination is left to the
   airframe's weathercock stability, as on a plane without a rudder loop).
@@ -23,8 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-G = 9.80665
 
 
 @dataclass(frozen=True)
@@ -79,7 +78,7 @@ class InnerLoops:
 
     def step(self, s: np.ndarray, demands: np.ndarray, h: float, out: np.ndarray,
              active: np.ndarray) -> None:
-        """``s``: a dict-like of state arrays (see ``jsbsim_airframe.Fleet`` columns);
+        """``s``: state arrays by name (``JsbsimFleet``'s columns, SI units);
         ``demands[N, 3]`` = bank (rad, + right), airspeed (m/s), altitude (m);
         ``out[N, 4]`` ← aileron, elevator, rudder, throttle. Only ``active`` rows integrate."""
         g = self.g
@@ -102,7 +101,8 @@ class InnerLoops:
         e_gamma = (hdot_d - hdot) / v
         theta_raw = hdot_d / v + g.k_climb * e_gamma + self.i_climb
         theta_d = np.clip(theta_raw, g.pitch_min, g.pitch_max)
-        free = active & ((theta_raw == theta_d) | (np.sign(e_gamma) != np.sign(theta_raw - theta_d)))
+        unwinding = np.sign(e_gamma) != np.sign(theta_raw - theta_d)
+        free = active & ((theta_raw == theta_d) | unwinding)
         self.i_climb += np.where(free, g.ki_climb * e_gamma * h, 0.0)
 
         e_theta = theta_d - theta

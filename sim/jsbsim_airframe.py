@@ -36,6 +36,7 @@ import numpy as np
 
 from uavbridge.errors import UserError
 from uavbridge.sim.inner_loops import InnerLoops, LoopGains
+from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM
 from uavbridge.sitl.geo import Geo
 
 FT = 0.3048
@@ -142,7 +143,10 @@ class JsbsimFleet:
         self.geo = Geo(origin[0], origin[1], origin[2], 1.0)
         self.loops = InnerLoops(n, gains)
         self._jsbsim = _import_jsbsim()
-        self._fdm, self._rd, self._wr, self._wind_nodes = [None] * n, [None] * n, [None] * n, [None] * n
+        self._fdm: list = [None] * n
+        self._rd: list = [None] * n          # per vehicle: getters of _READ
+        self._wr: list = [None] * n          # setters of _CONTROLS
+        self._wind_nodes: list = [None] * n  # setters of _WIND
         for i in range(n):
             self._load(i)
         self.cols = {c: np.zeros(n) for c in _COLS}
@@ -327,13 +331,32 @@ class JsbsimFleet:
     # -- state ---------------------------------------------------------------------------
     def state(self) -> dict:
         """Arrays over vehicles (copies): x, y, alt (m), psi (rad, 0 = east, CCW), vt
-        (airspeed, m/s), vn, ve, vd (ground velocity, m/s), phi, theta (rad), p, q, r
-        (rad/s), crashed (bool)."""
+        (airspeed, m/s), vn, ve, vd (ground velocity, m/s), course (of the ground track,
+        rad, as psi), gs (groundspeed, m/s), phi, theta (rad), p, q, r (body rates, rad/s),
+        psi_dot (rad/s, CCW positive), crashed (bool)."""
         c = self._columns()
         x, y = self.geo.from_latlon(c["lat"], c["lon"])
+        phi, theta = c["phi"], c["theta"]
+        # Euler yaw rate from the body rates; the compass turns the other way from psi
+        psi_dot = -(c["q"] * np.sin(phi) + c["r"] * np.cos(phi)) / np.maximum(np.cos(theta),
+                                                                             1e-3)
         return {"x": x, "y": y, "alt": c["alt"].copy(),
                 "psi": np.mod(0.5 * np.pi - c["yaw"] + np.pi, 2.0 * np.pi) - np.pi,
                 "vt": c["vt"].copy(), "vn": c["vn"].copy(), "ve": c["ve"].copy(),
-                "vd": c["vd"].copy(), "phi": c["phi"].copy(), "theta": c["theta"].copy(),
+                "vd": c["vd"].copy(), "course": np.arctan2(c["vn"], c["ve"]),
+                "gs": np.hypot(c["vn"], c["ve"]), "phi": phi.copy(), "theta": theta.copy(),
                 "p": c["p"].copy(), "q": c["q"].copy(), "r": c["r"].copy(),
-                "crashed": self.crashed.copy()}
+                "psi_dot": psi_dot, "crashed": self.crashed.copy()}
+
+    def vehicle_rows(self, metres_per_unit: float, s: dict | None = None) -> np.ndarray:
+        """The state as ``sim/vehicle.py`` rows ``[N, STATE_DIM]`` (env units): x, y, alt,
+        psi, airspeed, yaw rate — what the SITL's telemetry reads."""
+        s = self.state() if s is None else s
+        out = np.empty((self.n, STATE_DIM))
+        out[:, S_X] = s["x"] / metres_per_unit
+        out[:, S_Y] = s["y"] / metres_per_unit
+        out[:, S_ALT] = s["alt"]
+        out[:, S_PSI] = s["psi"]
+        out[:, S_V] = s["vt"] / metres_per_unit
+        out[:, S_W] = s["psi_dot"]
+        return out

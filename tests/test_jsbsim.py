@@ -98,6 +98,20 @@ def test_ground_velocity_is_airspeed_plus_wind():
     assert abs(s["vt"][0] - V) < 1.0
     assert abs(s["vn"][0] - 5.0) < 1.0  # drifts north at the wind speed
     assert abs(s["ve"][0] - V) < 1.5
+    assert abs(s["gs"][0] - math.hypot(V, 5.0)) < 1.5
+    assert abs(s["course"][0] - math.atan2(5.0, V)) < math.radians(4)  # crabbing: track ≠ ψ
+    assert abs(s["psi"][0]) < math.radians(4)
+
+
+def test_vehicle_rows_are_env_units():
+    fleet = _airborne(psi=0.25 * math.pi)
+    s = _fly(fleet, 3.0, [[0.3, V, 60.0]])
+    rows = fleet.vehicle_rows(250.0, s)
+    assert rows.shape == (1, 6)
+    assert rows[0, 0] == pytest.approx(s["x"][0] / 250.0)
+    assert rows[0, 4] == pytest.approx(s["vt"][0] / 250.0)
+    # a right (clockwise) turn: ψ decreases, at about g·tan(φ)/V
+    assert rows[0, 5] == pytest.approx(-9.80665 * math.tan(s["phi"][0]) / V, rel=0.25)
 
 
 def test_a_diverged_vehicle_is_crashed_and_the_others_fly_on():
