@@ -21,9 +21,12 @@ Commands are normalized (-1..1, throttle 0..1) with the airframe's sign conventi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 
 import numpy as np
+
+from uavbridge.sim.jit import jit
 
 
 @dataclass(frozen=True)
@@ -57,70 +60,99 @@ class LoopGains:
     bank_floor: float = 0.436    # rad (25°)
 
 
+# Indices into the packed gains (LoopGains' fields, in order: compiled code takes one array).
+(G_VREF, G_KROLL, G_KROLL_RATE, G_KIROLL, G_KALT, G_CLIMB_MAX, G_SINK_MAX, G_KCLIMB,
+ G_KICLIMB, G_PITCH_MIN, G_PITCH_MAX, G_KPITCH, G_KIPITCH, G_KPITCH_RATE, G_KSPEED,
+ G_KISPEED, G_KTHR_CLIMB, G_THR_MIN, G_KYAW, G_YAW_WASHOUT, G_BANK_MAX, G_VSTALL,
+ G_BANK_FLOOR) = range(23)
+# Columns of the integrator state.
+I_ROLL, I_CLIMB, I_PITCH, I_SPEED, I_RLP = range(5)
+
+
+def pack_gains(g: LoopGains) -> np.ndarray:
+    out = np.array([getattr(g, f.name) for f in fields(g)], float)
+    assert out.shape == (G_BANK_FLOOR + 1,)
+    return out
+
+
+@jit(inline="always")
+def _clip(x, lo, hi):
+    return min(max(x, lo), hi)
+
+
+@jit(inline="always")
+def _free(raw, sat, err):
+    """Anti-windup: integrate unless the output is saturated and ``err`` (the sign of the
+    integrator's change) would push it further."""
+    return raw == sat or (raw > sat) != (err > 0.0)
+
+
+@jit
+def loops_batch(phi, theta, p, q, r, vt, alt, hdot, dem, G, I, h, out, active):
+    """One control step for every active vehicle: state arrays (SI) and ``dem[N, 3]`` →
+    ``out[N, 4]`` (aileron, elevator, rudder, throttle); ``I[N, 5]`` integrates in place."""
+    for i in range(phi.shape[0]):
+        if not active[i]:
+            continue
+        v = max(vt[i], 1.0)
+        sched = _clip((G[G_VREF] / v) ** 2, 0.3, 3.0)
+        n_max = max((v / G[G_VSTALL]) ** 2, 1.0)
+        lim = _clip(math.acos(1.0 / n_max), G[G_BANK_FLOOR], G[G_BANK_MAX])
+        e_phi = _clip(dem[i, 0], -lim, lim) - phi[i]
+        raw = sched * (G[G_KROLL] * e_phi - G[G_KROLL_RATE] * p[i]) + I[i, I_ROLL]
+        u = _clip(raw, -1.0, 1.0)
+        if _free(raw, u, e_phi):
+            I[i, I_ROLL] += sched * G[G_KIROLL] * e_phi * h
+        out[i, 0] = u
+
+        hdot_d = _clip(G[G_KALT] * (dem[i, 2] - alt[i]), -G[G_SINK_MAX], G[G_CLIMB_MAX])
+        e_gamma = (hdot_d - hdot[i]) / v
+        raw = hdot_d / v + G[G_KCLIMB] * e_gamma + I[i, I_CLIMB]
+        theta_d = _clip(raw, G[G_PITCH_MIN], G[G_PITCH_MAX])
+        if _free(raw, theta_d, e_gamma):
+            I[i, I_CLIMB] += G[G_KICLIMB] * e_gamma * h
+
+        e_theta = theta_d - theta[i]
+        # nose up is negative elevator: the integrator moves against e_theta
+        raw = -sched * (G[G_KPITCH] * e_theta - G[G_KPITCH_RATE] * q[i]) + I[i, I_PITCH]
+        u = _clip(raw, -1.0, 1.0)
+        if _free(raw, u, -e_theta):
+            I[i, I_PITCH] -= sched * G[G_KIPITCH] * e_theta * h
+        out[i, 1] = u
+
+        I[i, I_RLP] += h / G[G_YAW_WASHOUT] * (r[i] - I[i, I_RLP])
+        out[i, 2] = _clip(sched * G[G_KYAW] * (r[i] - I[i, I_RLP]), -1.0, 1.0)
+
+        e_v = dem[i, 1] - vt[i]
+        raw = I[i, I_SPEED] + G[G_KSPEED] * e_v + G[G_KTHR_CLIMB] * hdot_d
+        u = _clip(raw, G[G_THR_MIN], 1.0)
+        if _free(raw, u, e_v):
+            I[i, I_SPEED] = _clip(I[i, I_SPEED] + G[G_KISPEED] * e_v * h, 0.0, 1.0)
+        out[i, 3] = u
+
+
 class InnerLoops:
     """Integrator state for ``n`` vehicles and one control step."""
 
     def __init__(self, n: int, gains: LoopGains | None = None) -> None:
         self.g = gains or LoopGains()
-        self.i_roll = np.zeros(n)    # aileron
-        self.i_climb = np.zeros(n)   # rad of pitch
-        self.i_pitch = np.zeros(n)   # elevator
-        self.i_speed = np.zeros(n)   # throttle
-        self.r_lp = np.zeros(n)      # low-passed yaw rate (the washout's state)
+        self._G = pack_gains(self.g)
+        self.integ = np.zeros((n, 5))
 
     def reset(self, i: int, alpha_trim: float, elevator_trim: float,
               throttle_trim: float) -> None:
-        self.i_roll[i] = 0.0
-        self.i_climb[i] = alpha_trim
-        self.i_pitch[i] = elevator_trim
-        self.i_speed[i] = throttle_trim
-        self.r_lp[i] = 0.0
+        """Integrators of vehicle ``i`` from trim guesses: the angle of attack of level
+        flight (rad), the elevator and the throttle that hold it."""
+        self.integ[i] = 0.0
+        self.integ[i, I_CLIMB] = alpha_trim
+        self.integ[i, I_PITCH] = elevator_trim
+        self.integ[i, I_SPEED] = throttle_trim
 
-    def step(self, s: np.ndarray, demands: np.ndarray, h: float, out: np.ndarray,
+    def step(self, s: dict, demands: np.ndarray, h: float, out: np.ndarray,
              active: np.ndarray) -> None:
         """``s``: state arrays by name (``JsbsimFleet``'s columns, SI units);
         ``demands[N, 3]`` = bank (rad, + right), airspeed (m/s), altitude (m);
-        ``out[N, 4]`` ← aileron, elevator, rudder, throttle. Only ``active`` rows integrate."""
-        g = self.g
-        phi, theta, p, q, r = s["phi"], s["theta"], s["p"], s["q"], s["r"]
-        v = np.maximum(s["vt"], 1.0)
-        alt, hdot, alpha = s["alt"], s["hdot"], s["alpha"]
-        sched = np.clip((g.v_ref / v) ** 2, 0.3, 3.0)
-        n_max = np.maximum((v / g.stall_speed) ** 2, 1.0)
-        bank_lim = np.clip(np.arccos(1.0 / n_max), g.bank_floor, g.bank_max)
-        bank_d = np.clip(demands[:, 0], -bank_lim, bank_lim)
-
-        e_phi = bank_d - phi
-        ail_raw = sched * (g.k_roll * e_phi - g.k_roll_rate * p) + self.i_roll
-        ail = np.clip(ail_raw, -1.0, 1.0)
-        free = active & ((ail_raw == ail) | (np.sign(ail_raw) != np.sign(e_phi)))
-        self.i_roll += np.where(free, sched * g.ki_roll * e_phi * h, 0.0)
-        out[:, 0] = ail
-
-        hdot_d = np.clip(g.k_alt * (demands[:, 2] - alt), -g.sink_max, g.climb_max)
-        e_gamma = (hdot_d - hdot) / v
-        theta_raw = hdot_d / v + g.k_climb * e_gamma + self.i_climb
-        theta_d = np.clip(theta_raw, g.pitch_min, g.pitch_max)
-        unwinding = np.sign(e_gamma) != np.sign(theta_raw - theta_d)
-        free = active & ((theta_raw == theta_d) | unwinding)
-        self.i_climb += np.where(free, g.ki_climb * e_gamma * h, 0.0)
-
-        e_theta = theta_d - theta
-        # nose up is negative elevator
-        elev_raw = -sched * (g.k_pitch * e_theta - g.k_pitch_rate * q) + self.i_pitch
-        elev = np.clip(elev_raw, -1.0, 1.0)
-        free = active & ((elev_raw == elev) | (np.sign(elev_raw) == np.sign(e_theta)))
-        self.i_pitch -= np.where(free, sched * g.ki_pitch * e_theta * h, 0.0)
-        out[:, 1] = elev
-
-        a = h / g.yaw_washout_s
-        self.r_lp += np.where(active, a * (r - self.r_lp), 0.0)
-        out[:, 2] = np.clip(sched * g.k_yaw_damp * (r - self.r_lp), -1.0, 1.0)
-
-        e_v = demands[:, 1] - s["vt"]
-        thr_raw = self.i_speed + g.k_speed * e_v + g.k_thr_climb * hdot_d
-        thr = np.clip(thr_raw, g.thr_min, 1.0)
-        free = active & ((thr_raw == thr) | (np.sign(e_v) != np.sign(thr_raw - thr)))
-        self.i_speed += np.where(free, g.ki_speed * e_v * h, 0.0)
-        np.clip(self.i_speed, 0.0, 1.0, out=self.i_speed)
-        out[:, 3] = thr
+        ``out[N, 4]`` ← aileron, elevator, rudder, throttle. Only ``active`` rows are
+        computed."""
+        loops_batch(s["phi"], s["theta"], s["p"], s["q"], s["r"], s["vt"], s["alt"],
+                    s["hdot"], demands, self._G, self.integ, h, out, active)

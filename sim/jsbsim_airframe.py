@@ -149,8 +149,10 @@ class JsbsimFleet:
         self._wind_nodes: list = [None] * n  # setters of _WIND
         for i in range(n):
             self._load(i)
-        self.cols = {c: np.zeros(n) for c in _COLS}
-        self.raw = np.zeros((n, len(_READ)))
+        self.raw = np.zeros((n, len(_READ)))  # as read, JSBSim's units
+        self.si = np.zeros((n, len(_READ) + 1))  # SI, plus the altitude above the origin
+        self._scale = np.array([_SCALE.get(c, 1.0) for c in _COLS])
+        self.cols = {c: self.si[:, k] for k, c in enumerate(_COLS + ("alt",))}
         self.controls = np.zeros((n, len(_CONTROLS)))
         self.wind = np.full((n, 3), np.nan)
         self.crashed = np.zeros(n, bool)
@@ -247,11 +249,10 @@ class JsbsimFleet:
             row[k] = get()
 
     def _columns(self) -> dict:
-        c = self.cols
-        for k, name in enumerate(_COLS):
-            np.multiply(self.raw[:, k], _SCALE.get(name, 1.0), out=c[name])
-        c["alt"] = c["h_sl"] - self.geo.alt0
-        return c
+        """The last read state in SI units, as named column views of ``self.si``."""
+        np.multiply(self.raw, self._scale, out=self.si[:, :-1])
+        np.subtract(self.cols["h_sl"], self.geo.alt0, out=self.cols["alt"])
+        return self.cols
 
     def step(self, demands: np.ndarray, wind_ned: np.ndarray | None = None,
              n_steps: int = 1) -> dict:
