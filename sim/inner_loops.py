@@ -156,3 +156,13 @@ class InnerLoops:
         computed."""
         loops_batch(s["phi"], s["theta"], s["p"], s["q"], s["r"], s["vt"], s["alt"],
                     s["hdot"], demands, self._G, self.integ, h, out, active)
+
+
+def warm() -> None:
+    """Compile ``loops_batch`` for the argument layout ``JsbsimFleet`` passes (its state
+    columns are strided views of one array)."""
+    for n in (1, 2):  # a one-row column types as contiguous, a longer one as strided
+        si = np.zeros((n, 9))
+        loops = InnerLoops(n)
+        loops_batch(*[si[:, k] for k in range(8)], np.zeros((n, 3)), loops._G, loops.integ,
+                    0.01, np.zeros((n, 4)), np.ones(n, bool))

@@ -28,6 +28,8 @@ def main() -> None:
         sitl.response.mask[:] = True
         sitl.response.before(sitl.states, sitl.setpoints)
         sitl.response.after(sitl.states)
+    from uavbridge.sim.inner_loops import warm
+    warm()  # the JSBSim airframe's inner loops (which need no jsbsim to compile)
     g = sitl.geo
     tm.compute_derived(sitl.states, sitl.prev_alt, sitl.dt, g.lat0, g.lon0, g._m_per_deg_lat,
                        g._m_per_deg_lon, sitl.mpu, sitl.D)
