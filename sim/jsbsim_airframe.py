@@ -45,7 +45,7 @@ DEFAULT_AIRFRAME = "aerosonde"
 DEFAULT_DT = 1.0 / 120.0
 _AIRBORNE_AGL = 3.0     # m: above this a ground-started vehicle counts as flown
 _CRASH_AGL = 0.3        # m: a flown vehicle this low has hit the ground
-_ROTATE_FRAC = 0.9      # takeoff: rotate at this fraction of the demanded airspeed's floor
+_ROTATE_FRAC = 0.9      # takeoff: rotate at this fraction of the demanded airspeed
 _TAKEOFF_PITCH = 0.17   # rad: climb-out pitch until airborne
 _CLIMB_THROTTLE = 0.6   # throttle the loops start from after a takeoff
 _SPIN_UP_S = 1.0        # s of propeller spin-up before an airborne start
@@ -221,6 +221,7 @@ class JsbsimFleet:
         self._read(i)
         if not np.isfinite(self.raw[i]).all():
             self.crashed[i] = True
+            self.raw[i] = np.nan_to_num(self.raw[i])
 
     def _initial_conditions(self, fdm, pose: Pose) -> None:
         lat, lon = self.geo.to_latlon(pose.x, pose.y)
@@ -295,9 +296,11 @@ class JsbsimFleet:
                 self.crashed[i] = True
             vals.extend([get() for get in self._rd[i]])
         if idx:
-            raw = self.raw
-            raw[idx] = np.array(vals).reshape(len(idx), len(_READ))
-            self.crashed[idx] |= ~np.isfinite(raw[idx]).all(axis=1)
+            rows = np.asarray(idx)
+            new = np.array(vals).reshape(len(idx), len(_READ))
+            ok = np.isfinite(new).all(axis=1)
+            self.raw[rows[ok]] = new[ok]  # a diverged vehicle keeps its last finite state
+            self.crashed[rows[~ok]] = True
         agl = self.raw[:, _COLS.index("agl")] * FT
         self.flown |= agl > _AIRBORNE_AGL
         done = self.takeoff & self.flown

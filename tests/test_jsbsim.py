@@ -121,6 +121,7 @@ def test_a_diverged_vehicle_is_crashed_and_the_others_fly_on():
     wind = np.array([[np.nan, 0.0, 0.0], [0.0, 0.0, 0.0]])  # NaN into vehicle 0's FDM
     s = _fly(fleet, 1.0, dem, wind=wind)
     assert s["crashed"].tolist() == [True, False]
+    assert all(np.isfinite(v).all() for v in s.values())  # its last finite state stays
     s = _fly(fleet, 10.0, dem, wind=wind)
     assert s["crashed"].tolist() == [True, False]
     assert abs(s["alt"][1] - 60.0) < 3.0 and abs(s["vt"][1] - V) < 1.5
