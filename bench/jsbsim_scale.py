@@ -24,6 +24,8 @@ import time
 
 import numpy as np
 
+from uavbridge.mavlink.geo import Geo
+from uavbridge.mission import load_mission
 from uavbridge.sim.jsbsim_airframe import DEFAULT_DT, JsbsimFleet, Pose
 
 V = 20.0
@@ -40,7 +42,7 @@ def _bank_demand(course_cmd: np.ndarray, s: dict) -> np.ndarray:
 
 def run_one(n: int, seconds: float, dt: float, turn_every: float, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
-    fleet = JsbsimFleet(n, dt=dt)
+    fleet = JsbsimFleet(n, dt=dt, geo=Geo.of(load_mission("s4")))
     for i in range(n):
         fleet.reset(i, Pose(x=60.0 * (i % 20), y=60.0 * (i // 20), alt=60.0 + i % 5,
                             psi=0.5 * math.pi, airspeed=V))

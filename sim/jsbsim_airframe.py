@@ -31,13 +31,13 @@ import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
 from uavbridge.errors import UserError
 from uavbridge.sim.inner_loops import InnerLoops, LoopGains
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM
-from uavbridge.sitl.geo import Geo
 
 FT = 0.3048
 AIRCRAFT_DIR = Path(__file__).resolve().parent / "aircraft"
@@ -69,6 +69,20 @@ _LIBC = ctypes.CDLL(None)
 _CONTROLS = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
              "fcs/throttle-cmd-norm")
 _WIND = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+
+
+class TangentPlane(Protocol):
+    """The mission's flat-earth plane (``uavbridge.mavlink.geo.Geo``: sim/ may not import
+    the MAVLink layer, so the caller hands it in): env units ↔ lat/lon about an origin."""
+
+    lat0: float
+    lon0: float
+    alt0: float  # m AMSL of the origin (the ground)
+    mpu: float   # metres per env unit
+
+    def to_latlon(self, x, y): ...
+
+    def from_latlon(self, lat, lon): ...
 
 
 @dataclass(frozen=True)
@@ -129,18 +143,17 @@ def _last_error(text: str) -> str:
 
 
 class JsbsimFleet:
-    """``n`` JSBSim vehicles at physics step ``dt`` about a geographic ``origin``
-    (lat, lon deg, altitude m AMSL of the ground)."""
+    """``n`` JSBSim vehicles at physics step ``dt`` in the plane ``geo`` (its origin is the
+    ground; positions here are metres whatever the plane's units)."""
 
     def __init__(self, n: int, airframe: str | os.PathLike = DEFAULT_AIRFRAME,
-                 dt: float = DEFAULT_DT, origin: tuple[float, float, float] = (47.397742,
-                                                                              8.545594, 488.0),
+                 dt: float = DEFAULT_DT, *, geo: TangentPlane,
                  gains: LoopGains | None = None) -> None:
         if not 1.0 / 200.0 <= dt <= 1.0 / 50.0:
             raise UserError(f"jsbsim physics step {dt} s: must be 1/200 .. 1/50 s")
         self.n, self.dt = n, dt
         self.file = airframe_file(airframe)
-        self.geo = Geo(origin[0], origin[1], origin[2], 1.0)
+        self.geo = geo
         self.loops = InnerLoops(n, gains)
         self._jsbsim = _import_jsbsim()
         self._fdm: list = [None] * n
@@ -224,7 +237,7 @@ class JsbsimFleet:
             self.raw[i] = np.nan_to_num(self.raw[i])
 
     def _initial_conditions(self, fdm, pose: Pose) -> None:
-        lat, lon = self.geo.to_latlon(pose.x, pose.y)
+        lat, lon = self.geo.to_latlon(pose.x / self.geo.mpu, pose.y / self.geo.mpu)
         ground = self.geo.alt0
         fdm["ic/terrain-elevation-ft"] = ground / FT
         fdm["ic/lat-geod-deg"] = lat
@@ -340,6 +353,7 @@ class JsbsimFleet:
         psi_dot (rad/s, CCW positive), crashed (bool)."""
         c = self._columns()
         x, y = self.geo.from_latlon(c["lat"], c["lon"])
+        x, y = x * self.geo.mpu, y * self.geo.mpu
         phi, theta = c["phi"], c["theta"]
         # Euler yaw rate from the body rates; the compass turns the other way from psi
         psi_dot = -(c["q"] * np.sin(phi) + c["r"] * np.cos(phi)) / np.maximum(np.cos(theta),
@@ -352,10 +366,11 @@ class JsbsimFleet:
                 "p": c["p"].copy(), "q": c["q"].copy(), "r": c["r"].copy(),
                 "psi_dot": psi_dot, "crashed": self.crashed.copy()}
 
-    def vehicle_rows(self, metres_per_unit: float, s: dict | None = None) -> np.ndarray:
-        """The state as ``sim/vehicle.py`` rows ``[N, STATE_DIM]`` (env units): x, y, alt,
-        psi, airspeed, yaw rate — what the SITL's telemetry reads."""
+    def vehicle_rows(self, s: dict | None = None) -> np.ndarray:
+        """The state as ``sim/vehicle.py`` rows ``[N, STATE_DIM]`` (the plane's env units):
+        x, y, alt, psi, airspeed, yaw rate — what the SITL's telemetry reads."""
         s = self.state() if s is None else s
+        metres_per_unit = self.geo.mpu
         out = np.empty((self.n, STATE_DIM))
         out[:, S_X] = s["x"] / metres_per_unit
         out[:, S_Y] = s["y"] / metres_per_unit

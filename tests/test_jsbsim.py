@@ -13,9 +13,11 @@ import pytest
 pytest.importorskip("jsbsim", reason="jsbsim not installed: pip install 'uavbridge[jsbsim]'")
 
 from uavbridge.errors import UserError  # noqa: E402
+from uavbridge.mavlink.geo import Geo  # noqa: E402
 from uavbridge.mission import MISSIONS_DIR, load_mission  # noqa: E402
 from uavbridge.sim.jsbsim_airframe import JsbsimFleet, Pose  # noqa: E402
 
+GEO = Geo.of(load_mission("s4"))  # env units of 250 m; the fleet speaks metres
 TICK = 12  # physics steps per call: a 10 Hz outer loop at 120 Hz physics
 V = 22.0
 
@@ -40,7 +42,7 @@ def _fly(fleet, seconds, demands, wind=None, heading_cmd=None, record=None):
 
 
 def _airborne(n=1, **pose):
-    fleet = JsbsimFleet(n)
+    fleet = JsbsimFleet(n, geo=GEO)
     for i in range(n):
         fleet.reset(i, Pose(x=100.0 * i, alt=60.0, airspeed=V, **pose))
     return fleet
@@ -81,7 +83,7 @@ def test_airspeed_step():
 
 
 def test_takes_off_from_the_ground():
-    fleet = JsbsimFleet(1)
+    fleet = JsbsimFleet(1, geo=GEO)
     fleet.reset(0, Pose(alt=0.0, psi=0.0, on_ground=True))
     s0 = fleet.state()
     assert s0["alt"][0] < 1.0 and s0["vt"][0] < 1.0
@@ -106,7 +108,7 @@ def test_ground_velocity_is_airspeed_plus_wind():
 def test_vehicle_rows_are_env_units():
     fleet = _airborne(psi=0.25 * math.pi)
     s = _fly(fleet, 3.0, [[0.3, V, 60.0]])
-    rows = fleet.vehicle_rows(250.0, s)
+    rows = fleet.vehicle_rows(s)
     assert rows.shape == (1, 6)
     assert rows[0, 0] == pytest.approx(s["x"][0] / 250.0)
     assert rows[0, 4] == pytest.approx(s["vt"][0] / 250.0)
@@ -131,7 +133,7 @@ def test_a_diverged_vehicle_is_crashed_and_the_others_fly_on():
 
 
 def test_flying_into_the_ground_is_a_crash():
-    fleet = JsbsimFleet(2)
+    fleet = JsbsimFleet(2, geo=GEO)
     fleet.reset(0, Pose(alt=15.0, airspeed=V))
     fleet.reset(1, Pose(x=200.0, alt=60.0, airspeed=V))
     s = _fly(fleet, 15.0, [[0.0, V, -50.0], [0.0, V, 60.0]])
@@ -153,7 +155,7 @@ def test_aerosonde_flies_the_variant_envelope():
     m = load_mission(MISSIONS_DIR / "variants" / "s4_aerosonde.yaml")
     mpu = m.world.metres_per_unit
     lo, hi, bank = m.uav.min_speed * mpu, m.uav.max_speed * mpu, math.radians(m.uav.max_bank_deg)
-    fleet = JsbsimFleet(2)
+    fleet = JsbsimFleet(2, geo=GEO)
     fleet.reset(0, Pose(alt=60.0, airspeed=lo))
     fleet.reset(1, Pose(x=300.0, alt=60.0, airspeed=hi))
     dem = [[bank, lo, 60.0], [-bank, hi, 60.0]]
@@ -166,16 +168,16 @@ def test_aerosonde_flies_the_variant_envelope():
 
 def test_missing_or_broken_airframe_is_a_one_line_user_error(tmp_path):
     with pytest.raises(UserError, match="nope.xml: no such JSBSim airframe"):
-        JsbsimFleet(1, tmp_path / "nope.xml")
+        JsbsimFleet(1, tmp_path / "nope.xml", geo=GEO)
     bad = tmp_path / "bad" / "bad.xml"
     bad.parent.mkdir()
     bad.write_text('<?xml version="1.0"?>\n<fdm_config name="bad" version="2.0">\n<metrics>\n')
     with pytest.raises(UserError) as e:
-        JsbsimFleet(1, bad)
+        JsbsimFleet(1, bad, geo=GEO)
     assert str(bad) in str(e.value) and "\n" not in str(e.value)
 
 
 def test_missing_jsbsim_is_a_user_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "jsbsim", None)  # import jsbsim → ImportError
     with pytest.raises(UserError, match="pip install"):
-        JsbsimFleet(1)
+        JsbsimFleet(1, geo=GEO)
