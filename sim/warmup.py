@@ -24,6 +24,8 @@ def main() -> None:
     fleet.law[:] = 1
     fleet.step(np.zeros((2, 3)) + [0.0, 0.05, 60.0])
     fleet.set_param(0, fleet.Q[0, 0])
+    from uavbridge.sim.inner_loops import warm
+    warm()  # the JSBSim airframe's inner loops (which need no jsbsim to compile)
 
 
 if __name__ == "__main__":
