@@ -53,10 +53,11 @@ def fleet_reset(world_key, lo, hi, Q, init, st, WS, keys, hist, sensed):
 
 
 @jit
-def fleet_step(st, setpoints, law, accel, mask, Q, WS, keys, hist, sensed, demands, tick):
-    """One physics step of the vehicles in ``mask`` toward ``setpoints[N, 3]`` (course rad,
-    airspeed u/s, altitude m) by guidance law ``law[N]`` (``guidance.LAW_*``; a hold's
-    acceleration limit ``accel[N]``, u/s²); every vehicle's sensors update. ``tick`` ≥ 1."""
+def fleet_guide(st, setpoints, law, accel, mask, Q, WS, keys, demands, tick):
+    """Wind and guidance of the vehicles in ``mask``: their gusts advance one physics step
+    and ``demands[N, 3]`` gets (bank rad, airspeed u/s, altitude m) toward ``setpoints[N, 3]``
+    (course rad, airspeed u/s, altitude m) by guidance law ``law[N]`` (``guidance.LAW_*``;
+    a hold's acceleration limit ``accel[N]``, u/s²). Any airframe then flies the demands."""
     for i in range(st.shape[0]):
         if not mask[i]:
             continue
@@ -67,7 +68,18 @@ def fleet_step(st, setpoints, law, accel, mask, Q, WS, keys, hist, sensed, deman
         b, v, a = guide(setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], course, vg, Q[i],
                         law[i], accel[i])
         demands[i, 0], demands[i, 1], demands[i, 2] = b, v, a
-        airframe_step(st[i], b, v, a, WS[i, WS_E], WS[i, WS_N], Q[i])
+
+
+@jit
+def fleet_step(st, setpoints, law, accel, mask, Q, WS, keys, hist, sensed, demands, tick):
+    """One physics step of the kinematic airframe (:func:`fleet_guide`, then
+    ``airframe.airframe_step``) for the vehicles in ``mask``; every vehicle's sensors
+    update. ``tick`` ≥ 1."""
+    fleet_guide(st, setpoints, law, accel, mask, Q, WS, keys, demands, tick)
+    for i in range(st.shape[0]):
+        if mask[i]:
+            airframe_step(st[i], demands[i, 0], demands[i, 1], demands[i, 2], WS[i, WS_E],
+                          WS[i, WS_N], Q[i])
     sense_batch(hist, sensed, st, Q, keys[:, 1], tick)
 
 

@@ -269,15 +269,15 @@ class JsbsimFleet:
         return self.cols
 
     def step(self, demands: np.ndarray, wind_ned: np.ndarray | None = None,
-             n_steps: int = 1) -> dict:
-        """Advance every live vehicle ``n_steps`` physics steps; ``demands[N, 3]`` = bank
-        (rad), airspeed (m/s), altitude (m above the origin); ``wind_ned[N, 3]`` or ``[3]``
-        m/s (None: calm). Returns :meth:`state`."""
+             n_steps: int = 1, mask: np.ndarray | None = None) -> dict:
+        """Advance every live vehicle (of ``mask``, default all) ``n_steps`` physics steps;
+        ``demands[N, 3]`` = bank (rad), airspeed (m/s), altitude (m above the origin);
+        ``wind_ned[N, 3]`` or ``[3]`` m/s (None: calm). Returns :meth:`state`."""
         if wind_ned is not None:
             self._set_wind(np.broadcast_to(np.asarray(wind_ned, float), (self.n, 3)))
         dem = np.array(demands, float)
         for _ in range(n_steps):
-            self._one_step(dem)
+            self._one_step(dem, mask)
         return self.state()
 
     def _set_wind(self, w: np.ndarray) -> None:
@@ -288,8 +288,8 @@ class JsbsimFleet:
                 nodes[k](w[i, k] / FT)
         self.wind[changed] = w[changed]
 
-    def _one_step(self, dem: np.ndarray) -> None:
-        live = ~self.crashed
+    def _one_step(self, dem: np.ndarray, mask: np.ndarray | None = None) -> None:
+        live = ~self.crashed if mask is None else ~self.crashed & mask
         c = self._columns()
         if self.takeoff.any():
             dem = self._takeoff_demands(dem, c)

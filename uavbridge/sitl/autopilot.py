@@ -99,6 +99,7 @@ class Autopilot:
     gcs_fs: bool = False
     fence_fs: bool = False
     batt_fs: bool = False
+    crashed: bool = False  # --model jsbsim: the airframe diverged or hit the ground
     events: list[tuple[int, str]] = field(default_factory=list)
     mission_changed: bool = False
     home_changed: bool = False
@@ -184,6 +185,9 @@ class Autopilot:
     def arm(self, s: np.ndarray) -> tuple[bool, str]:
         if self.armed:
             return True, ""
+        if self.crashed:
+            self.say(SEV_CRITICAL, "PreArm: crashed (a scenario reset restores it)")
+            return False, "crashed"
         if self.params.get("arming_check") and not self.healthy:
             self.say(SEV_CRITICAL, "PreArm: GPS: no fix")
             return False, "gps"

@@ -36,7 +36,8 @@ class StateLog:
         s = self.sitl
         st = s.states
         veh = [{"sysid": ap.sysid, "x": st[i, S_X], "y": st[i, S_Y], "alt": st[i, S_ALT],
-                "psi": st[i, S_PSI], "v": st[i, S_V], "mode": ap.mode.value, "armed": ap.armed}
+                "psi": st[i, S_PSI], "v": st[i, S_V], "mode": ap.mode.value, "armed": ap.armed,
+                "crashed": ap.crashed}
                for i, ap in enumerate(s.aps)]
         tg = [[float(r[S_X]), float(r[S_Y])] for r in s.world.tgt]
         t_ns = int(round(s.clock.sim_time * 1e9))

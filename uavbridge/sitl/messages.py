@@ -70,7 +70,8 @@ class Messages:
                                               0.0, 0.0, float(r[D.D_YAWRATE]))
         if msgid == tm.HEARTBEAT:
             fs = ap.gcs_fs or ap.fence_fs or ap.batt_fs
-            status = (M.MAV_STATE_CRITICAL if fs and ap.armed else
+            status = (M.MAV_STATE_EMERGENCY if ap.crashed else
+                      M.MAV_STATE_CRITICAL if fs and ap.armed else
                       M.MAV_STATE_ACTIVE if ap.armed else M.MAV_STATE_STANDBY)
             return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, s.profile.autopilot,
                                                s.profile.base_mode(ap.mode, ap.armed),

@@ -64,12 +64,13 @@ def with_wind(m: Mission, speed: float | None, direction: float | None,
 
 class Physics:
     def __init__(self, opt: SitlOptions, mission: Mission, n: int, lim: np.ndarray,
-                 tick_dt: float, seed: int) -> None:
+                 tick_dt: float, seed: int, geo) -> None:
         self.real = opt.fidelity == "real"
         self.model = opt.model
         self.mpu, self.dt, self.lim = mission.world.metres_per_unit, tick_dt, lim
         self.mission = with_wind(mission, opt.wind, opt.wind_dir, opt.gusts)
         self.fleet: RealisticFleet | None = None
+        self.jsbsim = None  # --model jsbsim: sitl/model_jsbsim.py
         self.response = None
         self.params: RealismParams | None = None
         if self.real:
@@ -77,6 +78,9 @@ class Physics:
                                         seed=seed, max_lag_s=MAX_LAG_S)
             self.af, self.af_sensed = self.fleet.state, self.fleet.sensed
             self.law, self.accel = self.fleet.law, self.fleet.accel
+            if opt.model == "jsbsim":
+                from uavbridge.sitl.model_jsbsim import JsbsimModel
+                self.jsbsim = JsbsimModel(self.fleet, geo, tick_dt)
             self.params = RealismParams(opt.profile, self.mpu,
                                         nav_params(self.mission, opt.profile))
             self.user: list[dict[str, float]] = [{} for _ in range(n)]
@@ -105,6 +109,8 @@ class Physics:
                 self.response.reset()
             return
         self.fleet.reset(self.states.copy(), env=env, episode=episode)
+        if self.jsbsim is not None:
+            self.jsbsim.reset()
         for i, user in enumerate(self.user):  # a value set over MAVLink outlives the episode
             for name, value in user.items():
                 self._apply(i, name, value)
@@ -121,6 +127,9 @@ class Physics:
         """One tick: the vehicles in ``flying`` fly toward ``sp`` (course/heading rad,
         speed u/s, alt m); ``client``: those on a client's heading/speed setpoint."""
         if frozen:
+            return
+        if self.jsbsim is not None:
+            self.jsbsim.step(sp, flying)
             return
         if self.fleet is not None:
             self.fleet.mask[:] = flying
@@ -152,6 +161,10 @@ class Physics:
             f"gusts {gust:.1f} m/s")
         return {"fidelity": "real", "model": self.model, "weather": weather,
                 "wind_mps": round(float(spd), 2), "gusts_mps": round(float(gust), 2)}
+
+    def new_crashes(self) -> list[int]:
+        """Vehicles whose airframe crashed (diverged, hit the ground) in the last tick."""
+        return self.jsbsim.new_crashes if self.jsbsim is not None else []
 
     # -- wind and parameters ------------------------------------------------------------
     def wind_ne(self, i: int) -> tuple[float, float]:

@@ -70,7 +70,7 @@ class Sitl:
         self.profile = Profile(opt.profile)
         self.clock = SimClock(opt.tick_hz, opt.speedup)
         self.dt = self.clock.dt
-        self.phys = Physics(opt, mission, n, self.lim, self.dt, seed)
+        self.phys = Physics(opt, mission, n, self.lim, self.dt, seed, self.geo)
         self.states = self.phys.states    # true states, [n, STATE_DIM] (a view, live)
         self.sensed = self.phys.sensed    # what the autopilot and telemetry see
         self.states[:] = self.world.uav0
@@ -182,7 +182,7 @@ class Sitl:
             # a fresh vehicle, as an episode starts in the env: full battery, no failsafe
             # latched (else a long `fly --episodes N` runs the battery low mid-episode: RTL)
             ap.consumed_mah = 0.0
-            ap.batt_fs = ap.fence_fs = ap.gcs_fs = False
+            ap.batt_fs = ap.fence_fs = ap.gcs_fs = ap.crashed = False
             self._spawn_air(ap, s)
             ap.say(mav.MAV_SEVERITY_INFO, f"Scenario: episode {episode} of {of}, seed {seed}")
             self.flying[i] = True
@@ -209,6 +209,15 @@ class Sitl:
 
     def lockstep_off(self, why: str) -> None:
         self.lock.off(why)
+
+    def _crashed(self, i: int) -> None:
+        """A JSBSim vehicle diverged or hit the ground: it is down, and says so once (the
+        other vehicles fly on)."""
+        ap = self.aps[i]
+        ap.flying = ap.armed = False
+        ap.crashed = True
+        ap.say(M.MAV_SEVERITY_CRITICAL, "Crash: the airframe diverged or hit the ground")
+        print(f"sitl: vehicle {i + 1} crashed (JSBSim airframe)", file=sys.stderr)
 
     def param_changed(self, i: int, name: str, value: float) -> None:
         """PARAM_SET: a realism parameter (``sitl/realism.py``) changes vehicle ``i``'s
@@ -343,6 +352,8 @@ class Sitl:
         self.prev_alt[:] = self.states[:, S_ALT]
         client = np.fromiter((ap.client_velocity for ap in self.aps), np.bool_, self.n)
         self.phys.step(sp, self.flying, client, frozen, self.prev_alt)
+        for i in phys.new_crashes():
+            self._crashed(i)
         self.clock.tick += 1
         tick = self.clock.tick
         if not frozen and self.clock.sim_time >= self._next_target_t - 1e-9:
