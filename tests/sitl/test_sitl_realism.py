@@ -39,6 +39,22 @@ def test_crosswind_flight_crabs_and_reports_air_and_ground_speed(sitl_factory):
     assert w.speed == pytest.approx(5.0, abs=1e-3) and min(w.direction, 360 - w.direction) < 0.5
 
 
+def test_guided_heading_without_an_acceleration_limit_barely_banks(sitl_factory):
+    # ArduPlane floors MAV_CMD_GUIDED_CHANGE_HEADING's param3 at 0.05 m/s²: atan(0.05 / g)
+    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0)
+    gcs.set_param(0, "FENCE_ENABLE", 0, A.MAV_PARAM_TYPE_INT8)
+    assert gcs.command(0, A.MAV_CMD_DO_SET_MODE, 1, GUIDED) == A.MAV_RESULT_ACCEPTED
+    hdg = gcs.wait("VFR_HUD", 1).heading
+    assert gcs.command(0, A.MAV_CMD_GUIDED_CHANGE_HEADING, 0, (hdg + 90) % 360, 0) == 0
+    gcs.collect(1.0)  # 20 s: the loiter bank rolls out
+    roll = [abs(m.roll) for m in gcs.collect(0.5) if m.get_type() == "ATTITUDE"]
+    assert roll and max(roll) <= math.atan(0.05 / 9.80665) + 1e-6
+    assert gcs.command(0, A.MAV_CMD_GUIDED_CHANGE_HEADING, 0, (hdg + 90) % 360, 8.0) == 0
+    gcs.collect(0.3)
+    roll = [abs(m.roll) for m in gcs.collect(0.5) if m.get_type() == "ATTITUDE"]
+    assert max(roll) > math.radians(20)
+
+
 def test_heading_hold_drifts_at_the_wind_speed(sitl_factory):
     sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=6.0, wind_dir=270.0)
     _guided_course(gcs, 0.0)
