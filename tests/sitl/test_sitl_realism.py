@@ -50,9 +50,9 @@ def test_guided_heading_without_an_acceleration_limit_barely_banks(sitl_factory)
     roll = [abs(m.roll) for m in gcs.collect(0.5) if m.get_type() == "ATTITUDE"]
     assert roll and max(roll) <= math.atan(0.05 / 9.80665) + 1e-6
     assert gcs.command(0, A.MAV_CMD_GUIDED_CHANGE_HEADING, 0, (hdg + 90) % 360, 8.0) == 0
-    gcs.collect(0.3)
-    roll = [abs(m.roll) for m in gcs.collect(0.5) if m.get_type() == "ATTITUDE"]
-    assert max(roll) > math.radians(20)
+    roll = [abs(m.roll) for m in gcs.collect(0.3) if m.get_type() == "ATTITUDE"]
+    assert max(roll) > math.radians(20)  # a turn at up to atan(8 / g) = 39°
+    gcs.wait("VFR_HUD", 1, lambda m: abs((m.heading - hdg - 90 + 180) % 360 - 180) <= 2)
 
 
 def test_heading_hold_drifts_at_the_wind_speed(sitl_factory):

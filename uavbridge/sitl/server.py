@@ -277,6 +277,8 @@ class Sitl:
             rows.append(f"targets: {self.world.tgt.shape[0]} as ADSB_VEHICLE from sysid "
                         f"{o.tracker_sysid} (listens {self.tracker.addr[0]}:{self.tracker.addr[1]})")
         rows.append(f"obstacles: {len(self.world.obstacles())} fence exclusion circles (MISSION_TYPE_FENCE)")
+        d = self.phys.describe()
+        rows.append(f"fidelity {d['fidelity']} ({d['model']}) · {d['weather']}")
         return "\n".join(rows)
 
     # -- main loop --------------------------------------------------------------------------
