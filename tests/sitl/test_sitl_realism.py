@@ -115,3 +115,26 @@ def test_env_twin_is_calm_and_has_no_realism_params(sitl_factory):
 def test_bad_options_name_the_flag(kw, flag):
     with pytest.raises(OptionError, match=flag):
         Sitl(SitlOptions(n=1, gcs_port=0, api_port_base=0, local_port_base=0, tracker_port=0, **kw))
+
+
+def test_telemetry_reports_the_sensed_state_lag_behind():
+    """GLOBAL_POSITION_INT is the GPS fix: the true position of SIM_GPS_LAG_MS ago."""
+    from uavbridge.sitl import telemetry as tm
+    sitl = Sitl(SitlOptions(n=1, start="air", quiet=True, gcs_port=0, api_port_base=0,
+                            local_port_base=0, tracker_port=0))
+    sitl.open()
+    try:
+        sitl.param_changed(0, "SIM_GPS_HZ", 50.0)       # a fix every tick, to see the lag
+        sitl.param_changed(0, "SIM_GPS_LAG_MS", 200.0)  # 10 ticks
+        assert sitl.aps[0].params.lookup("SIM_GPS_LAG_MS") is not None
+        truth = []
+        for _ in range(60):
+            sitl.step()
+            truth.append(sitl.states[0, :2].copy())
+        m = sitl.msgs.build(tm.GLOBAL_POSITION_INT, 0)
+        x, y = sitl.geo.from_latlon(m.lat * 1e-7, m.lon * 1e-7)
+        mpu = sitl.mpu
+        assert math.hypot(x - truth[-11][0], y - truth[-11][1]) * mpu < 0.05  # 1e-7° rounding
+        assert math.hypot(x - truth[-1][0], y - truth[-1][1]) * mpu > 2.0  # 0.2 s at cruise
+    finally:
+        sitl.close()
