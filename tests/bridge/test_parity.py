@@ -58,7 +58,7 @@ def test_fly_episodes_matches_eval_on_the_same_set():
 
 
 def test_lockstep_flight_is_the_envs_step_by_step():
-    """bench/trace_diff.py's figures on a short s4 flight: setpoints act at the decision
+    """tools/trace_diff.py's figures on a short s4 flight: setpoints act at the decision
     instant, the bridge sees the world of that instant (up to telemetry quantization), and
     one SITL period from a state with an action is the env's step from it."""
     from uavbridge.bridge.trace import compare, env_trace, summary, wire_trace

@@ -1,6 +1,6 @@
 """How far an actor flies from its potential field, by distance to the nearest obstacle.
 
-    .venv/bin/python bench/field_distance.py --mission s5 --policy s5.pt --episodes 200
+    .venv/bin/python tools/field_distance.py --mission s5 --policy s5.pt --episodes 200
 
 Flies the actor (env seed 7 unless ``--seed``) and at every UAV-step compares its action
 with the field's own setpoint ``F/max(|F|, 1)`` (the apf expert's action, what Critic2's

@@ -1,6 +1,6 @@
 """The apf expert over a grid of ``apf:`` settings: how the field's parameters were chosen.
 
-    .venv/bin/python bench/apf_grid.py --mission s5 --seed 8 \
+    .venv/bin/python tools/apf_grid.py --mission s5 --seed 8 \
         --grid '{"repulsion": [0.002, 0.012], "d0_uav": [0.15, 0.25]}'
 
 Each cell flies one batch of episodes (env seed 8 by default: the validation set, neither

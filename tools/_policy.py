@@ -1,4 +1,4 @@
-"""What the policy diagnostics in bench/ share: their command line and the policy to fly."""
+"""What the policy diagnostics in tools/ share: their command line and the policy to fly."""
 
 from __future__ import annotations
 

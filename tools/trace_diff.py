@@ -1,7 +1,7 @@
 """Env vs wire, step by step, for one episode (the tool for parity debugging).
 
-    .venv/bin/python bench/trace_diff.py --mission s4 --policy s4.pt
-    .venv/bin/python bench/trace_diff.py --mission s4 --policy s4.pt --episode 3 --episodes 20 --seed 7 \
+    .venv/bin/python tools/trace_diff.py --mission s4 --policy s4.pt
+    .venv/bin/python tools/trace_diff.py --mission s4 --policy s4.pt --episode 3 --episodes 20 --seed 7 \
         --speedup 20 --profile px4 --every 5 --json trace.json
 Rolls episode i of ``eval --episodes N --seed S`` out in the env and flies it with the
 bridge against an in-process SITL (its scenario reset), then prints per decision: the

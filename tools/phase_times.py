@@ -1,6 +1,6 @@
 """Where a policy's step cost goes: transit (every UAV inside a ring band) vs formation.
 
-    .venv/bin/python bench/phase_times.py --mission s5 --policy s5.pt --episodes 500
+    .venv/bin/python tools/phase_times.py --mission s5 --policy s5.pt --episodes 500
 
 Runs one batch of episodes (env seed 7 unless ``--seed``, the eval set). Over the
 successful episodes it prints the mean step cost, the step at which each UAV first came

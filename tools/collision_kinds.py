@@ -1,6 +1,6 @@
 """Where a policy's collisions happen: UAV–obstacle or UAV–UAV, in transit or at a ring.
 
-    .venv/bin/python bench/collision_kinds.py --mission s5 --policy s5.pt --episodes 500
+    .venv/bin/python tools/collision_kinds.py --mission s5 --policy s5.pt --episodes 500
 
 Runs one batch of episodes (env seed 7 unless ``--seed``, the eval set) and classes each
 episode that ends in a collision by the state one step before it: the nearer of (closest
