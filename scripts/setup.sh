@@ -7,18 +7,12 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 VENV=${VENV:-.venv}
 stamp="$VENV/.uavbridge-setup"
-want=$(cat pyproject.toml scripts/setup.sh | sha256sum | cut -d' ' -f1)
+want=$(cat pyproject.toml setup.py scripts/setup.sh scripts/torch_cpu.sh | sha256sum | cut -d' ' -f1)
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then exit 0; fi
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 pip() { "$VENV/bin/python" -m pip "$@"; }
 pip install -q --upgrade pip >/dev/null 2>&1 || true
-if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
-  if ls /opt/wheels/torch-2.13.0+cpu-* >/dev/null 2>&1; then
-    pip install -q "torch==2.13.0"          # this machine kind keeps the CPU wheel on disk
-  else
-    pip install -q torch --index-url https://download.pytorch.org/whl/cpu
-  fi
-fi
+bash scripts/torch_cpu.sh "$VENV"
 # sweep: ray, so tests/test_compare.py runs compare's Ray backend (about 80 MB of wheels).
 pip install -q -e ".[test,sweep]"
 # SITL test clients (tests/sitl/test_clients.py). MAVProxy without --no-deps would pull its
