@@ -29,6 +29,7 @@ import numpy as np
 from uavbridge.sim import kernels
 from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.params import P_CX, P_CY, P_HOLD, P_L, P_UAV_VMAX, Packed, pack
+from uavbridge.sim.state import Out, alloc
 from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
 
 from uavbridge.mission import Mission, load_mission
@@ -54,7 +55,7 @@ class UavEnv:
         self.num_uavs, self.num_targets, self.num_obstacles = pk.n_uavs, pk.n_targets, pk.n_obstacles
         self.obs_dim, self.action_dim = OBS_DIM, ACTION_DIM
         self.state_dim = 5 * pk.n_uavs + 4 * pk.n_targets + 4 * pk.n_obstacles + 1
-        self._st, self._sc, self._bufs = kernels.alloc(num_envs, pk.n_uavs, pk.n_targets,
+        self._st, self._sc, self._bufs = alloc(num_envs, pk.n_uavs, pk.n_targets,
                                                        pk.n_obstacles)
         self._cur = 0
         big = num_envs >= kernels.PARALLEL_MIN_ENVS
@@ -64,7 +65,7 @@ class UavEnv:
                       pk.fixed_obstacles, self._st, self._sc)
         self.reset()
 
-    def _next(self) -> kernels.Out:
+    def _next(self) -> Out:
         self._cur ^= 1
         return self._bufs[self._cur]
 

@@ -29,7 +29,7 @@ MAX_ENVS = 1024
 def episode_slot(i: int, episodes: int, max_envs: int = MAX_ENVS) -> tuple[int, int]:
     """Episode ``i`` of the set of ``episodes`` → (env index, that env's episode number):
     the world of ``evaluate(…, episodes, seed)``'s episode ``i`` is
-    ``kernels.episode_key(seed, env, number)`` (the SITL's scenario reset draws it)."""
+    ``rng.episode_key(seed, env, number)`` (the SITL's scenario reset draws it)."""
     E = min(episodes, max_envs)
     return i % E, i // E
 
