@@ -32,8 +32,7 @@ targets:
   max_turn_rate_deg: 45
   spawn: {x: [-0.55, 0.55], y: [0.1, 0.6]}
   # targets steer apart under 0.75 u, so they stay about 2 × ring.outer apart and every
-  # ring can be flown (a UAV counts for its nearest target); apf expert, 1000 episodes
-  # seed 7: 0.863 / 69.9 -> 0.869 / 66.3
+  # ring can be flown (a UAV counts for its nearest target)
   motion: {model: random_waypoints, region: {x: [-0.55, 0.55], y: [0.1, 0.6]}, waypoint_radius: 0.05,
            separation: 0.75}
 obstacles:
@@ -56,8 +55,7 @@ rewards:            # paper Table II
   out_of_bounds: -1.0
 apf:                # the potential field (sim/apf.py), Critic2 and the apf expert
   # defaults 0.024 / 0.3 (the fields s1–s3 were trained with). Ring-mates 120° apart are
-  # 0.35 u apart, and UAVs of the other ring pass close: a steep repulsion threw them out
-  # of the band (apf, 1000 episodes seed 8: 0.012 / 0.15 -> 0.857 / 64.8 steps,
-  # 0.006 / 0.25 -> 0.858 / 62.6)
+  # 0.35 u apart, and UAVs of the other ring pass close: a steep repulsion throws them out
+  # of the band, so it is weaker and reaches further
   repulsion: 0.006
   d0_uav: 0.25

@@ -30,12 +30,10 @@ targets:
   max_speed: 0.02        # 5 m/s ground vehicle
   max_accel: 0.01
   max_turn_rate_deg: 45
-  # wider than s3/s4's target area: three rings 2 × 0.28 u apart need room (apf expert
-  # success 0.14 with x [-0.7, 0.7], y [0.1, 0.75]; 0.27 with this one)
+  # wider than s3/s4's target area: three rings 2 × 0.28 u apart need room
   spawn: {x: [-0.9, 0.9], y: [0.0, 0.9]}
   # targets steer apart under 0.75 u, so they stay about 2 × ring.outer apart and every
-  # ring can be flown (a UAV counts for its nearest target); apf expert, 1000 episodes
-  # seed 7: 0.738 / 111.6 -> 0.792 / 84.5
+  # ring can be flown (a UAV counts for its nearest target)
   motion: {model: random_waypoints, region: {x: [-0.9, 0.9], y: [0.0, 0.9]}, waypoint_radius: 0.05,
            separation: 0.75}
 obstacles:
@@ -58,8 +56,7 @@ rewards:            # paper Table II
   out_of_bounds: -1.0
 apf:                # the potential field (sim/apf.py), Critic2 and the apf expert
   # defaults 0.024 / 0.3 (the fields s1–s3 were trained with). Ring-mates 120° apart are
-  # 0.35 u apart, and UAVs of neighbouring rings pass close: a steep repulsion threw them
-  # out of the band (apf, 1000 episodes seed 8: 0.012 / 0.15 -> 0.808 / 80.4 steps,
-  # 0.002 / 0.25 -> 0.837 / 75.6)
+  # 0.35 u apart, and UAVs of neighbouring rings pass close: a steep repulsion throws them
+  # out of the band, so it is weaker and reaches further
   repulsion: 0.002
   d0_uav: 0.25

@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
+export PIP_NO_COMPILE=1   # no .pyc for torch & co: most of an install's time, not needed once
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 lap() { echo "wheel smoke: $1 done at ${SECONDS}s"; }

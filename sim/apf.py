@@ -30,10 +30,7 @@ Our reading of the paper (it writes potentials, we use their gradients as forces
   inside the circle the UAV turns hard away; near an obstacle it slows (a fixed wing's
   turn radius shrinks with speed). Applied last, so no other term pushes a UAV back in.
   The paper's pure repulsion has equilibria in front of and between obstacles, where a
-  fixed wing — it cannot stop — circles until the episode times out. apf expert, 1000
-  episodes seed 7, old field (repulsion + vortex, Lyapunov circle, CCW) → this one:
-  s3 0.971 / 76.8 → 0.979 / 55.4, s4 0.619 / 108.4 → 0.863 / 69.9, s5 0.26 → 0.738 / 111.6
-  (s4/s5 with the shorter UAV–UAV repulsion of their YAML; ``docs/mcddpg.md``).
+  fixed wing — it cannot stop — circles until the episode times out.
 * **Repulsion** (Eq. 13, ``U = ½η(1/d − 1/d₀)²`` → ``|F| = η(1/d − 1/d₀)/d²``) from other
   UAVs (at their closest approach within ``horizon``) and the four bounds, ``d`` surface
   to surface, active inside ``d₀``.
@@ -51,6 +48,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from uavbridge.sim.allocation import allocate
 from uavbridge.sim.jit import jit
 
 if TYPE_CHECKING:  # torch is imported by the learners, not by the env
@@ -79,8 +77,7 @@ from uavbridge.sim.vehicle import S_X, S_Y, norm2
 _GAP_MIN = 0.005  # keeps 1/d² finite at contact
 RING_MARGIN = 0.25
 """How far (in UAV radii) the orbit circles keep inside the ring band: a wide band of
-circles lets the slot spacing change angular rates more (apf s4: 1 radius 76.5 steps,
-0.5 → 71.7, 0.25 → 69.9, 0 → 71.4)."""
+circles lets the slot spacing change angular rates more."""
 
 
 @jit(inline="always")
@@ -118,49 +115,6 @@ def _bearing_rank(assign, bear, i, j, N) -> int:
         if assign[u] == j and (bear[u] < bear[i] or (bear[u] == bear[i] and u < i)):
             m += 1
     return m
-
-
-@jit
-def _greedy_2opt(uav_ok, tgt_ok, d_ut, k, assign, count, pair_d, pair_k) -> None:
-    N, T = d_ut.shape
-    n = 0
-    for i in range(N):  # all pairs, sorted by distance (insertion sort: N·T is small)
-        if not uav_ok[i]:
-            continue
-        for j in range(T):
-            if not tgt_ok[j]:
-                continue
-            d, p = d_ut[i, j], n
-            while p > 0 and pair_d[p - 1] > d:
-                pair_d[p] = pair_d[p - 1]
-                pair_k[p] = pair_k[p - 1]
-                p -= 1
-            pair_d[p] = d
-            pair_k[p] = i * T + j
-            n += 1
-    for i in range(N):
-        assign[i] = -1
-    for j in range(T):
-        count[j] = 0
-    for p in range(n):
-        i, j = pair_k[p] // T, pair_k[p] % T
-        if assign[i] < 0 and count[j] < k:
-            assign[i] = j
-            count[j] += 1
-    # 2-opt: swap two UAVs' targets while that shortens the total distance. A min-sum
-    # matching has no crossing paths, and crossing fixed wings collide.
-    for _ in range(4):
-        improved = False
-        for i in range(N):
-            for u in range(i + 1, N):
-                a, b = assign[i], assign[u]
-                if a < 0 or b < 0 or a == b:
-                    continue
-                if d_ut[i, b] + d_ut[u, a] < d_ut[i, a] + d_ut[u, b] - 1e-9:
-                    assign[i], assign[u] = b, a
-                    improved = True
-        if not improved:
-            break
 
 
 @jit(inline="always")
@@ -247,32 +201,140 @@ def _arrival_offset(px: float, py: float, sd: float, r_c: float, omega: float, i
     return px * ca - py * sa, px * sa + py * ca
 
 
-SWITCH_GAIN = 0.1
-"""Allocation hysteresis, env units of summed UAV–target distance (see :func:`apf_force`)."""
+@jit(inline="always")
+def _orbit_radii(j, tgt, tgt_ok, obst, obst_ok, P) -> tuple:
+    """(mid radius, half width) of the band of orbit circles round target ``j``: inside
+    the ring band, inside half the distance to the nearest other target (the success test
+    counts a UAV for its nearest target) and clear of the obstacles' safety circles (an
+    orbit through one sends its UAV round the obstacle, a detour out of the ring)."""
+    T = tgt.shape[0]
+    hi = P[P_RING_OUT] - RING_MARGIN * P[P_UAV_R]
+    for q in range(T):
+        if q != j and tgt_ok[q]:
+            hi = min(hi, 0.5 * norm2(tgt[q, S_X] - tgt[j, S_X], tgt[q, S_Y] - tgt[j, S_Y]) - P[P_UAV_R])
+    for q in range(obst.shape[0]):
+        if obst_ok[q]:
+            hi = min(hi, norm2(obst[q, 0] - tgt[j, S_X], obst[q, 1] - tgt[j, S_Y])
+                     - obst[q, 2] - 3.0 * P[P_UAV_R])
+    lo = P[P_RING_IN] + RING_MARGIN * P[P_UAV_R]
+    hi = max(hi, lo)
+    return 0.5 * (lo + hi), 0.5 * (hi - lo)
 
 
 @jit(inline="always")
-def _keep_last(last, new, uav_ok, tgt_ok, d_ut, k, count) -> bool:
-    """Whether ``last`` is a valid allocation (same UAVs allocated as ``new``, ≤ k per
-    present target) no more than SWITCH_GAIN longer than ``new``. ``count``: scratch [T]."""
-    N, T = d_ut.shape
-    for j in range(T):
-        count[j] = 0
-    c_last, c_new = 0.0, 0.0
+def _slot_phase(j, n, sd, r_c, omega, ivmax, uav, tgt, assign, bear, rank, P) -> tuple:
+    """Ranks target ``j``'s UAVs by bearing (``rank``) and returns the unit direction of
+    slot 0, φ₀, the circular mean of their offsets less 2πm/n, and (cos, sin) of 2π/n. A UAV still in transit
+    counts at the offset where it would be on the orbit now had it arrived already (see
+    :func:`_arrival_offset`), so its ring-mates make room for it before it comes in."""
+    N = uav.shape[0]
     for i in range(N):
-        if (last[i] >= 0) != (new[i] >= 0):
-            return False
-        if last[i] < 0:
+        if assign[i] == j:
+            px, py = _arrival_offset(uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y],
+                                     sd, r_c, omega, ivmax, P[P_RING_OUT])
+            bear[i] = _pseudo_angle(px, py)
+    c1, s1 = math.cos(2.0 * math.pi / n), math.sin(2.0 * math.pi / n)
+    fx, fy = 0.0, 0.0
+    for i in range(N):
+        if assign[i] == j:
+            rank[i] = _bearing_rank(assign, bear, i, j, N)
+            px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+            px, py = _arrival_offset(px, py, sd, r_c, omega, ivmax, P[P_RING_OUT])
+            ir = 1.0 / max(norm2(px, py), 1e-9)
+            c, sn = _rot_pow(c1, s1, rank[i])
+            fx += (px * c + py * sn) * ir      # e^{i(bearing − 2πm/n)}
+            fy += (py * c - px * sn) * ir
+    fn = norm2(fx, fy)
+    fx, fy = (fx / fn, fy / fn) if fn > 1e-9 else (1.0, 0.0)
+    return fx, fy, c1, s1
+
+
+@jit(inline="always")
+def _attract(j, uav, tgt, tgt_ok, obst, obst_ok, P, kin, tv, assign, bear, rank, out) -> None:
+    """``out[i]`` ← the attraction of each UAV allocated to target ``j``: a guidance field
+    onto a circle around the target (fixed wings cannot hover, so "being at the slot"
+    means orbiting). Slots are kept spaced by the circle's radius and the speed together:
+    a UAV behind its slot flies an inner circle at full speed, one ahead an outer circle
+    slowly (angular rate v/r: ×4 between the two, where speed alone gives ×2 and can
+    barely slow down above min_speed)."""
+    N = uav.shape[0]
+    eps = P[P_APF_EPS]
+    r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
+    ivmax = 1.0 / P[P_UAV_VMAX]
+    v_min = P[P_UAV_VMIN] * ivmax
+    s_orbit = 0.5 * (1.0 + v_min)
+    band_w = 0.5 * (P[P_RING_OUT] - P[P_RING_IN])
+    n = 0
+    spin = 0.0
+    for i in range(N):
+        if assign[i] == j:
+            px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+            spin += (px * kin[i, 3] - py * kin[i, 2]) / max(norm2(px, py), 1e-9)
+            n += 1
+    if n == 0:
+        return
+    # Orbit the way the UAVs already turn about the target (their mean angular
+    # momentum): no UAV is ever told to reverse a turn it has started.
+    sd = 1.0 if spin >= 0.0 else -1.0
+    tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
+    r_c, band = _orbit_radii(j, tgt, tgt_ok, obst, obst_ok, P)
+    omega = s_orbit / (ivmax * r_c)  # the orbit's angular rate, rad/s
+    fx, fy, c1, s1 = _slot_phase(j, n, sd, r_c, omega, ivmax, uav, tgt, assign, bear, rank, P)
+    for i in range(N):
+        if assign[i] != j:
             continue
-        j = last[i]
-        if j >= T or not tgt_ok[j] or not uav_ok[i]:
-            return False
-        count[j] += 1
-        if count[j] > k:
-            return False
-        c_last += d_ut[i, j]
-        c_new += d_ut[i, new[i]]
-    return c_last <= c_new + SWITCH_GAIN
+        px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
+        r = max(norm2(px, py), 1e-9)
+        c, sn = _rot_pow(c1, s1, rank[i])
+        sx, sy = fx * c - fy * sn, fx * sn + fy * c  # the slot's direction
+        # > 0: ahead of the slot in the orbit's direction (n = 1: never ahead)
+        ax, ay = _arrival_offset(px, py, sd, r_c, omega, ivmax, P[P_RING_OUT])
+        err = 0.0 if n == 1 else sd * math.atan2(sx * ay - sy * ax, sx * ax + sy * ay)
+        rc = r_c + band * min(max(eps * err, -1.0), 1.0)
+        if r >= rc:
+            # outside: along the tangent to the circle that joins it in the orbit's
+            # direction, so a fixed wing arrives already turning, without overshoot
+            ta = sd * math.asin(rc / r)
+            h, g = math.cos(ta), math.sin(ta)
+        else:
+            h = max((r - rc) / band_w, -1.0)   # inside: outward, then tangential
+            g = sd * math.sqrt(1.0 - h * h)
+        dx = (-h * px - g * py) / r   # h: inward part, g: along the orbit
+        dy = (-h * py + g * px) / r
+        near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
+        spd = near + (1.0 - near) * min(max(s_orbit - eps * err, v_min), 1.0)
+        out[i, 0] = spd * dx + tvx
+        out[i, 1] = spd * dy + tvy
+
+
+@jit(inline="always")
+def _repel(i, uav, uav_ok, P, d_uu, kin) -> tuple:
+    """The repulsion on UAV ``i`` from the other UAVs, at their closest approach within
+    the horizon (straight flight: fixed wings cannot stop, so a neighbour is repelled
+    before it is near), and from the four bounds."""
+    N = uav.shape[0]
+    eta = P[P_APF_ETA]
+    two_r = 2.0 * P[P_UAV_R]
+    x, y = uav[i, S_X], uav[i, S_Y]
+    fx, fy = 0.0, 0.0
+    vxi, vyi = kin[i, 2], kin[i, 3]
+    reach = 2.0 * P[P_UAV_VMAX] * P[P_APF_HORIZON]  # no closer than this within the horizon
+    for u in range(N):
+        if u != i and uav_ok[u] and d_uu[i, u] - two_r < P[P_APF_D0_UAV] + reach:
+            rx, ry = x - uav[u, S_X], y - uav[u, S_Y]
+            wx, wy = vxi - kin[u, 2], vyi - kin[u, 3]
+            w2 = wx * wx + wy * wy
+            t = 0.0 if w2 < 1e-12 else min(max(-(rx * wx + ry * wy) / w2, 0.0), P[P_APF_HORIZON])
+            cx, cy = rx + wx * t, ry + wy * t
+            d = max(norm2(cx, cy), 1e-9)
+            f = _rep(d - two_r, P[P_APF_D0_UAV], eta)
+            if f > 0.0:
+                fx += f * cx / d
+                fy += f * cy / d
+    d0b = P[P_APF_D0_B]
+    fx += _rep(x - P[P_XMIN], d0b, eta) - _rep(P[P_XMAX] - x, d0b, eta)
+    fy += _rep(y - P[P_YMIN], d0b, eta) - _rep(P[P_YMAX] - y, d0b, eta)
+    return fx, fy
 
 
 @jit
@@ -282,148 +344,16 @@ def apf_force(uav, uav_ok, tgt, tgt_ok, obst, obst_ok, P, d_ut, d_uu, g_uo, near
     ``count`` [T], ``pair_d``, ``pair_k`` [N·T].
     Call :func:`uavbridge.sim.world.geometry` first for the tables."""
     N, T = uav.shape[0], tgt.shape[0]
-    k = int(P[P_K])
-    eps, eta = P[P_APF_EPS], P[P_APF_ETA]
-    r_mid = 0.5 * (P[P_RING_IN] + P[P_RING_OUT])
-    two_r = 2.0 * P[P_UAV_R]
-    # Allocation, k UAVs per target. When no target is the nearest of more than k UAVs,
-    # each UAV simply takes its nearest (what the greedy would give, and already
-    # min-sum). Otherwise: greedy over all (UAV, target) pairs nearest first, then 2-opt.
-    # ``assign`` still holds the last call's allocation (−1 after a reset): keep it in
-    # ``rank`` (free until the slots are ranked) for the hysteresis below.
-    for i in range(N):
-        rank[i] = assign[i]
-    for j in range(T):
-        count[j] = 0
-    crowded = False
-    for i in range(N):
-        assign[i] = near[i] if uav_ok[i] else -1
-        if assign[i] >= 0:
-            count[assign[i]] += 1
-            crowded |= count[assign[i]] > k
-    if crowded:
-        _greedy_2opt(uav_ok, tgt_ok, d_ut, k, assign, count, pair_d, pair_k)
-    # Hysteresis: keep the last allocation unless the new one is shorter by SWITCH_GAIN in
-    # total. Without it, moving targets make UAVs swap targets back and forth (s5: one
-    # reassignment every ten env-steps), and each swap costs a re-formation.
-    if _keep_last(rank, assign, uav_ok, tgt_ok, d_ut, k, count):
-        for i in range(N):
-            assign[i] = rank[i]
+    allocate(uav_ok, tgt_ok, d_ut, near, int(P[P_K]), assign, rank, count, pair_d, pair_k)
     for i in range(N):
         out[i, 0] = 0.0
         out[i, 1] = 0.0
-    # Attraction: a guidance field onto a circle around the target (fixed
-    # wings cannot hover, so "being at the slot" means orbiting). Slots are kept spaced
-    # by the circle's radius and the speed together: a UAV behind its slot flies an inner
-    # circle at full speed, one ahead an outer circle slowly (angular rate v/r: ×4 between
-    # the two, where speed alone gives ×2 and can barely slow down above min_speed).
-    ivmax = 1.0 / P[P_UAV_VMAX]
-    v_min = P[P_UAV_VMIN] * ivmax
-    s_orbit = 0.5 * (1.0 + v_min)
-    band_w = 0.5 * (P[P_RING_OUT] - P[P_RING_IN])
     for j in range(T):
-        n = 0
-        spin = 0.0
-        for i in range(N):
-            if assign[i] == j:
-                px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
-                spin += (px * kin[i, 3] - py * kin[i, 2]) / max(norm2(px, py), 1e-9)
-                n += 1
-        if n == 0:
-            continue
-        # Orbit the way the UAVs already turn about the target (their mean angular
-        # momentum): no UAV is ever told to reverse a turn it has started.
-        sd = 1.0 if spin >= 0.0 else -1.0
-        tvx, tvy = tv[j, 0] * ivmax, tv[j, 1] * ivmax
-        # The circles' radii: inside the ring band, and inside half the distance to the
-        # nearest other target (the success test counts a UAV for its nearest target).
-        hi = P[P_RING_OUT] - RING_MARGIN * P[P_UAV_R]
-        for q in range(T):
-            if q != j and tgt_ok[q]:
-                hi = min(hi, 0.5 * norm2(tgt[q, S_X] - tgt[j, S_X], tgt[q, S_Y] - tgt[j, S_Y]) - P[P_UAV_R])
-        # ... and clear of the obstacles' safety circles: an orbit through one sends its
-        # UAV round the obstacle, a detour of dozens of steps out of the ring
-        for q in range(obst.shape[0]):
-            if obst_ok[q]:
-                hi = min(hi, norm2(obst[q, 0] - tgt[j, S_X], obst[q, 1] - tgt[j, S_Y])
-                         - obst[q, 2] - 3.0 * P[P_UAV_R])
-        lo = P[P_RING_IN] + RING_MARGIN * P[P_UAV_R]
-        hi = max(hi, lo)
-        r_c, band = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        # A UAV still in transit counts at the offset where it would be on the orbit now
-        # had it arrived already (see _arrival_offset), so its ring-mates make room for
-        # it before it comes in instead of starting the spacing then (apf s5, 1000
-        # episodes seed 8: 82.9 -> 80.4 steps; its tangent point without the turn back: 93.5).
-        omega = s_orbit / (ivmax * r_c)  # the orbit's angular rate, rad/s
-        for i in range(N):
-            if assign[i] == j:
-                px, py = _arrival_offset(uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y],
-                                         sd, r_c, omega, ivmax, P[P_RING_OUT])
-                bear[i] = _pseudo_angle(px, py)
-        # Slots: the m-th UAV by bearing gets φ₀ + 2πm/n, φ₀ the circular mean offset.
-        c1, s1 = math.cos(2.0 * math.pi / n), math.sin(2.0 * math.pi / n)
-        fx, fy = 0.0, 0.0
-        for i in range(N):
-            if assign[i] == j:
-                rank[i] = _bearing_rank(assign, bear, i, j, N)
-                px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
-                px, py = _arrival_offset(px, py, sd, r_c, omega, ivmax, P[P_RING_OUT])
-                ir = 1.0 / max(norm2(px, py), 1e-9)
-                c, sn = _rot_pow(c1, s1, rank[i])
-                fx += (px * c + py * sn) * ir      # e^{i(bearing − 2πm/n)}
-                fy += (py * c - px * sn) * ir
-        fn = norm2(fx, fy)
-        fx, fy = (fx / fn, fy / fn) if fn > 1e-9 else (1.0, 0.0)
-        for i in range(N):
-            if assign[i] != j:
-                continue
-            px, py = uav[i, S_X] - tgt[j, S_X], uav[i, S_Y] - tgt[j, S_Y]
-            r = max(norm2(px, py), 1e-9)
-            c, sn = _rot_pow(c1, s1, rank[i])
-            sx, sy = fx * c - fy * sn, fx * sn + fy * c  # the slot's direction
-            # > 0: ahead of the slot in the orbit's direction (n = 1: never ahead)
-            ax, ay = _arrival_offset(px, py, sd, r_c, omega, ivmax, P[P_RING_OUT])
-            err = 0.0 if n == 1 else sd * math.atan2(sx * ay - sy * ax, sx * ax + sy * ay)
-            rc = r_c + band * min(max(eps * err, -1.0), 1.0)
-            if r >= rc:
-                # outside: along the tangent to the circle that joins it in the orbit's
-                # direction, so a fixed wing arrives already turning, without overshoot
-                ta = sd * math.asin(rc / r)
-                h, g = math.cos(ta), math.sin(ta)
-            else:
-                h = max((r - rc) / band_w, -1.0)   # inside: outward, then tangential
-                g = sd * math.sqrt(1.0 - h * h)
-            dx = (-h * px - g * py) / r   # h: inward part, g: along the orbit
-            dy = (-h * py + g * px) / r
-            near = min(max((r - r_mid) / (2.0 * r_mid), 0.0), 1.0)
-            spd = near + (1.0 - near) * min(max(s_orbit - eps * err, v_min), 1.0)
-            out[i, 0] = spd * dx + tvx
-            out[i, 1] = spd * dy + tvy
-    # Repulsion.
+        _attract(j, uav, tgt, tgt_ok, obst, obst_ok, P, kin, tv, assign, bear, rank, out)
     for i in range(N):
         if not uav_ok[i]:
             continue
-        x, y = uav[i, S_X], uav[i, S_Y]
-        fx, fy = 0.0, 0.0
-        vxi, vyi = kin[i, 2], kin[i, 3]
-        reach = 2.0 * P[P_UAV_VMAX] * P[P_APF_HORIZON]  # no closer than this within the horizon
-        for u in range(N):
-            if u != i and uav_ok[u] and d_uu[i, u] - two_r < P[P_APF_D0_UAV] + reach:
-                # Distance at the closest approach within the horizon (straight flight):
-                # fixed wings cannot stop, so a neighbour is repelled before it is near.
-                rx, ry = x - uav[u, S_X], y - uav[u, S_Y]
-                wx, wy = vxi - kin[u, 2], vyi - kin[u, 3]
-                w2 = wx * wx + wy * wy
-                t = 0.0 if w2 < 1e-12 else min(max(-(rx * wx + ry * wy) / w2, 0.0), P[P_APF_HORIZON])
-                cx, cy = rx + wx * t, ry + wy * t
-                d = max(norm2(cx, cy), 1e-9)
-                f = _rep(d - two_r, P[P_APF_D0_UAV], eta)
-                if f > 0.0:
-                    fx += f * cx / d
-                    fy += f * cy / d
-        d0b = P[P_APF_D0_B]
-        fx += _rep(x - P[P_XMIN], d0b, eta) - _rep(P[P_XMAX] - x, d0b, eta)
-        fy += _rep(y - P[P_YMIN], d0b, eta) - _rep(P[P_YMAX] - y, d0b, eta)
+        fx, fy = _repel(i, uav, uav_ok, P, d_uu, kin)
         fx, fy = _steer_round(i, fx + out[i, 0], fy + out[i, 1], uav, obst, obst_ok, g_uo, kin, P)
         norm = norm2(fx, fy)
         if norm > P[P_APF_FMAX]:

@@ -14,67 +14,20 @@ from uavbridge.sim.vehicle import pack_limits
 
 from uavbridge.mission import Mission
 
-# Indices into P (explicit, so compiled code and type checkers both see constants).
-P_XMIN = 0
-P_XMAX = 1
-P_YMIN = 2
-P_YMAX = 3
-P_CX = 4
-P_CY = 5
-P_L = 6
-P_DT = 7
-P_MAX_STEPS = 8
-P_KIND = 9
-P_K = 10
-P_RING_IN = 11
-P_RING_OUT = 12
-P_TOL = 13
-P_HOLD = 14
-P_UAV_R = 15
-P_TGT_R = 16
-P_DET_R = 17
-P_VIEW_HALF = 18
-P_UAV_VMAX = 19
-P_UAV_VMIN = 20
-P_UAV_ALT = 21
-P_R_TASK = 22
-P_R_DET = 23
-P_R_STEP = 24
-P_R_COL = 25
-P_R_OOB = 26
-P_APF_EPS = 27
-P_APF_ETA = 28
-P_APF_D0_OBS = 29
-P_APF_D0_UAV = 30
-P_APF_D0_B = 31
-P_APF_HORIZON = 32
-P_APF_FMAX = 33
-P_TGT_MODEL = 34
-P_WP_R = 35
-P_TGT_RX0 = 36
-P_TGT_RX1 = 37
-P_TGT_RY0 = 38
-P_TGT_RY1 = 39
-P_TGT_SX0 = 40
-P_TGT_SX1 = 41
-P_TGT_SY0 = 42
-P_TGT_SY1 = 43
-P_UAV_SX0 = 44
-P_UAV_SX1 = 45
-P_UAV_SY0 = 46
-P_UAV_SY1 = 47
-P_SPAWN_HEADING = 48
-P_ORND_N = 49
-P_ORND_RMIN = 50
-P_ORND_RMAX = 51
-P_ORND_X0 = 52
-P_ORND_X1 = 53
-P_ORND_Y0 = 54
-P_ORND_Y1 = 55
-P_ORND_CLEAR = 56
-P_SPAWN_SEP = 57
-P_WITH_FORCE = 58
-P_TGT_SEP = 59
+# Indices into P, numbered by their order here: plain int constants, which compiled code
+# folds and type checkers see (unpacking fails at import if the count is off).
+(
+    P_XMIN, P_XMAX, P_YMIN, P_YMAX, P_CX, P_CY, P_L, P_DT, P_MAX_STEPS,
+    P_KIND, P_K, P_RING_IN, P_RING_OUT, P_TOL, P_HOLD,
+    P_UAV_R, P_TGT_R, P_DET_R, P_VIEW_HALF, P_UAV_VMAX, P_UAV_VMIN, P_UAV_ALT,
+    P_R_TASK, P_R_DET, P_R_STEP, P_R_COL, P_R_OOB,
+    P_APF_EPS, P_APF_ETA, P_APF_D0_OBS, P_APF_D0_UAV, P_APF_D0_B, P_APF_HORIZON, P_APF_FMAX,
+    P_TGT_MODEL, P_WP_R, P_TGT_RX0, P_TGT_RX1, P_TGT_RY0, P_TGT_RY1,
+    P_TGT_SX0, P_TGT_SX1, P_TGT_SY0, P_TGT_SY1,
+    P_UAV_SX0, P_UAV_SX1, P_UAV_SY0, P_UAV_SY1, P_SPAWN_HEADING,
+    P_ORND_N, P_ORND_RMIN, P_ORND_RMAX, P_ORND_X0, P_ORND_X1, P_ORND_Y0, P_ORND_Y1, P_ORND_CLEAR,
+    P_SPAWN_SEP, P_WITH_FORCE, P_TGT_SEP,
+) = range(60)
 P_DIM = 60
 
 KIND_ENCIRCLE, KIND_REACH = 0, 1

@@ -83,8 +83,7 @@ def move_targets(key, step, P, tlim, route, tgt, wp, wp_idx):
         step_one(tgt[j], psi, v, 0.0, tlim, dt)
         if sep > 0.0 and P[P_TGT_MODEL] == MODEL_RANDOM:
             # The push must not carry a target out of its motion region (the pull toward
-            # a waypoint never does): near a bound its ring would leave the world. It
-            # did in 17 % of s5 episodes, which then took 115 steps against 79 (apf).
+            # a waypoint never does): near a bound its ring would leave the world.
             tgt[j, S_X] = min(max(tgt[j, S_X], min(x0, P[P_TGT_RX0])), max(x0, P[P_TGT_RX1]))
             tgt[j, S_Y] = min(max(tgt[j, S_Y], min(y0, P[P_TGT_RY0])), max(y0, P[P_TGT_RY1]))
         tgt[j, S_X] = min(max(tgt[j, S_X], P[P_XMIN]), P[P_XMAX])
