@@ -28,3 +28,14 @@ def ckpt(tmp_path):
     save_checkpoint(path, actor, checkpoint_meta(m, "mcddpg", {"beta": "ddp"}, [81, 32, 32, 2],
                                                  0, 0.0, None))
     return path
+
+
+# Fixtures that run a SITL over loopback sockets in real (wall-clock) time.
+_REALTIME_FIXTURES = {"sitl_env", "sitl_factory"}
+
+
+def pytest_collection_modifyitems(items):
+    """Real-time socket tests are ``slow`` (deselect with ``-m "not slow"``)."""
+    for item in items:
+        if _REALTIME_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)

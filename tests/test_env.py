@@ -286,7 +286,7 @@ def _min_target_gap(mission, episodes=60, steps=200):
 @pytest.mark.parametrize("name", ["s4", "s5"])
 def test_targets_stay_in_their_region(name):
     """The separation push never carries a target out of its motion region: near a bound
-    its ring would leave the world (it did in 17 % of s5 episodes before the clamp)."""
+    its ring would leave the world."""
     from uavbridge.mission import load_mission
 
     m = load_mission(name)
@@ -298,16 +298,18 @@ def test_targets_stay_in_their_region(name):
 
 @pytest.mark.parametrize("name", ["s4", "s5"])
 def test_targets_keep_their_separation(name):
-    """With `separation` 0.75 u targets start that far apart and, steering apart, stay at
-    least about 2 × ring.outer (0.56 u) apart, so every ring can be flown; without it
-    they drive through each other."""
+    """A mission's ``separation`` keeps its targets about two ring radii apart (targets
+    start that far apart and steer apart when nearer), so every ring can be flown; without
+    it they drive through each other."""
     from uavbridge.mission import load_mission
 
     m = load_mission(name)
-    assert m.targets.motion.separation == 0.75
+    assert m.targets.motion.separation, "the mission sets no separation"
+    rings = 2.0 * m.task.ring.outer  # the gap at which two rings touch
     with_sep = _min_target_gap(m)
-    assert np.percentile(with_sep, 5) >= 0.5 and with_sep.min() >= 0.45, with_sep.min()
+    assert np.percentile(with_sep, 5) >= 0.9 * rings and with_sep.min() >= 0.8 * rings, \
+        (with_sep.min(), rings)
     motion = m.targets.motion.model_copy(update={"separation": None})
     free = _min_target_gap(m.model_copy(update={"targets": m.targets.model_copy(
         update={"motion": motion})}))
-    assert np.percentile(free, 25) < 0.4
+    assert np.percentile(free, 25) < 0.7 * rings

@@ -62,7 +62,9 @@ def test_lossy_link_still_completes(sitl_env):
     assert relay.dropped > 100
     assert not r["lost"] and not any(link["lost"] for link in r["links"]), r["notes"]
     assert r["steps"] == 24, (r["outcome"], r["steps"])
-    assert r["steps"] == 24 or r["success"]
+    # the hand-back command got through the lossy link too (acknowledged, or retried until it was)
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps), [ap.mode for ap in sitl.aps]
+    assert not any("LOITER" in n for n in r["notes"]), r["notes"]
 
 
 @pytest.mark.parametrize("profile", ["px4", "ardupilot"])

@@ -47,21 +47,18 @@ def running_sitl(**kw):
         assert not th.is_alive()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not (BIN / "mavproxy.py").exists(), reason="MAVProxy not installed (scripts/setup.sh)")
 def test_mavproxy_headless_sees_vehicles_fetches_params_arms_sets_mode(tmp_path):
-    # MAVProxy is a third-party program reading stdin on a loaded 2-core machine: one
-    # retry with a fresh SITL and MAVProxy keeps a scheduling hiccup from failing CI; a
-    # real incompatibility fails both attempts.
-    try:
-        _mavproxy_session(tmp_path / "a")
-    except AssertionError:
-        _mavproxy_session(tmp_path / "b")
+    _mavproxy_session(tmp_path)
 
 
 def _mavproxy_session(tmp_path):
-    tmp_path.mkdir(parents=True, exist_ok=True)
     with running_sitl(n=3) as (sitl, port):
+        # --target-system: unpinned, MAVProxy targets whichever vehicle's heartbeat it hears
+        # first, so params, arming and mode would go to vehicle 2 or 3 in some runs
         p = subprocess.Popen([str(BIN / "mavproxy.py"), f"--master=udpin:127.0.0.1:{port}",
+                              "--target-system=1", "--target-component=1",
                               "--state-basedir", str(tmp_path), "--nowait"], cwd=tmp_path,
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                              text=True)
@@ -115,6 +112,7 @@ def _mavsdk_available() -> bool:
     return importlib.util.find_spec("mavsdk") is not None
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _mavsdk_available(), reason="mavsdk not installed (scripts/setup.sh)")
 def test_mavsdk_discovery_health_arm_takeoff_mission_param_offboard():
     with running_sitl(n=1, profile="px4") as (sitl, port):
