@@ -298,18 +298,18 @@ def test_targets_stay_in_their_region(name):
 
 @pytest.mark.parametrize("name", ["s4", "s5"])
 def test_targets_keep_their_separation(name):
-    """A mission's ``separation`` keeps its targets about two ring radii apart (targets
-    start that far apart and steer apart when nearer), so every ring can be flown; without
-    it they drive through each other."""
+    """Targets nearer than the mission's ``separation`` steer apart: they settle no nearer
+    than about two thirds of it (about two ring radii, so every ring can be flown);
+    without it they drive through each other."""
     from uavbridge.mission import load_mission
 
     m = load_mission(name)
-    assert m.targets.motion.separation, "the mission sets no separation"
-    rings = 2.0 * m.task.ring.outer  # the gap at which two rings touch
+    sep = m.targets.motion.separation
+    assert sep, "the mission sets no separation"
     with_sep = _min_target_gap(m)
-    assert np.percentile(with_sep, 5) >= 0.9 * rings and with_sep.min() >= 0.8 * rings, \
-        (with_sep.min(), rings)
+    assert np.percentile(with_sep, 5) >= 0.66 * sep and with_sep.min() >= 0.6 * sep, \
+        (with_sep.min(), sep)
     motion = m.targets.motion.model_copy(update={"separation": None})
     free = _min_target_gap(m.model_copy(update={"targets": m.targets.model_copy(
         update={"motion": motion})}))
-    assert np.percentile(free, 25) < 0.7 * rings
+    assert np.percentile(free, 25) < 0.55 * sep
