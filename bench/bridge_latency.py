@@ -38,7 +38,7 @@ import yaml
 
 from uavbridge.bridge.controller import Flight, FlyOptions
 from uavbridge.bridge.policy import make_policy
-from uavbridge.bridge.sitl_runner import free_udp_port
+from uavbridge.sitl.thread import free_udp_port
 from uavbridge.mission import MISSIONS_DIR, parse_mission
 
 FLEET = [9, 32, 64, 100, 128, 192, 253]

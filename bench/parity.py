@@ -10,7 +10,8 @@ first episode of seed s (one SITL per episode); ``--set``: the set of ``eval --e
 import argparse
 import json
 
-from uavbridge.bridge.parity import run_parity, run_parity_set
+from uavbridge.harness.parity import run_parity, run_parity_set
+from uavbridge.seeds import HELD_OUT_SEED
 
 p = argparse.ArgumentParser()
 p.add_argument("--mission", default="s4")
@@ -20,7 +21,7 @@ p.add_argument("--speedup", type=float, default=10.0)
 p.add_argument("--profile", default="ardupilot")
 p.add_argument("--json", action="store_true")
 p.add_argument("--set", action="store_true", help="fly --episodes N --seed S vs eval, same set")
-p.add_argument("--seed", type=int, default=7, help="with --set: the episode set's seed")
+p.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="with --set: the episode set's seed")
 p.add_argument("--no-lockstep", action="store_true", help="with --set: free-running decisions")
 a = p.parse_args()
 if a.set:

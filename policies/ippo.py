@@ -10,8 +10,7 @@ shared by all UAVs (parameter sharing, as MCDDPG and MAPPO), and the checkpoint 
 MCDDPG's format. A copy of the loop would be 150 lines that must never drift apart from
 MAPPO's — the comparison is only fair while they are the same code.
 
-How tuned: with MAPPO's search (``mappo.py``'s docstring, run 7 there), the same defaults:
-at 3 minutes on s3 IPPO sat where MAPPO did (0 success, 0.16 collisions, 0.84 timeouts).
+Tuned with MAPPO: the same defaults.
 """
 
 from __future__ import annotations

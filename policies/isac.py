@@ -7,9 +7,7 @@ reward), tanh-squashed Gaussian actor exported as the deterministic tanh(μ) ``a
 automatic entropy tuning (target −2 per agent), ``nstep`` / ``fail_value``, logging,
 evaluation, checkpoint selection and exact resume.
 
-How tuned: with MASAC (``policies/masac.py``'s table; ISAC nstep 5 + fail_value, 3 min on
-s3: 0.53 M env-steps, success 0.00, 129-step episodes, 0.38 timeout). Recommended:
-``--set nstep=5 --set fail_value=true``.
+Recommended: ``--set nstep=5 --set fail_value=true`` (as MASAC).
 """
 
 from __future__ import annotations
@@ -22,9 +20,6 @@ from uavbridge.policies import masac
 @dataclass
 class Args(masac.Args):
     """MASAC's arguments (:class:`uavbridge.policies.masac.Args`)."""
-
-    out: str = "runs/isac.pt"
-    """where to write the policy checkpoint (the best evaluation's deterministic actor)"""
 
 
 def train(args: Args, log=print) -> dict:

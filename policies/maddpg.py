@@ -1,14 +1,14 @@
 """MADDPG baseline (Lowe et al. 2017, "Multi-Agent Actor-Critic for Mixed Cooperative-
 Competitive Environments"), with parameter sharing. One file, CleanRL style: the
 arguments, the update and a flat training loop; buffer, networks, the n-step TD target and
-the resume plumbing come from ``policies/common.py``, logging / evaluation / checkpoint
-selection from ``policies/runlog.py`` — exactly as MCDDPG's.
+the resume plumbing come from ``replay.py``, ``nets.py``, ``critics.py`` and ``learner.py``,
+logging / evaluation / checkpoint selection from ``runlog.py`` — exactly as MCDDPG's.
 
 * **Actor** μθ: MCDDPG's — an MLP 81 → 256 → 256 → 2, tanh, on one UAV's local
   observation, one set of weights for all N UAVs (this is what ships).
 * **Centralized critics** Q_i(o_i, s, a_i, a_{i+1}, …, a_{i−1}): one per agent in MADDPG;
   with parameter sharing they are *one* network evaluated per agent on
-  :func:`~uavbridge.policies.common.critic_input` — own observation, the env's global
+  :func:`~uavbridge.policies.critics.critic_input` — own observation, the env's global
   state, own action first, then the others' in cyclic order — exactly MCDDPG's Critic1.
   Each agent's sample is trained on that agent's own reward. Targets for actor and
   critic, soft updates with ``tau``.
@@ -20,25 +20,8 @@ selection from ``policies/runlog.py`` — exactly as MCDDPG's.
 * Exploration: Gaussian noise on the actions, σ decaying linearly (MCDDPG's schedule).
 * ``act_reg``: the original MADDPG code's penalty on the actor's pre-tanh output (1e-3).
 
-How tuned — as MCDDPG was: its tricks on and off, one 3-minute run each
-(``uavbridge train --algo maddpg --mission s3 --minutes 3 --threads 1 --no-progress
---eval-every 30 --set …``, seed 0, 2-core machine shared with other work; success = best of
-the six 200-episode evaluations, env seed 10 000):
-
-======================================  ========  =======  ================================
-settings                                env-steps  success  last evaluation
-======================================  ========  =======  ================================
-nstep 1, no fail_value, act_reg 0         1.11 M     0.00   19 steps, 0.93 collision
-nstep 5, fail_value, act_reg 0            1.18 M     0.00   20 steps, 0.98 collision
-nstep 5, fail_value, act_reg 1e-3         0.62 M     0.00   175 steps, 0.71 timeout
-the same on s1                            1.32 M     0.00   199 steps, 0.995 timeout
-======================================  ========  =======  ================================
-
-Without ``act_reg`` 30–40 % of the actions sat at |a| > 0.99 and the UAVs crashed within 20
-steps; with it they learn to fly on (and, with ``fail_value``, not to crash), but no
-*training* episode succeeded in any run (0 of 10⁴–10⁵): undirected exploration never
-completes a formation, so the critic never sees the +10. Recommended:
-``--set nstep=5 --set fail_value=true`` (``act_reg`` 1e-3 is the default).
+Recommended: ``--set nstep=5 --set fail_value=true`` (``act_reg`` 1e-3 is the default):
+without them the UAVs learn to crash.
 """
 
 from __future__ import annotations
@@ -50,11 +33,12 @@ import numpy as np
 import torch
 from torch import nn
 
-from uavbridge.policies.common import (
-    OffPolicyArgs, ReplayBuffer, critic_input, cyclic_perm, env_step_and_learn, sample_batch,
-    soft_update, start_or_resume, td_target, training_state,
+from uavbridge.policies.critics import critic_input, cyclic_perm, soft_update, td_target
+from uavbridge.policies.learner import (
+    OffPolicyArgs, env_step_and_learn, start_or_resume, training_state,
 )
 from uavbridge.policies.nets import actor_net, mlp
+from uavbridge.policies.replay import ReplayBuffer, sample_batch
 from uavbridge.policies.runlog import Run
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM
@@ -62,7 +46,7 @@ from uavbridge.sim.obs_spec import OBS_DIM
 
 @dataclass
 class Args(OffPolicyArgs):
-    """MADDPG's arguments: :class:`~uavbridge.policies.common.OffPolicyArgs` (budget, env,
+    """MADDPG's arguments: :class:`~uavbridge.policies.learner.OffPolicyArgs` (budget, env,
     network sizes, learning rates, γ, τ, replay, ``nstep``, ``fail_value``, evaluation,
     output) and the exploration noise below."""
 
@@ -77,8 +61,6 @@ class Args(OffPolicyArgs):
     ``act_reg · E[u²]`` with a = tanh(u) (its ``p_reg``, 1e-3 there): keeps the actor out
     of tanh's saturation, where ∇ₐQ no longer reaches it (without it, 30–40 % of the s3
     actions sat at |a| > 0.99 after 3 min and every UAV crashed within 20 steps); 0 = off"""
-    out: str = "runs/maddpg.pt"
-    """where to write the policy checkpoint (the best evaluation's actor)"""
 
 
 def train(args: Args, log=print) -> dict:
@@ -103,14 +85,14 @@ def train(args: Args, log=print) -> dict:
               extra_prog_cols=("critic_loss", "q_mean", "actor_loss", "noise"))
     c = run.counters
     last = {"loss_c": float("nan"), "q": float("nan"), "loss_a": float("nan")}
-    obs, state = start_or_resume(args, mission, parts, buf, env, rng, run)
+    obs, state = start_or_resume(args, mission, parts, env, run, buf, rng)
 
     def noise_std() -> float:
         fr = min(c["env_steps"] / max(args.noise_decay_steps, 1), 1.0)
         return args.noise_std + fr * (args.noise_final - args.noise_std)
 
     def write_resume() -> None:
-        run.save_resume(training_state(args, mission, parts, buf, env, rng, run,
+        run.save_resume(training_state(args, mission, parts, env, run, buf, rng,
                                        obs=obs, state=state))
 
     def update() -> None:
@@ -146,7 +128,7 @@ def train(args: Args, log=print) -> dict:
         with torch.no_grad():
             act = actor(torch.from_numpy(obs).to(dev)).cpu().numpy()
         act = np.clip(act + rng.normal(0.0, noise_std(), act.shape), -1, 1).astype(np.float32)
-        obs, state, learning = env_step_and_learn(run, args, env, buf, obs, state, act, update)
+        obs, state, _, learning = env_step_and_learn(run, args, env, buf, obs, state, act, update)
         run.maybe_log(lambda: {"critic_loss": last["loss_c"], "q_mean": last["q"],
                                "actor_loss": last["loss_a"], "noise": round(noise_std(), 4)})
         run.maybe_eval(actor, dev, learning)

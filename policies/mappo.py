@@ -23,93 +23,43 @@ which is this loop with a decentralized value net V(o_i)).
   less than ``envs × rollout`` env-steps); ``resume.pt`` is written between rollouts only,
   so ``train --resume`` continues bit for bit.
 
-How tuned — as MCDDPG was: short runs on s3 (``--minutes 3 --threads 1``, the 2-core
-machine shared with other trainings, so env-steps/s vary ±40 %), one knob at a time, read
-off the periodic evaluations (200 episodes, seed 10 000). Three minutes is 0.25–0.7 M
-env-steps, before any PPO setting succeeds (MCDDPG needs 2–6 M on s3; PPO is no more
-sample-efficient), so the evaluations' failure mix at 3 minutes decided: the fewer
-collisions / leaving the bounds, the further the policy got. Final evaluation of each run:
-
-=====================================================  ======  =======  =====  ====  =======
-run (MAPPO unless said; changes from the one above)     M st.   st./s    col.   oob   timeout
-=====================================================  ======  =======  =====  ====  =======
-1 lr 5e-4, 5 epochs × 4 minibatches, no fail_value      0.48   2 300    0.07   0.95  0.00
-2 + fail_value                                          0.60   3 250    0.26   0.01  0.74
-3 + epochs 10                                           0.25   1 500    0.69   0.00  0.31
-4 epochs 3                                              0.71   3 700    0.54   0.00  0.46
-5 epochs 5, lr 1e-3 (actor and value)                   0.43   2 300    0.23   0.04  0.74
-6 + ent_coef 0.01 (default)                             0.55   2 800    0.28   0.01  0.72
-7 IPPO, run 6's settings (default)                      0.70   3 600    0.16   0.00  0.84
-8 s4 (6 UAVs, 2 targets), run 6's settings               0.32   2 000    0.84   0.16  0.00
-=====================================================  ======  =======  =====  ====  =======
-
-Success stayed 0–0.015 in every evaluation of every run (s4: 0, episodes still ending in
-collisions after 46 steps on average). Read: without ``fail_value`` PPO learns to crash;
-5 epochs beat 3 and 10 per wall-clock second (10 learns a little more per sample at half
-the speed); lr 1e-3 reached run 2's failure mix in ~30 % fewer env-steps (one seed each:
-noisy); the entropy bonus is neutral at 3 minutes (kept: MAPPO's default, σ stays ≈ 0.5).
-A fair comparison with MCDDPG needs the same (longer) budget: these 3-minute runs only
-rank settings, they say nothing of where PPO ends.
-Untuned (the references' values): γ 0.99 (MCDDPG's), λ 0.95, clip 0.2, grad-norm 0.5,
-rollout 32 × 256 envs, σ₀ = e^−0.5, value clipping off (Andrychowicz et al. 2021 found it
-hurts), ValueNorm β 0.995.
+Defaults: the references' (MAPPO, CleanRL) except ``lr`` 1e-3, 5 epochs and ``fail_value``
+on, chosen by short s3 runs; without ``fail_value`` PPO learns to crash.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 import torch
 
 from uavbridge.errors import UserError
-from uavbridge.mission import Mission, load_mission
-from uavbridge.policies.common import env_restore, env_snapshot, read_resume
+from uavbridge.policies.learner import LearnerArgs, start_or_resume, training_state
 from uavbridge.policies.nets import mlp
 from uavbridge.policies.onpolicy import (
     GaussianPolicy, NoNorm, Rollout, ValueNorm, explained_variance, gae, ortho_init, ppo_update,
 )
-from uavbridge.policies.runlog import Run, set_threads
+from uavbridge.policies.runlog import Run
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM
 
 
 @dataclass
-class Args:
-    mission: str = "s3"
-    """packaged mission name (s1…s5) or a YAML path (same env and reward as MCDDPG)"""
-    seed: int = 0
-    """training seed: torch init, action noise, minibatch order and the training envs' seed"""
-    minutes: float | None = None
-    """wall-clock budget (total over resumes); checked between rollouts"""
-    env_steps: int | None = None
-    """env-step budget (total over resumes), checked between rollouts; one env-step = one
-    env advanced one step"""
-    device: str = "cpu"
-    """torch device for the networks and the rollout buffer (cpu, cuda)"""
-    threads: int = 1
-    """torch and numba CPU threads (1 on the shared 2-core machine, as for MCDDPG)"""
-    actor_hidden: list[int] = field(default_factory=lambda: [256, 256])
-    """actor MLP hidden sizes (MCDDPG's)"""
-    critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
-    """value MLP hidden sizes (MCDDPG's Critic1)"""
-    envs: int = 256
-    """parallel training envs (MAPPO runs many: a rollout is envs × rollout env-steps)"""
+class Args(LearnerArgs):
+    """MAPPO's (and IPPO's) arguments: :class:`~uavbridge.policies.learner.LearnerArgs`
+    (budgets are checked between rollouts; the rollout buffer lives on ``device``;
+    ``seed`` also orders the minibatches) and PPO's own below."""
+
     rollout: int = 32
     """env steps per rollout (each of the `envs` envs): a batch is envs × rollout × N samples"""
     epochs: int = 5
     """passes over each rollout's batch"""
     minibatches: int = 4
     """minibatches per pass"""
-    lr_actor: float = 1e-3
-    """actor Adam learning rate (MAPPO's MPE setting: 7e-4; tuned: 1e-3 beat 5e-4)"""
-    lr_critic: float = 1e-3
-    """value Adam learning rate (as the actor's)"""
     lr_anneal_steps: int = 0
     """decay both learning rates linearly to 0 over this many env-steps (0: constant); a
     fixed horizon, not the budget, so a resumed run anneals as an unsplit one"""
-    gamma: float = 0.99
-    """discount (MCDDPG's)"""
     gae_lambda: float = 0.95
     """GAE λ"""
     clip: float = 0.2
@@ -135,28 +85,15 @@ class Args:
     """orthogonal init (gain √2; actor output 0.01, value output 1), as CleanRL and MAPPO"""
     fail_value: bool = True
     """value a failed episode's end (collision, out of bounds) as paying the step reward
-    forever, r_step / (1 − γ), instead of 0 (MCDDPG's option of the same name, on in its
-    s3/s4 recipes). The env's reward is unchanged; off, PPO learns to leave the bounds
-    within ~12 steps (crashing beats the step penalty while success is rare)"""
-    eval_every_s: float = 60.0
-    """seconds of training between deterministic evaluations of the actor mean (each at the
-    end of a rollout's update)"""
-    eval_episodes: int = 200
-    """episodes per evaluation (env seed 10_000 + seed: never used in training)"""
-    checkpoint_every_s: float = 300.0
-    """seconds between resume checkpoints (runs/<name>/resume.pt, always between two
-    rollouts); also written at the end"""
-    log_every_s: float = 10.0
-    """seconds between progress.csv rows (the PPO columns are the last update's)"""
-    out: str = "policies/s3.pt"
-    """where to write the policy checkpoint (the best evaluation's actor mean)"""
-    run_dir: str | None = None
-    """log/resume folder; default runs/<mission>-<algo>-s<seed>-<UTC time>"""
-    resume: str | None = None
-    """a run folder to continue from (its resume.pt): same args, continued bit for bit from
-    the rollout boundary it stopped at"""
-    progress: bool = True
-    """show a tqdm progress bar"""
+    forever, r_step / (1 − γ), instead of 0 (MCDDPG's option of the same name). The env's
+    reward is unchanged; off, PPO learns to leave the bounds within ~12 steps (crashing
+    beats the step penalty while success is rare)"""
+
+    def check(self) -> None:
+        for k in ("rollout", "epochs", "minibatches"):
+            if getattr(self, k) < 1:
+                raise UserError(f"--set {k}={getattr(self, k)}: must be ≥ 1")
+        super().check()
 
 
 def value_input(obs: torch.Tensor, state: torch.Tensor, centralized: bool) -> torch.Tensor:
@@ -166,26 +103,14 @@ def value_input(obs: torch.Tensor, state: torch.Tensor, centralized: bool) -> to
     return torch.cat([obs, state.unsqueeze(-2).expand(*obs.shape[:-1], state.shape[-1])], -1)
 
 
-def _load_resume(run: Run, args: Args, mission: Mission) -> dict:
-    """``resume.pt`` of ``run``'s folder, checked against ``args`` and the mission."""
-    return read_resume(args, mission, same=("mission", "seed", "envs", "rollout",
-                                            "actor_hidden", "critic_hidden"))
+RESUME_SAME = ("mission", "seed", "envs", "rollout", "actor_hidden", "critic_hidden")
+"""Arguments a resumed on-policy run must share with the run it continues."""
 
 
 def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) -> dict:
     """Train per ``args``; returns a summary dict (also what the CLI prints).
     ``centralized=False`` (``ippo.py``): the value net sees only the UAV's own obs."""
-    if args.minutes is None and args.env_steps is None:
-        raise UserError("give a budget: --minutes or --env-steps")
-    for k in ("rollout", "epochs", "minibatches"):
-        if getattr(args, k) < 1:
-            raise UserError(f"--set {k}={getattr(args, k)}: must be ≥ 1")
-    mission: Mission = load_mission(args.mission)
-    dev = torch.device(args.device)
-    if dev.type == "cuda" and not torch.cuda.is_available():
-        raise UserError("--device cuda: no CUDA device available")
-    set_threads(args.threads)
-    torch.manual_seed(args.seed)  # network init
+    dev, mission, _ = args.prepare()  # torch seeded: network init
     gen = torch.Generator().manual_seed(args.seed)  # action noise and minibatch order
 
     env = UavEnv(mission, num_envs=args.envs, seed=args.seed)
@@ -209,27 +134,12 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
     c = run.counters
     last: dict[str, float] = {}
 
-    if args.resume:
-        R = _load_resume(run, args, mission)
-        policy.load_state_dict(R["policy"]); critic.load_state_dict(R["critic"])
-        opt_a.load_state_dict(R["opt_a"]); opt_c.load_state_dict(R["opt_c"])
-        vnorm.load_state_dict(R["vnorm"])
-        env_restore(env, R["env"])
-        gen.set_state(R["gen"])
-        run.load_state_dict(R)
-        obs, state = R["obs"].numpy().copy(), R["state"].numpy().copy()
-    else:
-        obs = env.reset().copy()
-        state = env.state()
+    parts = {"policy": policy, "critic": critic, "opt_a": opt_a, "opt_c": opt_c,
+             "vnorm": vnorm, "gen": gen}
+    obs, state = start_or_resume(args, mission, parts, env, run, same=RESUME_SAME)
 
     def write_resume() -> None:
-        run.save_resume({
-            "args": asdict(args), "mission_hash": mission.content_hash,
-            "policy": policy.state_dict(), "critic": critic.state_dict(),
-            "opt_a": opt_a.state_dict(), "opt_c": opt_c.state_dict(),
-            "vnorm": vnorm.state_dict(), "env": env_snapshot(env), "gen": gen.get_state(),
-            **run.state_dict(), "obs": torch.from_numpy(obs.copy()),
-            "state": torch.from_numpy(state.copy())})
+        run.save_resume(training_state(args, mission, parts, env, run, obs=obs, state=state))
 
     def lr_frac() -> float:
         if args.lr_anneal_steps <= 0:

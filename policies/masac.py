@@ -3,7 +3,8 @@ with centralized twin critics and parameter sharing; ``policies/isac.py`` is the
 learner with independent (local) critics. One file, CleanRL style: the arguments, the
 squashed-Gaussian policy, its export to the shipped deterministic format, and a flat
 training loop; buffer, networks, the n-step TD target and the resume plumbing come from
-``policies/common.py``, logging / evaluation / selection from ``policies/runlog.py``.
+``replay.py``, ``nets.py``, ``critics.py`` and ``learner.py``, logging / evaluation /
+selection from ``runlog.py``.
 
 * **Actor** π: MLP 81 → 256 → 256 → 4 on one UAV's local observation → mean μ and
   log σ (clamped to [−5, 2]) of a Gaussian, squashed by tanh; one set of weights for all
@@ -21,25 +22,8 @@ training loop; buffer, networks, the n-step TD target and the resume plumbing co
 * **Automatic entropy tuning**: learned log α, loss ``−log α · (log π + H̄)`` with target
   entropy H̄ = −2 per agent (−dim A); α starts at ``alpha_init``.
 
-How tuned — as MCDDPG was: its tricks on and off, and α's start, one 3-minute run each
-(``uavbridge train --algo masac|isac --mission s3 --minutes 3 --threads 1 --no-progress
---eval-every 30 --set …``, seed 0, 2-core machine shared with other work; success = best of
-the six 200-episode evaluations, env seed 10 000):
-
-=============================================  ========  =======  =========================
-settings                                       env-steps  success  last evaluation
-=============================================  ========  =======  =========================
-masac nstep 1, no fail_value, α₀ 0.1             0.68 M     0.00   55 steps, 1.00 collision
-masac nstep 5, fail_value, α₀ 0.1                0.62 M     0.00   110 steps, 0.20 timeout
-masac nstep 5, fail_value, α₀ 1 (SAC's usual)    0.79 M     0.00   90 steps, 0.99 collision
-isac  nstep 5, fail_value, α₀ 0.1                0.53 M     0.00   129 steps, 0.38 timeout
-=============================================  ========  =======  =========================
-
-``nstep``/``fail_value`` make the UAVs fly on (5× longer episodes, timeouts instead of
-collisions); α₀ = 1 spends the 3 minutes pulling α down (still 0.08 at the end) and
-collides. No training episode succeeded in any run (the entropy stays far above the
-target, −2, all the while: α keeps falling). Recommended: ``--set nstep=5 --set
-fail_value=true`` with the defaults (α₀ 0.1).
+Recommended: ``--set nstep=5 --set fail_value=true`` with the defaults (α₀ 0.1): without
+them the UAVs learn to crash.
 """
 
 from __future__ import annotations
@@ -51,11 +35,12 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from uavbridge.policies.common import (
-    OffPolicyArgs, ReplayBuffer, critic_input, cyclic_perm, env_step_and_learn, sample_batch,
-    soft_update, start_or_resume, td_target, training_state,
+from uavbridge.policies.critics import critic_input, cyclic_perm, soft_update, td_target
+from uavbridge.policies.learner import (
+    OffPolicyArgs, env_step_and_learn, start_or_resume, training_state,
 )
 from uavbridge.policies.nets import actor_net, mlp
+from uavbridge.policies.replay import ReplayBuffer, sample_batch
 from uavbridge.policies.runlog import Run
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM
@@ -66,7 +51,7 @@ HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 @dataclass
 class Args(OffPolicyArgs):
-    """MASAC's (and ISAC's) arguments: :class:`~uavbridge.policies.common.OffPolicyArgs`
+    """MASAC's (and ISAC's) arguments: :class:`~uavbridge.policies.learner.OffPolicyArgs`
     (budget, env, network sizes, γ, τ, replay, ``nstep``, ``fail_value``, evaluation,
     output) and the entropy settings below."""
 
@@ -78,8 +63,6 @@ class Args(OffPolicyArgs):
     """α at the start (the step reward is −0.1: α = 1 would drown it in entropy bonus)"""
     target_entropy: float = -2.0
     """target entropy per agent (−dim A)"""
-    out: str = "runs/masac.pt"
-    """where to write the policy checkpoint (the best evaluation's deterministic actor)"""
 
 
 # -- the squashed Gaussian policy and its export ----------------------------------------
@@ -166,10 +149,10 @@ def train(args: Args, log=print, centralized: bool = True) -> dict:
     c = run.counters
     last = {"loss_c": float("nan"), "q": float("nan"), "loss_a": float("nan"),
             "ent": float("nan")}
-    obs, state = start_or_resume(args, mission, parts, buf, env, rng, run)
+    obs, state = start_or_resume(args, mission, parts, env, run, buf, rng)
 
     def write_resume() -> None:
-        run.save_resume(training_state(args, mission, parts, buf, env, rng, run,
+        run.save_resume(training_state(args, mission, parts, env, run, buf, rng,
                                        obs=obs, state=state))
 
     def q_min(nets: nn.ModuleList, x: torch.Tensor) -> torch.Tensor:
@@ -210,7 +193,7 @@ def train(args: Args, log=print, centralized: bool = True) -> dict:
     while run.running():
         with torch.no_grad():
             act, _ = sample_action(actor, torch.from_numpy(obs).to(dev), gen)
-        obs, state, learning = env_step_and_learn(run, args, env, buf, obs, state,
+        obs, state, _, learning = env_step_and_learn(run, args, env, buf, obs, state,
                                                   act.cpu().numpy(), update)
         run.maybe_log(lambda: {"critic_loss": last["loss_c"], "q_mean": last["q"],
                                "actor_loss": last["loss_a"],

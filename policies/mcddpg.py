@@ -21,20 +21,20 @@ own unit tests (:class:`DDP`, :func:`actor_action_grad`) and a flat training loo
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import torch
 from torch import nn
 
 from uavbridge.errors import UserError
-from uavbridge.mission import Mission, load_mission
-from uavbridge.policies.common import (
-    RESUME_SAME, OffPolicyArgs, ReplayBuffer, critic_input, cyclic_perm, env_restore,
-    env_snapshot, read_resume, soft_update,
+from uavbridge.policies.critics import critic_input, cyclic_perm, soft_update
+from uavbridge.policies.learner import (
+    RESUME_SAME, OffPolicyArgs, env_step_and_learn, start_or_resume, training_state,
 )
 from uavbridge.policies.nets import ACTOR_FRAMES, actor_net, mlp
-from uavbridge.policies.runlog import Run, set_threads
+from uavbridge.policies.replay import ReplayBuffer
+from uavbridge.policies.runlog import Run
 from uavbridge.sim.apf import q_f
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM, OBS_OFF
@@ -42,7 +42,7 @@ from uavbridge.sim.obs_spec import OBS_DIM, OBS_OFF
 
 @dataclass
 class Args(OffPolicyArgs):
-    """MCDDPG's arguments: :class:`~uavbridge.policies.common.OffPolicyArgs` (budget, env,
+    """MCDDPG's arguments: :class:`~uavbridge.policies.learner.OffPolicyArgs` (budget, env,
     network sizes, the paper's Table III learning rates / γ / batch / buffer, τ, replay,
     ``nstep``, ``fail_value``, evaluation, output — shared with the off-policy baselines so
     both train alike) and what is MCDDPG's own: β and DDP, Critic2, the noise schedule."""
@@ -55,8 +55,8 @@ class Args(OffPolicyArgs):
     """noise std after noise_decay_steps env-steps (linear decay)"""
     noise_decay_steps: int = 5_000_000
     """env-steps over which the noise decays"""
-    critic2: str = "eq15"
-    """Critic2's form. ``eq15``: the paper's ``q_F = −|F|(1 − cos χ)``, which scores only the
+    critic2: str = "velocity"
+    """Critic2's form (every shipped policy: ``velocity``). ``eq15``: the paper's ``q_F = −|F|(1 − cos χ)``, which scores only the
     action's direction (its gradient is orthogonal to a: the speed |a| is Critic1's alone).
     ``velocity``: ``q_F = −‖a − F/max(|F|, 1)‖²``, the action's distance to the field's own
     velocity setpoint (the apf expert's action): direction and speed, and every sample
@@ -69,8 +69,7 @@ class Args(OffPolicyArgs):
     """``velocity`` form only: a sample whose nearest obstacle is closer than
     ``c2_obstacle_range`` weighs up to ``1 + c2_obstacle_weight`` (linearly in the gap).
     The velocity form weighs every sample alike, so the few near an obstacle — where the
-    field's steering is precise and a miss ends the episode — teach little (s5: the actor
-    hit obstacles in transit 2.5× as often as the apf expert it learns from)"""
+    field's steering is precise and a miss ends the episode — teach little"""
     c2_obstacle_range: float = 0.25
     """surface gap (/ L, the observation's ``obstacle0.gap``) where that weight starts"""
     beta_min: float = 0.05
@@ -85,8 +84,8 @@ class Args(OffPolicyArgs):
     whose slow formation phase then raises the step cost)"""
     beta_cap: float = 1.0
     """DDP mode only: β₁ never above this. DDP gives the weight to the critic whose loss
-    gradient changes most — on s4 that is a Critic1 still far from right (β₁ → 0.75), and
-    the actor, no longer held by the field, collides (0.97 collisions at 11 min)"""
+    gradient changes most — on s4 that is a Critic1 still far from right, and the actor,
+    no longer held by the field, collides"""
     beta_cap_final: float | None = None
     """DDP mode only: if set, the cap rises linearly from ``beta_cap`` to this between the
     budget fractions ``cap_ramp`` (a Critic1 trained for a while can be given more say;
@@ -105,8 +104,29 @@ class Args(OffPolicyArgs):
     """DDP: EMA rate applied to β itself"""
     scale_ema: float = 0.01
     """EMA rate of the per-critic action-gradient norms n₁, n₂ that equalize their scale"""
-    out: str = "policies/s3.pt"
-    """where to write the policy checkpoint (the best evaluation's actor)"""
+
+    def check(self) -> None:
+        self.beta_value()
+        if self.critic2 not in CRITIC2:
+            raise UserError(f"--set critic2={self.critic2}: choose one of {', '.join(CRITIC2)}")
+        if not 0.0 <= self.beta_floor <= self.beta_cap <= 1.0:
+            raise UserError(f"--set beta_floor={self.beta_floor} beta_cap={self.beta_cap}: "
+                            "need 0 ≤ beta_floor ≤ beta_cap ≤ 1")
+        if self.beta_cap_final is not None and not self.beta_floor <= self.beta_cap_final <= 1:
+            raise UserError(f"--set beta_cap_final={self.beta_cap_final}: need beta_floor ≤ it "
+                            "≤ 1")
+        if len(self.cap_ramp) != 2 or not 0.0 <= self.cap_ramp[0] < self.cap_ramp[1] <= 1.0:
+            raise UserError(f"--set cap_ramp={self.cap_ramp}: need two fractions 0 ≤ a < b ≤ 1")
+        if not 0.0 < self.lr_final <= 1.0:
+            raise UserError(f"--set lr_final={self.lr_final}: need 0 < lr_final ≤ 1")
+        if self.c2_obstacle_weight < 0 or self.c2_obstacle_range <= 0:
+            raise UserError("--set c2_obstacle_weight must be ≥ 0 and c2_obstacle_range > 0")
+        if self.c2_obstacle_weight > 0 and self.critic2 != "velocity":
+            raise UserError("--set c2_obstacle_weight: only with --set critic2=velocity")
+        if self.actor_frame not in ACTOR_FRAMES:
+            raise UserError(f"--set actor_frame={self.actor_frame}: must be one of "
+                            f"{', '.join(ACTOR_FRAMES)}")
+        super().check()
 
     def beta_value(self) -> float | None:
         """β₁ fixed, or None for DDP."""
@@ -208,49 +228,11 @@ def _ema(old: float | None, new: float, rate: float) -> float:
 
 
 # -- training ------------------------------------------------------------------------------
-def _rng_state(rng: np.random.Generator) -> dict:
-    st = rng.bit_generator.state
-    return {"bit_generator": st["bit_generator"],
-            "state": str(st["state"]["state"]), "inc": str(st["state"]["inc"]),
-            "has_uint32": int(st["has_uint32"]), "uinteger": int(st["uinteger"])}
-
-
-def _set_rng_state(rng: np.random.Generator, d: dict) -> None:
-    rng.bit_generator.state = {"bit_generator": d["bit_generator"],
-                               "state": {"state": int(d["state"]), "inc": int(d["inc"])},
-                               "has_uint32": d["has_uint32"], "uinteger": d["uinteger"]}
-
-
 def train(args: Args, log=print) -> dict:
     """Train per ``args``; returns a summary dict (also what the CLI prints)."""
+    dev, mission, rng = args.prepare()
     beta_fixed = args.beta_value()
-    if args.critic2 not in CRITIC2:
-        raise UserError(f"--set critic2={args.critic2}: choose one of {', '.join(CRITIC2)}")
-    if args.nstep < 1:
-        raise UserError(f"--set nstep={args.nstep}: must be ≥ 1")
-    if not 0.0 <= args.beta_floor <= args.beta_cap <= 1.0:
-        raise UserError(f"--set beta_floor={args.beta_floor} beta_cap={args.beta_cap}: need "
-                        "0 ≤ beta_floor ≤ beta_cap ≤ 1")
-    if args.beta_cap_final is not None and not args.beta_floor <= args.beta_cap_final <= 1.0:
-        raise UserError(f"--set beta_cap_final={args.beta_cap_final}: need beta_floor ≤ it ≤ 1")
-    if len(args.cap_ramp) != 2 or not 0.0 <= args.cap_ramp[0] < args.cap_ramp[1] <= 1.0:
-        raise UserError(f"--set cap_ramp={args.cap_ramp}: need two fractions 0 ≤ a < b ≤ 1")
-    if not 0.0 < args.lr_final <= 1.0:
-        raise UserError(f"--set lr_final={args.lr_final}: need 0 < lr_final ≤ 1")
     critic2 = CRITIC2[args.critic2]
-    if args.c2_obstacle_weight < 0 or args.c2_obstacle_range <= 0:
-        raise UserError("--set c2_obstacle_weight must be ≥ 0 and c2_obstacle_range > 0")
-    if args.c2_obstacle_weight > 0 and args.critic2 != "velocity":
-        raise UserError("--set c2_obstacle_weight: only with --set critic2=velocity")
-    if args.minutes is None and args.env_steps is None:
-        raise UserError("give a budget: --minutes or --env-steps")
-    set_threads(args.threads)
-    dev = torch.device(args.device)
-    if dev.type == "cuda" and not torch.cuda.is_available():
-        raise UserError("--device cuda: no CUDA device available")
-    mission: Mission = load_mission(args.mission)
-    torch.manual_seed(args.seed)
-    rng = np.random.default_rng(args.seed)
 
     use_c2 = beta_fixed is None or beta_fixed < 1
     env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=use_c2)
@@ -258,9 +240,6 @@ def train(args: Args, log=print) -> dict:
     perm = cyclic_perm(N).to(dev)
     use_c1 = beta_fixed is None or beta_fixed > 0
 
-    if args.actor_frame not in ACTOR_FRAMES:
-        raise UserError(f"--set actor_frame={args.actor_frame}: must be one of "
-                        f"{', '.join(ACTOR_FRAMES)}")
     actor = actor_net(args.actor_hidden, args.actor_frame).to(dev)
     actor_t = actor_net(args.actor_hidden, args.actor_frame).to(dev)
     actor_t.load_state_dict(actor.state_dict())
@@ -283,22 +262,11 @@ def train(args: Args, log=print) -> dict:
     last = {"loss_c": float("nan"), "q": float("nan"), "g1": float("nan"),
             "g2": float("nan")}
 
-    if args.resume:
-        R = read_resume(args, mission, same=(*RESUME_SAME, "beta"))
-        actor.load_state_dict(R["actor"]); actor_t.load_state_dict(R["actor_t"])
-        critic.load_state_dict(R["critic"]); critic_t.load_state_dict(R["critic_t"])
-        opt_a.load_state_dict(R["opt_a"]); opt_c.load_state_dict(R["opt_c"])
-        ddp.load_state_dict(R["ddp"])
-        buf.load_state_dict(R["buffer"])
-        env_restore(env, R["env"])
-        _set_rng_state(rng, R["rng"])
-        torch.set_rng_state(R["torch_rng"])
-        run.load_state_dict(R)
-        obs, state, force = (R["obs"].numpy().copy(), R["state"].numpy().copy(),
-                             R["force"].numpy().copy())
-    else:
-        obs = env.reset().copy()
-        state, force = env.state(), env.force.copy()
+    parts = {"actor": actor, "actor_t": actor_t, "critic": critic, "critic_t": critic_t,
+             "opt_a": opt_a, "opt_c": opt_c, "ddp": ddp}
+    obs, state, force = start_or_resume(args, mission, parts, env, run, buf, rng,
+                                        same=(*RESUME_SAME, "beta"),
+                                        extra={"force": lambda: env.force.copy()})
 
     def cur_beta() -> float:
         if beta_fixed is not None:
@@ -323,15 +291,8 @@ def train(args: Args, log=print) -> dict:
         return args.noise_std + fr * (args.noise_final - args.noise_std)
 
     def write_resume() -> None:
-        run.save_resume({
-            "args": asdict(args), "mission_hash": mission.content_hash,
-            "actor": actor.state_dict(), "actor_t": actor_t.state_dict(),
-            "critic": critic.state_dict(), "critic_t": critic_t.state_dict(),
-            "opt_a": opt_a.state_dict(), "opt_c": opt_c.state_dict(),
-            "ddp": ddp.state_dict(), "buffer": buf.state_dict(), "env": env_snapshot(env),
-            "rng": _rng_state(rng), "torch_rng": torch.get_rng_state(), **run.state_dict(),
-            "obs": torch.from_numpy(obs.copy()), "state": torch.from_numpy(state.copy()),
-            "force": torch.from_numpy(force.copy())})
+        run.save_resume(training_state(args, mission, parts, env, run, buf, rng, obs=obs,
+                                       state=state, force=force))
 
     def update() -> None:
         if args.nstep > 1:
@@ -390,32 +351,10 @@ def train(args: Args, log=print) -> dict:
         with torch.no_grad():
             act = actor(torch.from_numpy(obs).to(dev)).cpu().numpy()
         act = np.clip(act + rng.normal(0.0, noise_std(), act.shape), -1.0, 1.0).astype(np.float32)
-        nobs, rew, done, info = env.step(act)
-        nstate = env.state()
-        next_obs = nobs.copy()
-        next_state = nstate.copy()
-        if done.any():
-            next_obs[done] = info["final_obs"][done]
-            # the env exposes no final global state; for the done envs the pre-step state
-            # stands in (it only matters when bootstrapping through a truncation)
-            next_state[done] = state[done]
-        term = (done & ~info["truncated"]).astype(np.float32)
-        fail = (done & (info["collision"] | info["out_of_bounds"])).astype(np.float32)
-        buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs,
-                next_state=next_state, force=force, term=term, fail=fail,
-                done=done.astype(np.float32))
-        c["episodes"] += run.stats.record(rew, done, info)
-        obs, state, force = nobs.copy(), nstate, info["force"].copy()
-        run.advance(E)
-
-        learning = c["env_steps"] >= args.learning_starts
-        if learning:
-            set_lr()
-            c["upd_acc"] += args.updates_per_step
-            while c["upd_acc"] >= 1.0:
-                update()
-                c["upd_acc"] -= 1.0
-            run.advance(0)
+        obs, state, info, learning = env_step_and_learn(run, args, env, buf, obs, state, act,
+                                                        update, before_updates=set_lr,
+                                                        force=force)
+        force = info["force"].copy()
         run.maybe_log(lambda: {
             "beta1": round(cur_beta(), 5), "ddp_beta1": round(ddp.beta1, 5),
             "critic_loss": last["loss_c"], "q_mean": last["q"], "grad_c1": last["g1"],

@@ -2,7 +2,7 @@
 the shipped ``actor_net``, the rollout buffer, GAE(λ), the running value normalizer and
 the PPO update step. Functions and small classes only; each learner keeps its own loop.
 
-* :class:`GaussianPolicy`: mean = :func:`~uavbridge.policies.common.actor_net` (tanh), a
+* :class:`GaussianPolicy`: mean = :func:`~uavbridge.policies.nets.actor_net` (tanh), a
   state-independent learned ``log_std``. The env flies ``clip(sample, −1, 1)``; the
   log-probability is that of the unclipped sample (CleanRL ``ppo_continuous_action``).
   Only the mean ships, so evaluation and ``fly`` use the deterministic actor unchanged.

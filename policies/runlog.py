@@ -10,7 +10,8 @@ Run folder ``runs/<mission>-<algo>-<tag>-s<seed>-<UTC time>/``:
 * ``progress.csv`` — every ``log_every_s``: :data:`PROG_COLS` + the learner's own columns;
 * ``eval.csv`` — every ``eval_every_s``: :data:`EVAL_COLS` (200 episodes, env seed
   ``10 000 + seed``, deterministic actor);
-* ``resume.pt``, ``final_actor.pt``, ``learning_curve.png``.
+* ``policy.pt`` (unless ``out`` names another file), ``resume.pt``, ``final_actor.pt``,
+  ``learning_curve.png``.
 
 Model selection (the same for every algorithm): the shipped actor is the one of the
 evaluation with the highest ``success_rate − 0.001 · avg_step_cost`` (a failed-only
@@ -32,11 +33,11 @@ import torch
 from torch import nn
 
 from uavbridge.mission import Mission
-from uavbridge.policies.common import (
-    EVAL_SEED_OFFSET, checkpoint_meta, eval_figures, git_revision, save_checkpoint, torch_policy,
-)
-from uavbridge.policies.nets import actor_net
+from uavbridge.policies.checkpoint import checkpoint_meta, git_revision, save_checkpoint
 from uavbridge.policies.curves import plot_curves
+from uavbridge.policies.evaluation import eval_figures, torch_policy
+from uavbridge.policies.nets import actor_net
+from uavbridge.seeds import TRAIN_EVAL_SEED_OFFSET
 from uavbridge.sim.obs_spec import OBS_DIM
 
 PROG_COLS = ["env_steps", "wall_s", "env_steps_per_s", "updates", "episodes", "success_rate",
@@ -44,17 +45,6 @@ PROG_COLS = ["env_steps", "wall_s", "env_steps_per_s", "updates", "episodes", "s
 EVAL_COLS = ["env_steps", "wall_s", "episodes", "success_rate", "ci_low", "ci_high",
              "avg_step_cost", "mean_steps", "collision_rate", "out_of_bounds_rate",
              "timeout_rate", "beta1"]
-
-
-def set_threads(n: int) -> None:
-    """torch and the env's numba kernels on the same thread count (no oversubscription)."""
-    torch.set_num_threads(max(1, n))
-    torch.set_flush_denormal(True)  # denormals make CPU matmuls crawl
-    try:
-        import numba
-        numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
-    except (ImportError, ValueError):
-        pass
 
 
 def selection_score(figs: dict) -> float:
@@ -124,6 +114,8 @@ class Run:
                 (self.dir / f).unlink(missing_ok=True)
             (self.dir / "args.json").write_text(json.dumps({**asdict(args), "algo": algo},
                                                            indent=1))
+        # never a shipped file by default: the policy lives with its run
+        self.out = Path(args.out) if args.out else self.dir / "policy.pt"
         self.budget_steps = args.env_steps if args.env_steps is not None else math.inf
         self.budget_wall = args.minutes * 60.0 if args.minutes is not None else math.inf
         self._t0 = 0.0
@@ -203,7 +195,7 @@ class Run:
     def maybe_eval(self, actor: nn.Module, device: torch.device, learning: bool,
                    beta1: float | None = None) -> dict | None:
         """Evaluate every ``eval_every_s`` once ``learning`` (and always at the budget's
-        end); the best evaluation's actor is written to ``args.out`` at once."""
+        end); the best evaluation's actor is written to ``self.out`` at once."""
         c = self.counters
         if not learning or (c["wall"] - c["last_eval_wall"] < self.args.eval_every_s
                             and self.running()):
@@ -211,7 +203,7 @@ class Run:
         from uavbridge.sim.rollout import evaluate
         was_training = actor.training
         actor.eval()
-        seed = EVAL_SEED_OFFSET + self.args.seed
+        seed = TRAIN_EVAL_SEED_OFFSET + self.args.seed
         res = evaluate(self.mission, torch_policy(actor, device), self.args.eval_episodes,
                        seed, max_envs=min(self.args.eval_episodes, 1024))
         actor.train(was_training)
@@ -250,7 +242,7 @@ class Run:
                                [OBS_DIM, *hidden, 2], self.counters["env_steps"],
                                self.counters["wall"], figures, git_rev=self.git_rev,
                                actor_frame=frame)
-        save_checkpoint(self.args.out, tmp, meta)
+        save_checkpoint(self.out, tmp, meta)
 
     def maybe_checkpoint(self, write_resume: Callable[[], None]) -> None:
         c = self.counters
@@ -279,7 +271,7 @@ class Run:
         except Exception as e:  # a plot must never lose a finished run
             self.log(f"learning curve not drawn: {e}")
         c = self.counters
-        return {"algo": self.algo, "run_dir": str(self.dir), "out": self.args.out,
+        return {"algo": self.algo, "run_dir": str(self.dir), "out": str(self.out),
                 "env_steps": c["env_steps"], "updates": c["updates"],
                 "episodes": c["episodes"], "wall_s": c["wall"], "best_eval": c["best_eval"],
                 **extra}

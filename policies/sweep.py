@@ -157,7 +157,8 @@ def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
     try:
         from uavbridge.mission import load_mission
         from uavbridge.policies.algos import algo_module
-        from uavbridge.policies.common import eval_figures, load_policy, torch_policy
+        from uavbridge.policies.checkpoint import load_policy
+        from uavbridge.policies.evaluation import eval_figures, torch_policy
         from uavbridge.sim.rollout import evaluate
 
         mod = algo_module(spec["algo"])
@@ -172,7 +173,7 @@ def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
         t1 = time.perf_counter()
         phase = "evaluation"
         mission = load_mission(a.mission)
-        actor, meta = load_policy(a.out, mission, device=a.device)
+        actor, meta = load_policy(summary["out"], mission, device=a.device)
         res = evaluate(mission, torch_policy(actor, a.device), spec["eval"]["episodes"],
                        spec["eval"]["seed"])
         t2 = time.perf_counter()

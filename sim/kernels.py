@@ -7,6 +7,7 @@ import math
 from numba import prange
 from uavbridge.sim.apf import apf_force
 from uavbridge.sim.jit import jit
+from uavbridge.sim.outcome import SUCCESS, TIMEOUT, episode_outcome
 from uavbridge.sim.params import (
     P_DET_R,
     P_DT,
@@ -124,7 +125,8 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
         st.hold[e] += 1
     else:
         st.hold[e] = 0
-    ok = st.hold[e] >= P[P_HOLD] and not any_col and not any_out
+    outcome = episode_outcome(st.hold[e], P[P_HOLD], any_col, any_out, st.steps[e], P[P_MAX_STEPS])
+    ok = outcome == SUCCESS
     for i in range(N):
         r = P[P_R_STEP]
         for j in range(T):
@@ -141,7 +143,7 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
         if ok:
             r += P[P_R_TASK]
         out.reward[e, i] = r
-    trunc = st.steps[e] >= P[P_MAX_STEPS] and not ok and not any_col and not any_out
+    trunc = outcome == TIMEOUT
     out.success[e] = ok
     out.collision[e] = any_col
     out.outside[e] = any_out

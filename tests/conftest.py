@@ -2,7 +2,7 @@ import pytest
 import torch
 
 from uavbridge.mission import MISSIONS_DIR, load_mission
-from uavbridge.policies.common import checkpoint_meta, save_checkpoint
+from uavbridge.policies.checkpoint import checkpoint_meta, save_checkpoint
 from uavbridge.policies.nets import actor_net
 
 MISSIONS = sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml"))

@@ -10,9 +10,11 @@ from mcddpg_args import small_args
 from uavbridge.cli import main
 from uavbridge.errors import CheckpointError
 from uavbridge.mission import load_mission, parse_mission, resolve_mission_path
-from uavbridge.policies.common import FORMAT, ReplayBuffer, load_policy, read_checkpoint
-from uavbridge.policies.nets import actor_net
+from uavbridge.policies.checkpoint import FORMAT, load_policy, read_checkpoint
 from uavbridge.policies.mcddpg import train
+from uavbridge.policies.nets import actor_net
+from uavbridge.policies.replay import ReplayBuffer
+from uavbridge.sim.dynamics import DYNAMICS_VERSION
 from uavbridge.sim.obs_spec import spec_dict
 
 
@@ -70,6 +72,12 @@ def test_resume_mismatch(tmp_path):
         train(small_args(tmp_path, env_steps=512, envs=4, resume=str(tmp_path / "run")))
     with pytest.raises(CheckpointError, match="no resume checkpoint"):
         train(small_args(tmp_path, env_steps=512, resume=str(tmp_path / "nowhere")))
+    # a resume.pt whose numpy RNG state is not the shared JSON layout cannot continue exactly
+    R = torch.load(tmp_path / "run" / "resume.pt", weights_only=True)
+    R["rng"] = {"bit_generator": "PCG64"}
+    torch.save(R, tmp_path / "run" / "resume.pt")
+    with pytest.raises(CheckpointError, match="older layout"):
+        train(small_args(tmp_path, env_steps=512, resume=str(tmp_path / "run")))
 
 
 # -- bad checkpoints ----------------------------------------------------------------------
@@ -127,13 +135,16 @@ def _cases(ckpt, tmp_path):
     cases["bad layers"] = (_write(tmp_path / "lay2.pt", b), "bad actor layer sizes")
     b = copy.deepcopy(good); b["actor"]["0.weight"][0, 0] = float("nan")
     cases["nan"] = (_write(tmp_path / "nan.pt", b), "NaN")
+    b = copy.deepcopy(good); b["meta"]["dynamics_version"] = DYNAMICS_VERSION + 1
+    cases["dynamics"] = (_write(tmp_path / "dyn.pt", b),
+                         f"env dynamics v{DYNAMICS_VERSION + 1}")
     return cases
 
 
 CASES = ["missing", "truncated", "garbage", "empty", "pickle", "list", "weights only",
          "version", "no hash", "other mission", "changed mission", "changed mission, old format",
          "obs version", "obs fields",
-         "action", "layers", "bad layers", "nan"]
+         "action", "layers", "bad layers", "nan", "dynamics"]
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -171,6 +182,24 @@ def test_edited_mission_file_is_refused(ckpt, tmp_path, capsys):
     assert "changed since training" in capsys.readouterr().err
 
 
+def test_dynamics_version_recorded_and_checked(ckpt, monkeypatch):
+    """A checkpoint names the env dynamics it was trained on; one from before that was
+    recorded reads as version 1, and any other version than the code's is refused."""
+    from uavbridge.policies import checkpoint
+    m = load_mission("s3")
+    assert read_checkpoint(ckpt)["meta"]["dynamics_version"] == DYNAMICS_VERSION
+    old = _blob(ckpt)
+    del old["meta"]["dynamics_version"]
+    old_path = _write(ckpt.parent / "unversioned.pt", old)
+    monkeypatch.setattr(checkpoint, "DYNAMICS_VERSION", 1)
+    load_policy(old_path, m)
+    monkeypatch.setattr(checkpoint, "DYNAMICS_VERSION", 2)
+    with pytest.raises(CheckpointError, match="env dynamics v1, this uavbridge simulates v2"):
+        load_policy(old_path, m)
+    with pytest.raises(CheckpointError, match="env dynamics"):
+        load_policy(old_path, m, strict_mission=False)  # flying any mission: still refused
+
+
 def test_read_checkpoint_has_structure(ckpt):
     blob = read_checkpoint(ckpt)
     assert set(blob) == {"format", "format_version", "actor", "meta"}
@@ -191,10 +220,10 @@ def test_cli_resume_uses_the_runs_arguments(tmp_path, capsys):
 def test_checkpoint_records_the_revision_the_run_started_on(tmp_path, monkeypatch):
     """HEAD may move while a run trains (it did, in session 4): the checkpoint names the code
     the process started with, not the commit that happened to be HEAD when it was written."""
-    from uavbridge.policies import common, runlog
+    from uavbridge.policies import checkpoint, runlog
     revs = iter(["rev-at-start", "rev-later", "rev-later", "rev-later"])
     monkeypatch.setattr(runlog, "git_revision", lambda: next(revs))
-    monkeypatch.setattr(common, "git_revision", lambda: "rev-later")
+    monkeypatch.setattr(checkpoint, "git_revision", lambda: "rev-later")
     train(small_args(tmp_path))
     assert read_checkpoint(tmp_path / "p.pt")["meta"]["git_rev"] == "rev-at-start"
 
@@ -222,6 +251,6 @@ def test_field_change_keeps_checkpoint_loadable(ckpt):
 def test_shipped_policy_flies_its_packaged_mission(name):
     # a mission edit that changes its flight hash strands the shipped actor: this catches
     # one that was not retrained
-    from uavbridge.policies.common import POLICIES_DIR
+    from uavbridge.policies.checkpoint import POLICIES_DIR
     actor, meta = load_policy(POLICIES_DIR / f"{name}.pt", load_mission(name))
     assert meta["mission"] == name

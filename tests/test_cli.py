@@ -1,6 +1,15 @@
 import json
 import subprocess
 import sys
+from dataclasses import asdict
+
+import pytest
+import yaml
+
+from uavbridge.policies.algos import ALGOS, algo_module
+from uavbridge.policies.recipes import RECIPES_FILE
+
+MISSIONS = sorted(yaml.safe_load(RECIPES_FILE.read_text()))  # those with a shipped recipe
 
 
 def run(*args, timeout=180):
@@ -48,3 +57,39 @@ def test_closed_output_pipe_is_quiet():
     rc = p.wait(timeout=120)
     assert "Traceback" not in err and "BrokenPipe" not in err, err
     assert rc == 141
+
+
+def _train_args(*argv):
+    from uavbridge.cli import build_parser
+    from uavbridge.commands.train import build_args
+    return build_args(build_parser().parse_args(["train", *argv]))[1]
+
+
+@pytest.mark.parametrize("name", MISSIONS)
+def test_train_defaults_are_the_shipped_recipe(name, tmp_path):
+    """`train --mission sN --out X`, no --set: the shipped sN.pt's training arguments (s1-s3
+    were trained on the first potential field, where Critic2's eq15 form still taught;
+    every mission now needs the velocity form: policies/README.md)."""
+    import torch
+
+    from uavbridge.policies.checkpoint import POLICIES_DIR
+    a = asdict(_train_args("--mission", name, "--out", str(tmp_path / "p.pt")))
+    shipped = torch.load(POLICIES_DIR / f"{name}.pt", weights_only=True)["meta"]["args"]
+    ignore = {"out", "run_dir", "progress", "resume"} | (
+        {"critic2"} if shipped.get("critic2") == "eq15" else set())
+    assert {k: v for k, v in shipped.items() if k not in ignore} == \
+        {k: a[k] for k in shipped if k not in ignore}
+    assert a["critic2"] == "velocity" and a["out"] == str(tmp_path / "p.pt")
+
+
+def test_train_options_and_sets_override_the_recipe():
+    a = _train_args("--mission", "s5", "--seed", "3", "--env-steps", "1000", "--set",
+                    "beta_cap=0.2")
+    assert (a.seed, a.env_steps, a.minutes, a.beta_cap, a.actor_frame) == \
+        (3, 1000, None, 0.2, "body")
+    assert a.out is None  # the run folder's policy.pt
+
+
+@pytest.mark.parametrize("algo", list(ALGOS))
+def test_no_learner_writes_into_the_package_by_default(algo):
+    assert algo_module(algo).Args().out is None

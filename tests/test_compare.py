@@ -7,6 +7,7 @@ import os
 import pytest
 
 from uavbridge.cli import main
+from uavbridge.seeds import HELD_OUT_SEED
 
 TINY = ["--env-steps", "384", "--eval-episodes", "16", "--eval-every", "1",
         "--set", "envs=8", "--set", "mcddpg.actor_hidden=32,32",
@@ -31,17 +32,18 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     pytest.importorskip("ray")
     monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")  # a new local instance, never joined
     from uavbridge.mission import load_mission
-    from uavbridge.policies.common import load_policy, torch_policy
+    from uavbridge.policies.checkpoint import load_policy
+    from uavbridge.policies.evaluation import torch_policy
     from uavbridge.sim.rollout import evaluate
 
     import ray
     seen = {}
     real_init = ray.init
 
-    def init(*a, **kw):  # what the local instance listens on
+    def init(*a, **kw):  # what the local instance listens on, through Ray's public API
         ctx = real_init(*a, **kw)
-        seen["ip"] = ray._private.worker.global_worker.node.node_ip_address
-        seen["gcs"] = ray._private.worker.global_worker.node.gcs_address
+        seen["ip"] = {n["NodeManagerAddress"] for n in ray.nodes()}
+        seen["gcs"] = ray.get_runtime_context().gcs_address
         return ctx
     monkeypatch.setattr(ray, "init", init)
     out = tmp_path / "sweep"
@@ -50,7 +52,7 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
                                    "--backend", "ray", "--workers", "2", "--out", str(out))
     assert rc == 0, stdout + err
     assert "2 to run on ray" in stdout and len(cell_lines(stdout)) == 2
-    assert seen["ip"] == "127.0.0.1" and seen["gcs"].startswith("127.0.0.1:"), seen
+    assert seen["ip"] == {"127.0.0.1"} and seen["gcs"].startswith("127.0.0.1:"), seen
     assert "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER" not in os.environ  # restored
     res = json.loads((out / "results.json").read_text())
     cells = {c["cell"]: c for c in res["cells"]}
@@ -68,7 +70,7 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     # the held-out figures are what `uavbridge eval` measures on the cell's checkpoint
     m = load_mission("s3")
     actor, _ = load_policy(out / "cells" / "s3-mcddpg-beta0.5-s0.pt", m)
-    again = evaluate(m, torch_policy(actor), 16, 7).summary()
+    again = evaluate(m, torch_policy(actor), 16, HELD_OUT_SEED).summary()
     assert again["success_rate"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["success_rate"]
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
@@ -195,13 +197,13 @@ def test_sets_per_algo_and_per_mission(tmp_path):
     args = build_parser().parse_args([
         "compare", "--missions", "s3,s4", "--algos", "mcddpg", "--seeds", "1", "--env-steps",
         "100", "--out", str(tmp_path), "--set", "mcddpg.nstep=5", "--set", "envs=64",
-        "--set", "s4:mcddpg.critic2=velocity"])
+        "--set", "s4:mcddpg.critic2=eq15"])
     plan, specs = build_plan(args)
     a = {s["mission"]: s["args"] for s in specs}
     assert a["s3"]["nstep"] == a["s4"]["nstep"] == 5 and a["s3"]["envs"] == 64
-    assert (a["s3"]["critic2"], a["s4"]["critic2"]) == ("eq15", "velocity")
+    assert (a["s3"]["critic2"], a["s4"]["critic2"]) == ("velocity", "eq15")
     assert a["s3"]["env_steps"] == 100 and a["s3"]["threads"] == 1 and not a["s3"]["progress"]
-    assert "s4:mcddpg.critic2=velocity" in plan["settings"]
+    assert "s4:mcddpg.critic2=eq15" in plan["settings"]
 
 
 def _fake_cell(out, cell, mission, algo, seed, success, cost, evals, beta=None):

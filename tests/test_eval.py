@@ -4,7 +4,7 @@ import json
 import shutil
 
 from uavbridge.cli import main
-from uavbridge.policies import common
+from uavbridge.policies import checkpoint
 
 
 def _json(capsys, argv):
@@ -42,7 +42,7 @@ def test_bare_name_resolves_in_policies_dir(ckpt, tmp_path, monkeypatch, capsys)
     pkg = tmp_path / "pkg"
     pkg.mkdir()
     shutil.copy(ckpt, pkg / "zz_test.pt")
-    monkeypatch.setattr(common, "POLICIES_DIR", pkg)
+    monkeypatch.setattr(checkpoint, "POLICIES_DIR", pkg)
     monkeypatch.chdir(tmp_path)
     r = _json(capsys, ["eval", "--policy", "zz_test.pt", "--episodes", "4", "--json"])
     assert r["mission"] == "s3" and r["episodes"] == 4

@@ -189,7 +189,7 @@ def test_nstep_returns_walk_one_env_and_stop_at_done():
     """Block of 2 envs: env 0 ends at its 2nd step; env 1 runs on. Hand-computed sums."""
     import numpy as np
 
-    from uavbridge.policies.common import ReplayBuffer
+    from uavbridge.policies.replay import ReplayBuffer
     g = 0.5
     b = ReplayBuffer(8, 1, 81, 3, block=2)
     for t in range(4):  # rewards: env 0 → 1, 2, 3, 4; env 1 → 10, 20, 30, 40
@@ -250,7 +250,7 @@ def test_smoke_critic2_obstacle_weight(tmp_path):
     w = torch.load(tmp_path / "p.pt", weights_only=True)["actor"]
     assert all(torch.isfinite(v).all() for v in w.values())
     with pytest.raises(Exception, match="c2_obstacle_weight"):
-        train(small_args(tmp_path, c2_obstacle_weight=4.0))   # eq15 form: refused
+        train(small_args(tmp_path, critic2="eq15", c2_obstacle_weight=4.0))  # refused
     with pytest.raises(Exception, match="c2_obstacle_weight"):
         train(small_args(tmp_path, critic2="velocity", c2_obstacle_weight=-1.0))
 
@@ -326,7 +326,7 @@ def test_body_frame_actor_turns_with_the_world():
 
 def test_smoke_body_frame_checkpoint_round_trip(tmp_path):
     from uavbridge.mission import load_mission
-    from uavbridge.policies.common import load_policy
+    from uavbridge.policies.checkpoint import load_policy
     from uavbridge.policies.nets import BodyFrameActor
     from uavbridge.sim.env import UavEnv
     a = small_args(tmp_path, critic2="velocity", actor_frame="body")
@@ -337,3 +337,11 @@ def test_smoke_body_frame_checkpoint_round_trip(tmp_path):
     assert actor(obs).shape == (2, 3, 2)
     with pytest.raises(Exception, match="actor_frame"):
         train(small_args(tmp_path, actor_frame="polar"))
+
+
+def test_default_out_is_the_run_folder_and_nstep_gate(tmp_path):
+    """No ``out``: the policy goes to the run folder. Learning waits for n steps of every
+    env even when ``learning_starts`` is smaller (an n-step sample needs them)."""
+    out = train(small_args(tmp_path, out=None, nstep=5, learning_starts=0))
+    assert out["out"] == str(tmp_path / "run" / "policy.pt") and out["updates"] > 0
+    assert (tmp_path / "run" / "policy.pt").is_file()

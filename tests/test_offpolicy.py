@@ -12,14 +12,19 @@ import torch
 from uavbridge.cli import main
 from uavbridge.errors import CheckpointError
 from uavbridge.mission import load_mission
-from uavbridge.policies.common import load_policy, torch_policy
-from uavbridge.policies.nets import actor_net
+from uavbridge.policies.algos import ALGOS as ALGO_NAMES
+from uavbridge.policies.algos import algo_module
+from uavbridge.policies.checkpoint import load_policy
+from uavbridge.policies.evaluation import torch_policy
+from uavbridge.policies.learner import OffPolicyArgs
 from uavbridge.policies.masac import (
     export_deterministic, gaussian_actor, policy_losses, sample_action,
 )
+from uavbridge.policies.nets import actor_net
 from uavbridge.sim.rollout import evaluate
 
-ALGOS = ["maddpg", "masac", "isac"]
+# the off-policy baselines (MCDDPG has its own tests: test_mcddpg.py)
+ALGOS = [a for a in ALGO_NAMES if a != "mcddpg" and issubclass(algo_module(a).Args, OffPolicyArgs)]
 
 
 def small_args(algo, tmp_path, **kw):

@@ -12,10 +12,12 @@ import torch
 
 from uavbridge.mission import MISSIONS_DIR, load_mission
 from uavbridge.policies import ippo, mappo
-from uavbridge.policies.common import load_policy
+from uavbridge.policies.algos import ALGOS as ALGO_NAMES
+from uavbridge.policies.algos import algo_module
+from uavbridge.policies.checkpoint import load_policy
 from uavbridge.policies.onpolicy import GaussianPolicy, NoNorm, ValueNorm, gae, ppo_update
 
-ALGOS = {"mappo": mappo, "ippo": ippo}
+ALGOS = {a: algo_module(a) for a in ALGO_NAMES if issubclass(algo_module(a).Args, mappo.Args)}
 
 
 def small(mod, tmp_path, **kw):

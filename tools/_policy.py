@@ -7,8 +7,9 @@ import argparse
 import torch
 
 from uavbridge.mission import Mission, load_mission
-from uavbridge.policies.common import load_policy, resolve_policy_path, torch_policy
-from uavbridge.sim.rollout import Policy, apf_policy
+from uavbridge.policies.registry import env_policy
+from uavbridge.seeds import HELD_OUT_SEED
+from uavbridge.sim.rollout import Policy
 
 
 def parse(doc: str, policy: str = "apf", episodes: int = 500) -> tuple:
@@ -18,10 +19,9 @@ def parse(doc: str, policy: str = "apf", episodes: int = 500) -> tuple:
     ap.add_argument("--mission", default="s5")
     ap.add_argument("--policy", default=policy, help="a checkpoint, or apf")
     ap.add_argument("--episodes", type=int, default=episodes)
-    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     a = ap.parse_args()
     torch.set_num_threads(1)
     m: Mission = load_mission(a.mission)
-    fly: Policy = (apf_policy if a.policy == "apf"
-                   else torch_policy(load_policy(resolve_policy_path(a.policy), m)[0]))
+    fly: Policy = env_policy(a.policy, m, seed=a.seed)[0]
     return a, m, fly

@@ -17,6 +17,7 @@ import json
 import numpy as np
 
 from uavbridge.mission import load_mission
+from uavbridge.seeds import VALIDATION_SEED
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.rollout import apf_policy
 
@@ -25,7 +26,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mission", default="s5")
     ap.add_argument("--episodes", type=int, default=1000)
-    ap.add_argument("--seed", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=VALIDATION_SEED)
     ap.add_argument("--grid", default="{}", help='JSON: {"apf field": [values, ...], ...}')
     a = ap.parse_args()
     base = load_mission(a.mission)

@@ -8,11 +8,11 @@ bridge against an in-process SITL (its scenario reset), then prints per decision
 trajectories' divergence (SITL truth vs env), the bridge's observation error (its world vs
 the SITL's truth at the decision instant), when the SITL applied the setpoint, the wire's
 one-step transition error (SITL vs one env step from the same state and action), the
-action difference and the obstacle gaps; then a summary. Columns: uavbridge/bridge/trace.py.
+action difference and the obstacle gaps; then a summary. Columns: uavbridge/harness/trace.py.
 ``--no-lockstep`` / ``--direct`` fly the free-running decision clock / the SITL's
 50 Hz direct setpoint response instead (what the wire did before; docs/bridge.md).
 """
 
-from uavbridge.bridge.trace import main
+from uavbridge.harness.trace import main
 
 raise SystemExit(main())

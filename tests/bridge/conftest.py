@@ -8,7 +8,7 @@ import threading
 
 import pytest
 
-from uavbridge.bridge.sitl_runner import free_udp_port
+from uavbridge.sitl.thread import free_udp_port
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
 

@@ -13,7 +13,7 @@ from uavbridge.mission import load_mission
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.rollout import episode_slot
 from uavbridge.sitl import commands
-from uavbridge.sitl.modes import Mode
+from uavbridge.mavlink.modes import Mode
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
 

@@ -14,7 +14,7 @@ from bridge_helpers import fly
 
 from uavbridge.bridge.controller import FlightError
 from uavbridge.bridge.mcaplog import read
-from uavbridge.sitl.modes import Mode
+from uavbridge.mavlink.modes import Mode
 
 
 def test_lost_vehicle_is_masked_and_the_others_fly_on(sitl_env, tmp_path):
@@ -115,9 +115,12 @@ KEY = bytes(range(32))
 
 def test_signing_end_to_end(sitl_env):
     sitl, connect, _ = sitl_env(start="air", signing_key=KEY)
-    r = fly(connect, max_steps=5, signing_key=KEY)
-    assert r["steps"] == 5 and r["outcome"] == "timeout"
-    assert sitl.counters["rx_unsigned_rejected"] == 0
+    # The vehicles spawn loitering near the s3 bound, so whether one is past it at the
+    # hand-over depends on wall timing: fly all 5 decisions whatever the step's outcome.
+    r = fly(connect, max_steps=5, signing_key=KEY, end_on_outcome=False)
+    assert r["steps"] == 5, (r["outcome"], r["notes"])
+    assert sitl.counters["rx_unsigned_rejected"] == 0 and sitl.counters["rx_bad_signature"] == 0
+    assert sitl.counters["rx_frames"] > 0
 
 
 def test_unsigned_bridge_is_refused(sitl_env):

@@ -11,7 +11,7 @@ from bridge_helpers import fly
 from uavbridge.bridge.mcaplog import FlightLog, read
 from uavbridge.bridge.replay import render
 from uavbridge.cli import main
-from uavbridge.sitl.modes import Mode
+from uavbridge.mavlink.modes import Mode
 
 
 def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
@@ -41,7 +41,7 @@ def test_px4_offboard_from_air(sitl_env):
 
 
 def test_no_vehicles_is_one_line_error(capsys):
-    from uavbridge.bridge.sitl_runner import free_udp_port
+    from uavbridge.sitl.thread import free_udp_port
     rc = main(["fly", "--mission", "s3", "--connect", f"udpin:127.0.0.1:{free_udp_port()}",
                "--heartbeat-timeout", "0.5"])
     err = capsys.readouterr().err.strip().splitlines()
@@ -87,7 +87,7 @@ def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
 def test_checkpoint_policy_flies(sitl_env):
     from pathlib import Path
 
-    from uavbridge.policies.common import resolve_policy_path
+    from uavbridge.policies.checkpoint import resolve_policy_path
     if not Path(resolve_policy_path("s3.pt")).is_file():
         pytest.skip("no shipped s3.pt")
     sitl, connect, _ = sitl_env(start="air", speedup=20.0)
@@ -98,7 +98,7 @@ def test_checkpoint_policy_flies(sitl_env):
 def test_checkpoint_for_another_mission_is_refused(capsys):
     from pathlib import Path
 
-    from uavbridge.policies.common import resolve_policy_path
+    from uavbridge.policies.checkpoint import resolve_policy_path
     if not Path(resolve_policy_path("s3.pt")).is_file():
         pytest.skip("no shipped s3.pt")
     assert main(["fly", "--policy", "s3.pt", "--mission", "s4"]) == 2
@@ -108,7 +108,7 @@ def test_checkpoint_for_another_mission_is_refused(capsys):
 def _free_block(n: int) -> int:
     import socket
     for _ in range(50):
-        from uavbridge.bridge.sitl_runner import free_udp_port
+        from uavbridge.sitl.thread import free_udp_port
         base = free_udp_port()
         socks = []
         try:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavbridge.bridge.parity import run_parity
+from uavbridge.harness.parity import run_parity
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.mission import load_mission
 from uavbridge.sim.env import UavEnv
@@ -52,7 +52,7 @@ def test_fly_matches_eval_on_the_same_worlds():
 
 
 def test_fly_episodes_matches_eval_on_the_same_set():
-    from uavbridge.bridge.parity import run_parity_set
+    from uavbridge.harness.parity import run_parity_set
     r = run_parity_set("s3", "apf", 2, 7, speedup=10.0)  # eval: both episodes succeed
     assert r["eval_success"] == 1.0 and r["fly_success"] == 1.0, r
 
@@ -61,7 +61,7 @@ def test_lockstep_flight_is_the_envs_step_by_step():
     """tools/trace_diff.py's figures on a short s4 flight: setpoints act at the decision
     instant, the bridge sees the world of that instant (up to telemetry quantization), and
     one SITL period from a state with an action is the env's step from it."""
-    from uavbridge.bridge.trace import compare, env_trace, summary, wire_trace
+    from uavbridge.harness.trace import compare, env_trace, summary, wire_trace
     m = load_mission("s4")
     env = env_trace(m, "apf", 0, 1, 4)
     for profile in ("ardupilot", "px4"):

@@ -26,7 +26,7 @@ class Gcs:
         if key:
             self.mav.signing.secret_key = key
             self.mav.signing.sign_outgoing = True
-            from uavbridge.sitl.signing import now_timestamp
+            from uavbridge.mavlink.signing import now_timestamp
             self.mav.signing.timestamp = now_timestamp()
         self.sitl: Sitl | None = None
         self.raw: list[bytes] = []

@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import os
 import queue
-import socket
 import subprocess
 import sys
 import threading
@@ -16,22 +15,15 @@ import pytest
 
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
+from uavbridge.sitl.thread import free_udp_port
 
 HERE = Path(__file__).parent
 BIN = Path(sys.executable).parent
 
 
-def _free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
 @contextlib.contextmanager
 def running_sitl(**kw):
-    port = _free_udp_port()
+    port = free_udp_port()
     sitl = Sitl(SitlOptions(**{"gcs_port": port, "api_port_base": 0, "local_port_base": 0,
                                "tracker_port": 0, **kw}))
     sitl.open()

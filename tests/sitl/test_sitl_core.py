@@ -244,7 +244,7 @@ def test_messages_for_another_fleet_vehicle_are_routed(sitl_factory):
 
 
 def test_fast_frames_decode_like_pymavlink():
-    from uavbridge.sitl.codec import FastFrame, pack
+    from uavbridge.mavlink.codec import FastFrame, pack
     enc = A.MAVLink(None, srcSystem=7, srcComponent=1)
     dec = A.MAVLink(None)
     f = FastFrame(A.MAVLink_global_position_int_message)

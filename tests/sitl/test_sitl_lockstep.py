@@ -9,8 +9,8 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.sim.vehicle import step_one
-from uavbridge.sitl import commands, server
-from uavbridge.sitl.modes import Mode
+from uavbridge.sitl import commands, lockstep
+from uavbridge.mavlink.modes import Mode
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
 
@@ -26,13 +26,13 @@ def _sitl(**kw) -> Sitl:
 def _cmd(sitl: Sitl, i: int, command: int, *p) -> int:
     p = list(p) + [0.0] * (7 - len(p))
     m = mav.MAVLink_command_long_message(i + 1, 1, command, 0, *p)
-    return commands.handle(sitl, i, commands.Cmd(m, False, sitl), None)
+    return commands.handle(sitl.ctx, i, commands.Cmd(m, False, sitl.ctx), None)
 
 
 def test_guided_heading_speed_flies_the_envs_step():
     sitl = _sitl()
     try:
-        assert sitl.request_mode(0, Mode.GUIDED) == commands.ACCEPTED
+        assert commands.request_mode(sitl.ctx, 0, Mode.GUIDED) == commands.ACCEPTED
         s0 = sitl.states[0].copy()
         yaw = math.degrees(0.5 * math.pi - (s0[3] + math.radians(20))) % 360
         assert _cmd(sitl, 0, commands.mav.MAV_CMD_GUIDED_CHANGE_HEADING, 0, yaw) == commands.ACCEPTED
@@ -61,7 +61,7 @@ def test_guided_heading_speed_flies_the_envs_step():
 def test_direct_response_turns_at_the_full_rate():
     sitl = _sitl(guided_response="direct")
     try:
-        sitl.request_mode(0, Mode.GUIDED)
+        commands.request_mode(sitl.ctx, 0, Mode.GUIDED)
         s0 = sitl.states[0].copy()
         yaw = math.degrees(0.5 * math.pi - (s0[3] + math.radians(20))) % 360
         _cmd(sitl, 0, commands.mav.MAV_CMD_GUIDED_CHANGE_HEADING, 0, yaw)
@@ -90,7 +90,7 @@ def test_lockstep_holds_the_clock_at_each_grant(monkeypatch):
         for _ in range(40):
             sitl.step()
         assert sitl.clock.tick == tick + 25  # one 0.5 s period, then held again
-        monkeypatch.setattr(server, "LOCKSTEP_TIMEOUT_S", 0.0)
+        monkeypatch.setattr(lockstep, "TIMEOUT_S", 0.0)
         sitl.step()
         sitl.step()
         assert sitl.hold_tick is None and sitl.clock.tick > tick + 25  # no grant: free-running
@@ -106,8 +106,8 @@ def test_lockstep_command_acks_the_hold_time():
     sitl = _sitl()
     try:
         m = mav.MAVLink_command_long_message(1, 1, commands.LOCKSTEP, 0, 0, 0, 0, 0, 0, 0, 0)
-        c = commands.Cmd(m, False, sitl)
-        assert commands.handle(sitl, 0, c, None) == commands.ACCEPTED
+        c = commands.Cmd(m, False, sitl.ctx)
+        assert commands.handle(sitl.ctx, 0, c, None) == commands.ACCEPTED
         assert c.result_param2 == round(sitl.clock.tick * sitl.dt * 1000)
         assert _cmd(sitl, 0, commands.LOCKSTEP, 1.5) == commands.DENIED
         assert _cmd(sitl, 0, commands.LOCKSTEP, -1) == commands.ACCEPTED and sitl.hold_tick is None

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from uavbridge.bridge.geo import Geo, yaw_to_psi
+from uavbridge.mavlink.geo import Geo, yaw_to_psi
 from uavbridge.sim.obs_spec import MAX_AGE_S
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y
 
@@ -66,7 +66,7 @@ class Fleet:
             if tb < self.pos_t[i]:  # reordered by the network: keep the newer sample
                 self.reordered += 1
                 return
-            x, y = self.geo.from_e7(m.lat, m.lon)
+            x, y = self.geo.from_latlon_e7(m.lat, m.lon)
             mpu = self.geo.mpu
             vn, ve = m.vx * 0.01, m.vy * 0.01
             p = self.pos[i]
@@ -104,7 +104,7 @@ class Fleet:
                 self.extra_targets += 1
                 return
             j = self.icao[m.ICAO_address] = len(self.icao)
-        x, y = self.geo.from_e7(m.lat, m.lon)
+        x, y = self.geo.from_latlon_e7(m.lat, m.lon)
         self.tgt[j, 0], self.tgt[j, 1] = x, y
         self.tgt[j, 2] = yaw_to_psi(math.radians(m.heading * 0.01))
         self.tgt[j, 3] = m.hor_velocity * 0.01 / self.geo.mpu

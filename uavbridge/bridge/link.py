@@ -19,6 +19,9 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.errors import UserError
+from uavbridge.mavlink.signing import sign_outgoing
+
+RADIO_STATUS = mav.MAVLINK_MSG_ID_RADIO_STATUS  # radios inject it unsigned
 
 
 class LinkError(UserError):
@@ -112,9 +115,7 @@ class Link:
         self.rx_rejected = 0       # bad CRC / bad signature / garbage
         self.tx = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         if key:
-            self.tx.signing.secret_key = key
-            self.tx.signing.sign_outgoing = True
-            self.tx.signing.timestamp = _now_ts()
+            sign_outgoing(self.tx, key)
         try:
             for kind, host, port, vs in parse_connect(spec, n):
                 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -129,7 +130,7 @@ class Link:
                 p.robust_parsing = True
                 if key:
                     p.signing.secret_key = key
-                    p.signing.allow_unsigned_callback = lambda m, msgid: msgid == 109  # RADIO_STATUS
+                    p.signing.allow_unsigned_callback = lambda m, msgid: msgid == RADIO_STATUS
                 ent = _Sock(s, p, (host, port) if kind == "out" else None, vs)
                 self.socks.append(ent)
                 self.sel.register(s, selectors.EVENT_READ, ent)
@@ -218,6 +219,3 @@ class Link:
         for i in range(self.n):
             self.send(i, msg)
 
-
-def _now_ts() -> int:
-    return int((time.time() - 1420070400) * 1e5)

@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from uavbridge.errors import CheckpointError
 from uavbridge.mission import Mission
-from uavbridge.sim.apf import apf_action
+from uavbridge.policies.registry import vehicle_policy
 
 Act = Callable[[object], np.ndarray]
 
@@ -21,27 +20,7 @@ Act = Callable[[object], np.ndarray]
 def make_policy(name: str, mission: Mission, strict_mission: bool = True) -> tuple[Act, str]:
     """→ (act(worldview) → actions [N, 2] float32, a label for the report). ``act.meta``:
     the algorithm metadata (a checkpoint's ``meta``, or ``{"algo": "apf"}``)."""
-    if name == "apf":
-        def apf(w) -> np.ndarray:
-            return apf_action(w.force)
-        apf.meta = {"algo": "apf"}
-        return apf, "apf"
-    try:
-        from uavbridge.policies.common import load_policy, resolve_policy_path
-    except ImportError:  # pragma: no cover - the policies package is part of uavbridge
-        raise CheckpointError(f"{name}: checkpoint support is not installed") from None
-    import torch
-
-    if torch.get_num_threads() > 1:  # one small batch per decision: threads only add latency
-        torch.set_num_threads(1)
-    path = resolve_policy_path(name)
-    actor, meta = load_policy(path, mission, strict_mission=strict_mission)
-
-    @torch.no_grad()
-    def act(w) -> np.ndarray:
-        return actor(torch.from_numpy(w.obs)).numpy().astype(np.float32)
-    act.meta = meta
-    return act, f"{Path(path).name} ({meta.get('algo', '?')})"
+    return vehicle_policy(name, mission, strict_mission=strict_mission)
 
 
 def algo_metadata(meta: dict | None) -> dict:
@@ -72,11 +51,8 @@ def critic2(force: np.ndarray, action: np.ndarray, eps: float = 1e-6) -> np.ndar
 
 def default_policy(mission: Mission) -> tuple[str, str | None]:
     """The shipped policy of a mission, or ``apf`` with the reason when none is shipped."""
-    try:
-        from uavbridge.policies.common import resolve_policy_path
-        p = resolve_policy_path(f"{mission.name}.pt")
-        if Path(p).is_file():
-            return str(p), None
-    except ImportError:
-        pass
+    from uavbridge.policies.checkpoint import resolve_policy_path
+    p = resolve_policy_path(f"{mission.name}.pt")
+    if Path(p).is_file():
+        return str(p), None
     return "apf", f"no trained {mission.name}.pt is shipped yet; flying the apf expert"

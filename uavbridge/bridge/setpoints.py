@@ -10,12 +10,14 @@ PX4 (OFFBOARD): SET_POSITION_TARGET_LOCAL_NED, frame LOCAL_NED, velocity only
 from __future__ import annotations
 
 import math
+import time
 
+import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from uavbridge.bridge.geo import psi_to_yaw_deg
+from uavbridge.mavlink.geo import psi_to_yaw_deg
 
-CMD_GUIDED_SPEED, CMD_GUIDED_HEADING = 43000, 43002
+CMD_GUIDED_SPEED, CMD_GUIDED_HEADING = mav.MAV_CMD_GUIDED_CHANGE_SPEED, mav.MAV_CMD_GUIDED_CHANGE_HEADING
 # ignore position (bits 0-2), acceleration (6-8), yaw (10), yaw rate (11)
 VEL_MASK = 0b110111000111
 
@@ -48,3 +50,20 @@ class Px4Setpoints:
 
 def for_profile(profile: str, link, mpu: float):
     return Px4Setpoints(link, mpu) if profile == "px4" else ArduPilotSetpoints(link, mpu)
+
+
+class SetpointStream:
+    """Every vehicle's current setpoint (ψ, speed, altitude), sent to all not lost; the
+    control loop re-sends it between decisions."""
+
+    def __init__(self, n: int, fleet) -> None:
+        self.sp = np.zeros((n, 3))
+        self.fleet = fleet  # its ``lost`` flags: no setpoints to a lost vehicle
+        self.wire = None  # ArduPilotSetpoints | Px4Setpoints, once the profile is known
+        self.last_send = 0.0
+
+    def send_all(self) -> None:
+        for i in range(len(self.sp)):
+            if not self.fleet.lost[i]:
+                self.wire.send(i, *self.sp[i])
+        self.last_send = time.monotonic()

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from uavbridge.errors import UserError
+from uavbridge.seeds import HELD_OUT_SEED, TRAIN_EVAL_SEED_OFFSET
 
 DEFAULT_BETAS = "ddp,0.3,0.5,0.7,0,1"
 
@@ -32,8 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--out", default="docs/results", help="sweep folder (default docs/results)")
     p.add_argument("--eval-episodes", type=int, default=500,
                    help="held-out episodes per cell after training (default 500)")
-    p.add_argument("--eval-seed", type=int, default=7,
-                   help="env seed of the held-out episodes (default 7, as `eval`)")
+    p.add_argument("--eval-seed", type=int, default=HELD_OUT_SEED,
+                   help=f"env seed of the held-out episodes (default {HELD_OUT_SEED}, as `eval`)")
     p.add_argument("--eval-every", type=float, default=None, metavar="S", dest="eval_every_s",
                    help="seconds between periodic evaluations while training (the learning "
                    "curves; default: the learner's)")
@@ -145,7 +146,6 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     from uavbridge.commands.train import apply_sets
     from uavbridge.mission import MISSIONS_DIR, load_mission, resolve_mission_path
     from uavbridge.policies.algos import ALGOS, algo_module
-    from uavbridge.policies.common import EVAL_SEED_OFFSET
     from uavbridge.policies.sweep import make_spec
 
     if args.env_steps < 1:
@@ -163,9 +163,9 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
         raise UserError(f"--eval-seed {args.eval_seed}: must be ≥ 0 and not a training seed "
                         f"({', '.join(map(str, seeds))}): the held-out episodes would be "
                         "trained on")
-    if args.eval_seed - EVAL_SEED_OFFSET in seeds:
+    if args.eval_seed - TRAIN_EVAL_SEED_OFFSET in seeds:
         raise UserError(f"--eval-seed {args.eval_seed}: the periodic evaluation of seed "
-                        f"{args.eval_seed - EVAL_SEED_OFFSET} picks its checkpoint on those "
+                        f"{args.eval_seed - TRAIN_EVAL_SEED_OFFSET} picks its checkpoint on those "
                         "episodes; choose another")
     betas = _betas(DEFAULT_BETAS if args.ablations else args.betas) \
         if (args.ablations or args.betas) else []

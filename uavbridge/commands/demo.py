@@ -24,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
     from uavbridge.bridge.policy import default_policy
     from uavbridge.bridge.replay import render
     from uavbridge.bridge.report import format_report
-    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.sitl.thread import SitlThread
     from uavbridge.commands.fly import fly
     from uavbridge.errors import UserError
     from uavbridge.mission import load_mission

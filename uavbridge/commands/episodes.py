@@ -6,9 +6,6 @@ import argparse
 
 from uavbridge.errors import UserError
 
-EVAL_SEED = 7
-"""``eval``'s default seed: ``fly --episodes N`` without ``--seed`` flies the same set."""
-
 
 def add_episode_args(p: argparse.ArgumentParser, episodes: int, seed: int) -> None:
     p.add_argument("--episodes", type=int, default=episodes)

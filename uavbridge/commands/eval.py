@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import EVAL_SEED, add_episode_args, check_episode_args
+from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.seeds import HELD_OUT_SEED
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -14,42 +15,28 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "the packaged policies/ folder), 'apf' or 'random'")
     p.add_argument("--mission", help="mission to fly (default: the checkpoint's; required "
                    "for apf / random)")
-    add_episode_args(p, episodes=1000, seed=EVAL_SEED)
+    add_episode_args(p, episodes=1000, seed=HELD_OUT_SEED)  # fly --episodes N: the same set
     p.add_argument("--device", default="cpu")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     from uavbridge.mission import load_mission
-    from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
+    from uavbridge.policies.registry import checkpoint_mission, env_policy, is_builtin
+    from uavbridge.sim.rollout import evaluate
 
     check_episode_args(args)
-    meta = None
-    if args.policy in ("apf", "random"):
-        mission = load_mission(args.mission or "s4")
-        policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
-    else:
+    builtin = is_builtin(args.policy)
+    if not builtin:
         import torch
-
-        from uavbridge.policies.common import (
-            load_policy,
-            read_checkpoint,
-            resolve_policy_path,
-            torch_policy,
-        )
         torch.set_num_threads(2)
-        path = resolve_policy_path(args.policy)
-        if args.mission is None:
-            mission = load_mission(read_checkpoint(path)["meta"]["mission"])
-        else:
-            mission = load_mission(args.mission)
-        actor, meta = load_policy(path, mission, device=args.device)
-        policy = torch_policy(actor, args.device)
+    mission = load_mission(args.mission or ("s4" if builtin else checkpoint_mission(args.policy)))
+    policy, meta = env_policy(args.policy, mission, seed=args.seed, device=args.device)
     res = evaluate(mission, policy, args.episodes, args.seed)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
                **res.summary()}
-        if meta is not None:
+        if not builtin:
             out["trained_env_steps"] = meta.get("env_steps")
         print(json.dumps(out))
         return 0

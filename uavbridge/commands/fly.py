@@ -48,9 +48,9 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     policy loaded, kernels compiled — so no vehicle time passes while the bridge warms up
     (``connect`` is then read from it)."""
     from uavbridge.bridge.policy import make_policy
-    from uavbridge.commands.episodes import EVAL_SEED
     from uavbridge.errors import UserError
     from uavbridge.mission import load_mission
+    from uavbridge.seeds import HELD_OUT_SEED
 
     seed = getattr(args, "seed", None)
     if args.episodes < 1:
@@ -64,12 +64,12 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     mission = load_mission(args.mission)
     key = None
     if args.signing_key_file:
-        from uavbridge.sitl.signing import load_key
+        from uavbridge.mavlink.signing import load_key
         key = load_key(args.signing_key_file)
     act, label = make_policy(policy, mission, strict_mission=not args.any_mission)
     many = args.episodes > 1 or seed is not None
     if many and seed is None:
-        seed = EVAL_SEED
+        seed = HELD_OUT_SEED
     reports: list[dict] = []
 
     def one(connect: str, i: int, on_handover) -> dict:

@@ -13,18 +13,20 @@ from uavbridge.mission import load_mission
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("sim", help="run episodes with the apf expert or a random policy")
     p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
-    p.add_argument("--policy", default="apf", choices=["apf", "random"])
+    from uavbridge.policies.registry import BUILTIN
+    p.add_argument("--policy", default="apf", choices=list(BUILTIN))
     add_episode_args(p, episodes=10, seed=0)
     p.add_argument("--png", help="draw the last episode of env 0 to this PNG")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    from uavbridge.sim.rollout import apf_policy, evaluate, random_policy
+    from uavbridge.policies.registry import env_policy
+    from uavbridge.sim.rollout import evaluate
 
     check_episode_args(args)
     mission = load_mission(args.mission)
-    policy = apf_policy if args.policy == "apf" else random_policy(args.seed)
+    policy, _ = env_policy(args.policy, mission, seed=args.seed)
     res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png))
     if args.png:
         from uavbridge.sim.render import draw_episode

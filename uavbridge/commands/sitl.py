@@ -36,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from uavbridge.sitl.options import SitlOptions
     from uavbridge.sitl.server import Sitl
-    from uavbridge.sitl.signing import load_key
+    from uavbridge.mavlink.signing import load_key
 
     key = load_key(args.signing_key_file) if args.signing_key_file else None
     opt = SitlOptions(n=args.n, mission=args.mission, profile=args.profile, speedup=args.speedup,

@@ -1,4 +1,7 @@
-"""``uavbridge train``: train a policy (MCDDPG or a baseline) and write a checkpoint."""
+"""``uavbridge train``: train a policy (MCDDPG or a baseline) and write a checkpoint.
+
+What a run uses, each layer over the one before: the algorithm's ``Args`` defaults, the
+mission's recipe (``policies/recipes.yaml``), the options given here, then ``--set``."""
 
 from __future__ import annotations
 
@@ -17,27 +20,27 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--mission", default=d.mission, help="packaged name (s1…s5) or a YAML path")
     p.add_argument("--algo", default="mcddpg", choices=list(ALGOS),
                    help="; ".join(f"{k}: {v}" for k, v in ALGOS.items()))
-    p.add_argument("--out", default=None, help="policy checkpoint to write "
-                   "(default policies/<mission>-<algo>.pt: never the shipped policies/<mission>.pt "
-                   "unless asked)")
+    p.add_argument("--out", default=None, help="policy checkpoint to write (default: "
+                   "policy.pt in the run folder)")
     b = p.add_mutually_exclusive_group()
-    b.add_argument("--minutes", type=float, help="wall-clock budget (total over resumes)")
+    b.add_argument("--minutes", type=float, help="wall-clock budget (total over resumes; "
+                   "default: the recipe's)")
     b.add_argument("--env-steps", type=int, help="env-step budget (total over resumes)")
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument("--envs", type=int, default=d.envs, help="parallel training envs")
+    p.add_argument("--seed", type=int, help=f"training seed (default: the recipe's, else {d.seed})")
+    p.add_argument("--envs", type=int, help=f"parallel training envs (default {d.envs})")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in this folder exactly, "
                    "with its own arguments (give the new total --minutes / --env-steps)")
-    p.add_argument("--run-dir", help="log folder (default runs/<mission>-mcddpg-…)")
+    p.add_argument("--run-dir", help="log folder (default runs/<mission>-<algo>-…-<UTC time>)")
     p.add_argument("--beta", default=None, help="mcddpg only: 'ddp' (default) or a fixed "
                    "Critic1 weight in [0, 1]: 0 = no Critic1, 1 = no Critic2")
     p.add_argument("--device", default=d.device, help="torch device: cpu or cuda")
-    p.add_argument("--threads", type=int, default=d.threads, help="torch CPU threads")
-    p.add_argument("--eval-every", type=float, default=d.eval_every_s, dest="eval_every_s",
-                   help="seconds between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
+    p.add_argument("--threads", type=int, help=f"torch CPU threads (default {d.threads})")
+    p.add_argument("--eval-every", type=float, dest="eval_every_s",
+                   help=f"seconds between evaluations (default {d.eval_every_s:g})")
+    p.add_argument("--eval-episodes", type=int, help=f"default {d.eval_episodes}")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any field of the algorithm's Args (policies/<algo>.py; "
-                   "repeatable)")
+                   "repeatable), the recipe's included")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     return p
@@ -60,29 +63,44 @@ def _coerce(cur, text: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    from uavbridge.mission import load_mission
-    from uavbridge.policies.algos import algo_module
-
-    if args.minutes is None and args.env_steps is None:
-        raise UserError("give a budget: --minutes M or --env-steps N")
-    if args.envs < 1:
+    if args.envs is not None and args.envs < 1:
         raise UserError(f"--envs must be ≥ 1, got {args.envs}")
     if args.resume:
+        if args.minutes is None and args.env_steps is None:
+            raise UserError("give a budget: --minutes M or --env-steps N")
         return _resume(args)
+    mod, a = build_args(args)
+    return _report(mod.train(a), args)
+
+
+def build_args(args: argparse.Namespace):
+    """A fresh run's (learner module, its ``Args``): defaults, the recipe, the options,
+    ``--set``."""
+    from uavbridge.mission import MISSIONS_DIR, load_mission, resolve_mission_path
+    from uavbridge.policies.algos import algo_module
+    from uavbridge.policies.recipes import recipe
+
     mod = algo_module(args.algo)
     if args.beta is not None and args.algo != "mcddpg":
         raise UserError(f"--beta is MCDDPG's critic weight; --algo {args.algo} has none")
     mission = load_mission(args.mission)  # fail early on a bad mission
-    common = dict(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
-                  env_steps=args.env_steps, device=args.device, threads=args.threads,
-                  eval_every_s=args.eval_every_s, eval_episodes=args.eval_episodes,
-                  out=args.out or f"policies/{mission.name}-{args.algo}.pt", run_dir=args.run_dir,
-                  resume=None, progress=not args.no_progress)
-    if args.beta is not None:
-        common["beta"] = args.beta
-    a = mod.Args(**{k: v for k, v in common.items() if k in mod.ARG_FIELDS})
+    packaged = resolve_mission_path(args.mission).resolve().parent == MISSIONS_DIR.resolve()
+    fields = recipe(mission.name, args.algo, mod.ARG_FIELDS) if packaged else {}
+    if args.minutes is not None or args.env_steps is not None:  # the budget given replaces it
+        fields.pop("minutes", None)
+        fields.pop("env_steps", None)
+    given = dict(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
+                 env_steps=args.env_steps, threads=args.threads, eval_every_s=args.eval_every_s,
+                 eval_episodes=args.eval_episodes, out=args.out, run_dir=args.run_dir,
+                 beta=args.beta)
+    fields.update({k: v for k, v in given.items() if v is not None})
+    fields.update(device=args.device, resume=None, progress=not args.no_progress)
+    a = mod.Args(**{k: v for k, v in fields.items() if k in mod.ARG_FIELDS})
     apply_sets(a, mod.ARG_FIELDS, args.set)
-    return _report(mod.train(a), args)
+    if a.minutes is None and a.env_steps is None:
+        raise UserError("give a budget: --minutes M or --env-steps N (no recipe has one for "
+                        f"{mission.name} {args.algo})")
+    return mod, a
 
 
 def apply_sets(a, fields: list[str], sets: list[str]) -> None:

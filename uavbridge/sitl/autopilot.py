@@ -16,13 +16,15 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate
 from uavbridge.sitl.fence import Fence
-from uavbridge.sitl.modes import Mode, Profile
+from uavbridge.mavlink.modes import Mode, Profile
 from uavbridge.sitl.params import ParamTable
 
 SEV_INFO, SEV_NOTICE, SEV_WARNING, SEV_CRITICAL = (mav.MAV_SEVERITY_INFO, mav.MAV_SEVERITY_NOTICE,
                                                    mav.MAV_SEVERITY_WARNING, mav.MAV_SEVERITY_CRITICAL)
-NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME = 16, 17, 18, 19
-NAV_RTL, NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED = 20, 21, 22, 178
+NAV_WAYPOINT, NAV_LOITER_UNLIM = mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_CMD_NAV_LOITER_UNLIM
+NAV_LOITER_TURNS, NAV_LOITER_TIME = mav.MAV_CMD_NAV_LOITER_TURNS, mav.MAV_CMD_NAV_LOITER_TIME
+NAV_RTL, NAV_LAND = mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, mav.MAV_CMD_NAV_LAND
+NAV_TAKEOFF, DO_CHANGE_SPEED = mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_CMD_DO_CHANGE_SPEED
 MISSION_CMDS = {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_RTL,
                 NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED}
 _REL_FRAMES = {mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -66,7 +68,7 @@ class Autopilot:
     mpu: float
     alt0: float              # ground altitude AMSL of the origin, m
     tick_dt: float
-    geo: object = None       # uavbridge.sitl.geo.Geo
+    geo: object = None       # uavbridge.mavlink.geo.Geo
     armed: bool = False
     flying: bool = False
     mode: Mode = Mode.MANUAL

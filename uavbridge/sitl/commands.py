@@ -5,17 +5,16 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.sim.vehicle import S_ALT, S_X, S_Y
-from uavbridge.sitl.geo import yaw_to_psi
-from uavbridge.sitl.modes import Mode
-from uavbridge.sitl.telemetry import COL, HOME_POSITION, ONE_SHOT
+from uavbridge.mavlink.geo import yaw_to_psi
+from uavbridge.mavlink.modes import Mode
+from uavbridge.sitl.autopilot import Autopilot
+from uavbridge.sitl.context import HandlerContext
+from uavbridge.sitl.telemetry import AUTOPILOT_VERSION, COL, HOME_POSITION, ONE_SHOT, PROTOCOL_VERSION
 
-if TYPE_CHECKING:
-    from uavbridge.sitl.server import Sitl
 
 ACCEPTED, TEMP_REJECTED, DENIED = (mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_TEMPORARILY_REJECTED,
                                    mav.MAV_RESULT_DENIED)
@@ -27,12 +26,12 @@ class Cmd:
     """A COMMAND_LONG or COMMAND_INT, normalized: p1..p4 floats, lat/lon degrees or None,
     alt metres above the origin or None."""
 
-    def __init__(self, m, is_int: bool, sitl: Sitl) -> None:
+    def __init__(self, m, is_int: bool, ctx: HandlerContext) -> None:
         self.command = m.command
         self.p = [m.param1, m.param2, m.param3, m.param4]
         self.result_param2 = 0  # a handler may set it (COMMAND_ACK.result_param2)
         self.is_int = is_int
-        alt0 = sitl.geo.alt0
+        alt0 = ctx.geo.alt0
         rel = True
         if is_int:
             self.lat = m.x * 1e-7 if m.x else None
@@ -43,20 +42,39 @@ class Cmd:
             self.lat = m.param5 if m.param5 and math.isfinite(m.param5) else None
             self.lon = m.param6 if m.param6 and math.isfinite(m.param6) else None
             z = m.param7
-            rel = not sitl.profile.is_px4  # PX4 reads COMMAND_LONG altitudes as AMSL
+            rel = not ctx.profile.is_px4  # PX4 reads COMMAND_LONG altitudes as AMSL
         self.p7 = m.param7 if not is_int else m.z
         self.alt = None if not math.isfinite(z) or (z == 0 and rel) else (z if rel else z - alt0)
 
 
-def handle(sitl: Sitl, i: int, c: Cmd, addr) -> int:
+def handle(ctx: HandlerContext, i: int, c: Cmd, addr) -> int:
     h = _HANDLERS.get(c.command)
     if h is None:
         return UNSUPPORTED
-    return h(sitl, i, c, addr)
+    return h(ctx, i, c, addr)
 
 
-def _arm(sitl, i, c, addr):
-    ap, s = sitl.aps[i], sitl.states[i]
+def request_mode(ctx: HandlerContext, i: int, mode: Mode | None) -> int:
+    """A mode change asked over MAVLink (DO_SET_MODE, SET_MODE, RTL) → MAV_RESULT."""
+    ap, s = ctx.aps[i], ctx.states[i]
+    if mode is None:
+        return DENIED
+    if mode is Mode.OFFBOARD and not _setpoints_streaming(ap):
+        ap.say(mav.MAV_SEVERITY_WARNING, "Offboard refused: no setpoint in the last 0.5 s")
+        return DENIED
+    ap.set_mode(mode, s)
+    return ACCEPTED
+
+
+def _setpoints_streaming(ap: Autopilot) -> bool:
+    # As PX4: a setpoint within the last 0.5 s (the > 2 Hz rule); the stream must then
+    # keep up or the setpoint timeout drops it to HOLD.
+    t = ap.sp_wall
+    return ap.sp is not None and bool(t) and time.monotonic() - t[-1] < 0.5
+
+
+def _arm(ctx, i, c, addr):
+    ap, s = ctx.aps[i], ctx.states[i]
     if c.p[0] == 1:
         ok, _ = ap.arm(s)
         return ACCEPTED if ok else FAILED
@@ -65,8 +83,8 @@ def _arm(sitl, i, c, addr):
     return DENIED
 
 
-def _takeoff(sitl, i, c, addr):
-    ap, s = sitl.aps[i], sitl.states[i]
+def _takeoff(ctx, i, c, addr):
+    ap, s = ctx.aps[i], ctx.states[i]
     if not ap.armed:
         ap.say(mav.MAV_SEVERITY_WARNING, "Takeoff refused: not armed")
         return FAILED
@@ -77,51 +95,51 @@ def _takeoff(sitl, i, c, addr):
     return ACCEPTED
 
 
-def _set_mode(sitl, i, c, addr):
+def _set_mode(ctx, i, c, addr):
     if not int(c.p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED
-    sub = int(c.p[2]) if sitl.profile.is_px4 else None
-    mode = sitl.profile.decode(int(c.p[1]), sub)
-    return sitl.request_mode(i, mode)
+    sub = int(c.p[2]) if ctx.profile.is_px4 else None
+    mode = ctx.profile.decode(int(c.p[1]), sub)
+    return request_mode(ctx, i, mode)
 
 
-def _rtl(sitl, i, c, addr):
-    return sitl.request_mode(i, Mode.RTL)
+def _rtl(ctx, i, c, addr):
+    return request_mode(ctx, i, Mode.RTL)
 
 
-def _loiter_unlim(sitl, i, c, addr):
-    ap, s = sitl.aps[i], sitl.states[i]
+def _loiter_unlim(ctx, i, c, addr):
+    ap, s = ctx.aps[i], ctx.states[i]
     if not ap.flying:
         return TEMP_REJECTED
     ap.set_mode(Mode.LOITER, s)
-    _apply_point(sitl, i, c)
+    _apply_point(ctx, i, c)
     if c.p[2] and math.isfinite(c.p[2]) and abs(c.p[2]) > 0:
         ap.radius_m = abs(c.p[2])
     return ACCEPTED
 
 
-def _apply_point(sitl, i, c) -> None:
-    ap = sitl.aps[i]
+def _apply_point(ctx, i, c) -> None:
+    ap = ctx.aps[i]
     if c.lat is not None and c.lon is not None:
-        ap.centre = sitl.geo.from_latlon(c.lat, c.lon)
+        ap.centre = ctx.geo.from_latlon(c.lat, c.lon)
     if c.alt is not None:
         ap.alt_target = c.alt
 
 
-def _reposition(sitl, i, c, addr):
-    ap, s = sitl.aps[i], sitl.states[i]
+def _reposition(ctx, i, c, addr):
+    ap, s = ctx.aps[i], ctx.states[i]
     if not ap.flying:
         return TEMP_REJECTED
     if c.lat is None or c.lon is None:
         return DENIED
     if ap.mode is not Mode.GUIDED:
-        if sitl.profile.is_px4 or int(c.p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
+        if ctx.profile.is_px4 or int(c.p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
             ap.set_mode(Mode.GUIDED, s)
         else:
             return TEMP_REJECTED  # ArduPlane repositions only in GUIDED unless told to switch
     ap.heading_hold = None
     ap.sp = None
-    _apply_point(sitl, i, c)
+    _apply_point(ctx, i, c)
     if c.p[0] > 0 and math.isfinite(c.p[0]):
         ap.speed_override = c.p[0]
     if c.p[2] and math.isfinite(c.p[2]) and c.p[2] > 0:
@@ -129,8 +147,8 @@ def _reposition(sitl, i, c, addr):
     return ACCEPTED
 
 
-def _change_speed(sitl, i, c, addr):
-    ap = sitl.aps[i]
+def _change_speed(ctx, i, c, addr):
+    ap = ctx.aps[i]
     if not (c.p[1] > 0 and math.isfinite(c.p[1])):
         return ACCEPTED if c.p[1] in (-1, -2) else DENIED  # -1/-2: no change / default
     ap.speed_override = c.p[1]
@@ -138,35 +156,35 @@ def _change_speed(sitl, i, c, addr):
 
 
 def _guided_only(fn):
-    def h(sitl, i, c, addr):
-        if sitl.aps[i].mode is not Mode.GUIDED:
+    def h(ctx, i, c, addr):
+        if ctx.aps[i].mode is not Mode.GUIDED:
             return FAILED
-        return fn(sitl, i, c, addr)
+        return fn(ctx, i, c, addr)
     return h
 
 
-def _g_speed(sitl, i, c, addr):
+def _g_speed(ctx, i, c, addr):
     if not (c.p[1] > 0 and math.isfinite(c.p[1])):
         return DENIED
-    sitl.aps[i].speed_override = c.p[1]
-    _guided_setpoint(sitl.aps[i])
+    ctx.aps[i].speed_override = c.p[1]
+    _guided_setpoint(ctx.aps[i])
     return ACCEPTED
 
 
-def _g_alt(sitl, i, c, addr):
+def _g_alt(ctx, i, c, addr):
     if c.alt is None:
         return DENIED
-    sitl.aps[i].alt_target = c.alt
-    _guided_setpoint(sitl.aps[i])
+    ctx.aps[i].alt_target = c.alt
+    _guided_setpoint(ctx.aps[i])
     return ACCEPTED
 
 
-def _g_heading(sitl, i, c, addr):
+def _g_heading(ctx, i, c, addr):
     if not math.isfinite(c.p[1]):
         return DENIED
-    sitl.aps[i].sp = None
-    sitl.aps[i].heading_hold = yaw_to_psi(math.radians(c.p[1]))
-    _guided_setpoint(sitl.aps[i])
+    ctx.aps[i].sp = None
+    ctx.aps[i].heading_hold = yaw_to_psi(math.radians(c.p[1]))
+    _guided_setpoint(ctx.aps[i])
     return ACCEPTED
 
 
@@ -177,62 +195,62 @@ def _guided_setpoint(ap) -> None:
     ap.guided_cmd = True
 
 
-def _request_message(sitl, i, c, addr):
+def _request_message(ctx, i, c, addr):
     msgid = int(c.p[0])
     if msgid not in COL and msgid not in ONE_SHOT:
         return DENIED
-    if msgid == HOME_POSITION and not sitl.aps[i].home_set:
+    if msgid == HOME_POSITION and not ctx.aps[i].home_set:
         return TEMP_REJECTED
-    sitl.pending_oneshot.append((i, msgid, addr))
+    ctx.pending_oneshot.append((i, msgid, addr))
     return ACCEPTED
 
 
-def _request_capabilities(sitl, i, c, addr):
+def _request_capabilities(ctx, i, c, addr):
     if int(c.p[0]) != 1:
         return ACCEPTED
-    sitl.pending_oneshot.append((i, 148, addr))
+    ctx.pending_oneshot.append((i, AUTOPILOT_VERSION, addr))
     return ACCEPTED
 
 
-def _request_protocol(sitl, i, c, addr):
-    sitl.pending_oneshot.append((i, 300, addr))
+def _request_protocol(ctx, i, c, addr):
+    ctx.pending_oneshot.append((i, PROTOCOL_VERSION, addr))
     return ACCEPTED
 
 
-def _set_interval(sitl, i, c, addr):
-    ok = sitl.sched.set_interval_us(i, int(c.p[0]), c.p[1], sitl.clock.tick)
+def _set_interval(ctx, i, c, addr):
+    ok = ctx.sched.set_interval_us(i, int(c.p[0]), c.p[1], ctx.clock.tick)
     return ACCEPTED if ok else DENIED
 
 
-def _get_interval(sitl, i, c, addr):
+def _get_interval(ctx, i, c, addr):
     msgid = int(c.p[0])
     if msgid not in COL:
         return DENIED
-    sitl.reply(i, mav.MAVLink_message_interval_message(msgid, sitl.sched.interval_us(i, msgid)), addr)
+    ctx.reply(i, mav.MAVLink_message_interval_message(msgid, ctx.sched.interval_us(i, msgid)), addr)
     return ACCEPTED
 
 
-def _get_home(sitl, i, c, addr):
-    if not sitl.aps[i].home_set:
+def _get_home(ctx, i, c, addr):
+    if not ctx.aps[i].home_set:
         return TEMP_REJECTED
-    sitl.pending_oneshot.append((i, HOME_POSITION, addr))
+    ctx.pending_oneshot.append((i, HOME_POSITION, addr))
     return ACCEPTED
 
 
-def _set_home(sitl, i, c, addr):
-    ap, s = sitl.aps[i], sitl.states[i]
+def _set_home(ctx, i, c, addr):
+    ap, s = ctx.aps[i], ctx.states[i]
     if c.p[0] == 1:
         ap.set_home(float(s[S_X]), float(s[S_Y]), float(s[S_ALT]))
     else:
         if c.lat is None or c.lon is None:
             return DENIED
-        x, y = sitl.geo.from_latlon(c.lat, c.lon)
+        x, y = ctx.geo.from_latlon(c.lat, c.lon)
         ap.set_home(x, y, c.alt or 0.0)
     return ACCEPTED
 
 
-def _set_current(sitl, i, c, addr):
-    return ACCEPTED if sitl.missions[i].set_current(int(c.p[0])) else DENIED
+def _set_current(ctx, i, c, addr):
+    return ACCEPTED if ctx.missions[i].set_current(int(c.p[0])) else DENIED
 
 
 SCENARIO_RESET = mav.MAV_CMD_USER_1  # 31010, SITL only (docs/sitl.md)
@@ -242,35 +260,35 @@ def _whole(x: float, lo: float) -> int | None:
     return int(x) if math.isfinite(x) and x == int(x) and x >= lo else None
 
 
-def _scenario_reset(sitl, i, c, addr):
+def _scenario_reset(ctx, i, c, addr):
     """param1 episode i (≥ 0), param2 the set's size (≥ i+1; 0/NaN: i+1), param3 the seed
     (NaN: ``--seed``): the world of ``eval --episodes <param2> --seed <param3>``'s episode i."""
     ep = _whole(c.p[0], 0)
     of = ep + 1 if ep is not None and (not math.isfinite(c.p[1]) or c.p[1] == 0) else _whole(c.p[1], 1)
     seed = None if not math.isfinite(c.p[2]) else _whole(c.p[2], 0)
     if ep is None or of is None or ep >= of or (math.isfinite(c.p[2]) and seed is None):
-        sitl.aps[i].say(mav.MAV_SEVERITY_WARNING, "Scenario reset refused: param1 episode, "
+        ctx.aps[i].say(mav.MAV_SEVERITY_WARNING, "Scenario reset refused: param1 episode, "
                         "param2 episodes > param1, param3 seed must be whole numbers ≥ 0")
         return DENIED
-    sitl.reset_episode(ep, of, seed)
+    ctx.control.reset_episode(ep, of, seed)
     return ACCEPTED
 
 
 LOCKSTEP = mav.MAV_CMD_USER_2  # 31011, SITL only (docs/sitl.md)
 
 
-def _lockstep(sitl, i, c, addr):
+def _lockstep(ctx, i, c, addr):
     """param1: run until this vehicle time (ms, whole; 0: hold at the current tick), then
     hold sim time until the next grant; −1: free-run again. The ACK's result_param2 is the
     vehicle time (ms) the SITL will hold at."""
     h = c.p[0]
     if h == -1:
-        sitl.lockstep_off("client")
+        ctx.control.lockstep_off("client")
         return ACCEPTED
     if _whole(h, 0) is None:
-        sitl.aps[i].say(mav.MAV_SEVERITY_WARNING, "Lockstep refused: param1 ms >= 0 or -1")
+        ctx.aps[i].say(mav.MAV_SEVERITY_WARNING, "Lockstep refused: param1 ms >= 0 or -1")
         return DENIED
-    c.result_param2 = sitl.lockstep_grant(int(h))
+    c.result_param2 = ctx.control.lockstep_grant(int(h))
     return ACCEPTED
 
 

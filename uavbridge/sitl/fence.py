@@ -82,3 +82,4 @@ def fence_from_items(items, to_xy, mpu: float) -> tuple[Fence | None, str | None
         (f.inc_polys if it.command == POLY_IN else f.exc_polys).append(poly)
         i += n
     return f, None
+

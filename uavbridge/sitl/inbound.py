@@ -1,56 +1,60 @@
-"""The SITL server's inbound side: one handler per MAVLink message it answers.
+"""The SITL's inbound side: one handler per MAVLink message it answers.
 
-A mixin of :class:`~uavbridge.sitl.server.Sitl` (it reads the server's vehicles, clock and
-endpoints as ``self``), kept apart so the server module is the loop and the clock only.
+Handlers see a :class:`~uavbridge.sitl.context.HandlerContext`, not the server; commands
+(COMMAND_LONG / COMMAND_INT) go on to :mod:`uavbridge.sitl.commands`.
 """
 
 from __future__ import annotations
 
-import math
-import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_X, S_Y
 from uavbridge.sitl import commands, telemetry as tm
-from uavbridge.sitl.autopilot import Autopilot, Setpoint
-from uavbridge.sitl.modes import Mode
+from uavbridge.sitl.autopilot import Setpoint
+from uavbridge.sitl.context import HandlerContext
+from uavbridge.mavlink.geo import body_to_ned
+from uavbridge.mavlink.modes import Mode
 
 M = mav
 PARAMS_PER_TICK = 8
 
 
 class Inbound:
-    """Message handlers; ``_dispatch`` routes a decoded frame to one of them."""
+    """Message handlers; ``dispatch`` routes a decoded frame to one of them."""
 
-    def _dispatch(self, i: int, msg, addr, wall: float) -> None:
+    def __init__(self, ctx: HandlerContext) -> None:
+        self.ctx = ctx
+        self._handlers = self._build_handlers()
+
+    def dispatch(self, i: int, msg, addr, wall: float) -> None:
         ts = getattr(msg, "target_system", None)
         if ts is not None and ts != 0 and ts != i + 1:
-            if not 1 <= ts <= self.n:
-                self.counters["rx_not_for_us"] += 1
+            if not 1 <= ts <= self.ctx.n:
+                self.ctx.counters["rx_not_for_us"] += 1
                 return
             # A GCS on one UDP link (MAVProxy/QGC udpin) answers whichever vehicle spoke
             # last: route to the addressee, as a MAVLink router on a shared link would.
-            self.counters["rx_routed"] += 1
+            self.ctx.counters["rx_routed"] += 1
             i = ts - 1
         tc = getattr(msg, "target_component", None)
         if tc is not None and tc not in (0, 1) and msg.id != M.MAVLINK_MSG_ID_COMMAND_ACK:
-            self.counters["rx_not_for_us"] += 1
+            self.ctx.counters["rx_not_for_us"] += 1
             return
         h = self._handlers.get(msg.id)
         if h is None:
-            self.counters["rx_ignored"] += 1
+            self.ctx.counters["rx_ignored"] += 1
             return
         h(i, msg, addr, wall)
 
     def _build_handlers(self):
-        mp = self.missions
+        mp = self.ctx.missions
         return {
             M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
             M.MAVLINK_MSG_ID_COMMAND_LONG: lambda i, m, a, w: self._on_command(i, m, a, False),
             M.MAVLINK_MSG_ID_COMMAND_INT: lambda i, m, a, w: self._on_command(i, m, a, True),
             M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode,
-            M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: lambda i, m, a, w: self.param_queue.append([i, 0, a]),
+            M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: lambda i, m, a, w: self.ctx.param_queue.append([i, 0, a]),
             M.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_read,
             M.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
             M.MAVLINK_MSG_ID_MISSION_COUNT: lambda i, m, a, w: mp[i].on_count(m, a, w),
@@ -74,94 +78,77 @@ class Inbound:
         on one UDP port sends it to whichever vehicle spoke last, not to all of them."""
         if m.type != M.MAV_TYPE_GCS:
             return
-        self.aps[i].gcs_last_wall = wall
-        for ep, ap in zip(self.endpoints, self.aps):
+        self.ctx.aps[i].gcs_last_wall = wall
+        for ep, ap in zip(self.ctx.endpoints, self.ctx.aps):
             if addr in ep.peers or addr in ep.dests:
                 ap.gcs_last_wall = wall
 
     def _on_command(self, i, m, addr, is_int: bool) -> None:
-        c = commands.Cmd(m, is_int, self)
-        result = commands.handle(self, i, c, addr)
+        c = commands.Cmd(m, is_int, self.ctx)
+        result = commands.handle(self.ctx, i, c, addr)
         if result != commands.ACCEPTED and result != commands.UNSUPPORTED:
-            self.counters["cmd_refused"] += 1
-        self.reply(i, M.MAVLink_command_ack_message(m.command, result, 0, c.result_param2,
+            self.ctx.counters["cmd_refused"] += 1
+        self.ctx.reply(i, M.MAVLink_command_ack_message(m.command, result, 0, c.result_param2,
                                                     m.get_srcSystem(), m.get_srcComponent()), addr)
 
     def _on_set_mode(self, i, m, addr, wall) -> None:
         ok = m.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        result = self.request_mode(i, self.profile.decode(m.custom_mode)) if ok else commands.DENIED
-        self.reply(i, M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
+        result = commands.request_mode(self.ctx, i, self.ctx.profile.decode(m.custom_mode)) if ok else commands.DENIED
+        self.ctx.reply(i, M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
                                                     m.get_srcSystem(), m.get_srcComponent()), addr)
 
-    def request_mode(self, i: int, mode: Mode | None) -> int:
-        ap, s = self.aps[i], self.states[i]
-        if mode is None:
-            return commands.DENIED
-        if mode is Mode.OFFBOARD and not self._setpoints_streaming(ap):
-            ap.say(M.MAV_SEVERITY_WARNING, "Offboard refused: no setpoint in the last 0.5 s")
-            return commands.DENIED
-        ap.set_mode(mode, s)
-        return commands.ACCEPTED
-
-    @staticmethod
-    def _setpoints_streaming(ap: Autopilot) -> bool:
-        # As PX4: a setpoint within the last 0.5 s (the > 2 Hz rule); the stream must then
-        # keep up or the setpoint timeout drops it to HOLD.
-        t = ap.sp_wall
-        return ap.sp is not None and bool(t) and time.monotonic() - t[-1] < 0.5
-
     def _on_param_read(self, i, m, addr, wall) -> None:
-        pt = self.aps[i].params
+        pt = self.ctx.aps[i].params
         if m.param_index >= 0:
             if m.param_index >= len(pt):
-                self.counters["param_unknown"] += 1
+                self.ctx.counters["param_unknown"] += 1
                 return
             k = m.param_index
         else:
             p = pt.lookup(m.param_id)
             if p is None:
-                self.counters["param_unknown"] += 1
+                self.ctx.counters["param_unknown"] += 1
                 return
             k = pt.index[p.name]
-        self.reply(i, self._param_msg(i, k), addr)
+        self.ctx.reply(i, self._param_msg(i, k), addr)
 
     def _on_param_set(self, i, m, addr, wall) -> None:
-        pt = self.aps[i].params
+        pt = self.ctx.aps[i].params
         p = pt.set(m.param_id, m.param_value, m.param_type)
         if p is None:
-            self.counters["param_unknown"] += 1
+            self.ctx.counters["param_unknown"] += 1
             return
-        self.broadcast(i, self._param_msg(i, pt.index[p.name]))
+        self.ctx.broadcast(i, self._param_msg(i, pt.index[p.name]))
 
     def _param_msg(self, i: int, k: int):
-        pt = self.aps[i].params
+        pt = self.ctx.aps[i].params
         p = pt.params[k]
         return M.MAVLink_param_value_message(p.name.encode(), pt.encode(p), p.type, len(pt), k)
 
-    def _send_params(self) -> None:
+    def send_params(self) -> None:
         """Answer PARAM_REQUEST_LIST a few per tick so a GCS socket is not flooded."""
         budget = PARAMS_PER_TICK * 4
-        while self.param_queue and budget > 0:
-            job = self.param_queue[0]
+        while self.ctx.param_queue and budget > 0:
+            job = self.ctx.param_queue[0]
             i, k, addr = job
-            pt = self.aps[i].params
+            pt = self.ctx.aps[i].params
             for _ in range(PARAMS_PER_TICK):
                 if k >= len(pt):
                     break
-                self.reply(i, self._param_msg(i, k), addr)
+                self.ctx.reply(i, self._param_msg(i, k), addr)
                 k += 1
                 budget -= 1
             job[1] = k
             if k >= len(pt):
-                self.param_queue.popleft()
+                self.ctx.param_queue.popleft()
             else:
-                self.param_queue.rotate(-1)
+                self.ctx.param_queue.rotate(-1)
 
     def _on_set_current(self, i, m, addr, wall) -> None:
-        if self.missions[i].set_current(m.seq):
-            self._send_mission_current(i)
+        if self.ctx.missions[i].set_current(m.seq):
+            self.ctx.broadcast(i, self.ctx.build(tm.MISSION_CURRENT, i))
         else:
-            self.aps[i].say(M.MAV_SEVERITY_WARNING, f"Mission: no item {m.seq}")
+            self.ctx.aps[i].say(M.MAV_SEVERITY_WARNING, f"Mission: no item {m.seq}")
 
     def _on_data_stream(self, i, m, addr, wall) -> None:
         ids = tm.DATA_STREAMS.get(m.req_stream_id)
@@ -169,13 +156,13 @@ class Inbound:
             return
         us = 1e6 / m.req_message_rate if (m.start_stop and m.req_message_rate > 0) else -1
         for msgid in ids:
-            self.sched.set_interval_us(i, msgid, us, self.clock.tick)
+            self.ctx.sched.set_interval_us(i, msgid, us, self.ctx.clock.tick)
 
     # -- streamed setpoints ------------------------------------------------------------------
     def _setpoint(self, i: int, sp: Setpoint, wall: float) -> None:
-        ap = self.aps[i]
+        ap = self.ctx.aps[i]
         ap.sp_wall = (ap.sp_wall + [wall])[-2:]
-        if ap.mode is Mode.GUIDED and not self.profile.is_px4:
+        if ap.mode is Mode.GUIDED and not self.ctx.profile.is_px4:
             ap.heading_hold = None
         ap.sp = sp
 
@@ -183,26 +170,24 @@ class Inbound:
         mask, f = m.type_mask, m.coordinate_frame
         if f not in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED, M.MAV_FRAME_BODY_NED,
                      M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
-            self.counters["setpoint_bad_frame"] += 1
+            self.ctx.counters["setpoint_bad_frame"] += 1
             return
-        s = self.states[i]
+        s = self.ctx.states[i]
         vel = pos = None
         if not mask & 0b111000:
             vn, ve = m.vx, m.vy
             if f in (M.MAV_FRAME_BODY_NED, M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
-                yaw = 0.5 * math.pi - s[S_PSI]  # body x forward, y right → NED
-                vn, ve = (m.vx * math.cos(yaw) - m.vy * math.sin(yaw),
-                          m.vx * math.sin(yaw) + m.vy * math.cos(yaw))
+                vn, ve = body_to_ned(s[S_PSI], m.vx, m.vy)
             vel = (vn, ve, m.vz if not mask & 0b100000 else 0.0)
         if not mask & 0b011:
             if f == M.MAV_FRAME_LOCAL_NED:
-                x, y = m.y / self.mpu, m.x / self.mpu
+                x, y = m.y / self.ctx.geo.mpu, m.x / self.ctx.geo.mpu
             else:
-                x, y = s[S_X] + m.y / self.mpu, s[S_Y] + m.x / self.mpu
+                x, y = s[S_X] + m.y / self.ctx.geo.mpu, s[S_Y] + m.x / self.ctx.geo.mpu
             alt = None if mask & 0b100 else (-m.z if f == M.MAV_FRAME_LOCAL_NED else s[S_ALT] - m.z)
             pos = (float(x), float(y), alt)
         if vel is None and pos is None:
-            self.counters["setpoint_ignored"] += 1
+            self.ctx.counters["setpoint_ignored"] += 1
             return
         self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
 
@@ -212,12 +197,12 @@ class Inbound:
         if not mask & 0b111000:
             vel = (m.vx, m.vy, m.vz if not mask & 0b100000 else 0.0)
         if not mask & 0b011:
-            x, y = self.geo.from_latlon_e7(m.lat_int, m.lon_int)
+            x, y = self.ctx.geo.from_latlon_e7(m.lat_int, m.lon_int)
             amsl = f in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
-            alt = None if mask & 0b100 else (m.alt - self.geo.alt0 if amsl else m.alt)
+            alt = None if mask & 0b100 else (m.alt - self.ctx.geo.alt0 if amsl else m.alt)
             pos = (x, y, alt)
         if vel is None and pos is None:
-            self.counters["setpoint_ignored"] += 1
+            self.ctx.counters["setpoint_ignored"] += 1
             return
         self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
 
@@ -232,10 +217,10 @@ class Inbound:
         payload[4] = 1          # size
         payload[5] = p[3]       # req_opcode
         payload[12] = 1         # error: Fail
-        self.reply(i, M.MAVLink_file_transfer_protocol_message(0, m.get_srcSystem(), m.get_srcComponent(),
+        self.ctx.reply(i, M.MAVLink_file_transfer_protocol_message(0, m.get_srcSystem(), m.get_srcComponent(),
                                                               list(payload)), addr)
 
     def _on_timesync(self, i, m, addr, wall) -> None:
         if m.tc1 == 0:
-            now_ns = int(self.clock.sim_time * 1e9)
-            self.reply(i, M.MAVLink_timesync_message(now_ns, m.ts1), addr)
+            now_ns = int(self.ctx.clock.sim_time * 1e9)
+            self.ctx.reply(i, M.MAVLink_timesync_message(now_ns, m.ts1), addr)

@@ -14,8 +14,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y
 from uavbridge.sitl import telemetry as tm
 from uavbridge.sitl.autopilot import Autopilot
-from uavbridge.sitl.codec import FastFrame, pack
-from uavbridge.sitl.modes import Mode
+from uavbridge.mavlink.codec import FastFrame, pack
+from uavbridge.mavlink.geo import psi_to_yaw
+from uavbridge.mavlink.modes import Mode
 
 M = mav
 _SW_VERSION = {"ardupilot": (4 << 24) | (5 << 16) | (0 << 8) | 255,
@@ -32,8 +33,8 @@ class Messages:
         if s._dtick != s.clock.tick:
             s._dtick = s.clock.tick
             g = s.geo
-            tm.compute_derived(s.states, s.prev_alt, s.dt, g.lat0, g.lon0, g._m_per_deg_lat,
-                               g._m_per_deg_lon, s.mpu, s.D)
+            tm.compute_derived(s.states, s.prev_alt, s.dt, g.lat0, g.lon0, g.m_per_deg_lat,
+                               g.m_per_deg_lon, s.mpu, s.D)
         return s.D
 
     def _row(self, i: int) -> list[float]:
@@ -161,7 +162,7 @@ class Messages:
         flags = (M.ADSB_FLAGS_VALID_COORDS | M.ADSB_FLAGS_VALID_ALTITUDE | M.ADSB_FLAGS_VALID_HEADING
                  | M.ADSB_FLAGS_VALID_VELOCITY | M.ADSB_FLAGS_VALID_CALLSIGN)
         for j in range(tgt.shape[0]):
-            yaw = (0.5 * math.pi - tgt[j, S_PSI]) % (2 * math.pi)
+            yaw = psi_to_yaw(tgt[j, S_PSI])
             msg = M.MAVLink_adsb_vehicle_message(
                 0xAB0000 + j, int(round(lat[j] * 1e7)), int(round(lon[j] * 1e7)),
                 M.ADSB_ALTITUDE_TYPE_GEOMETRIC, int(s.geo.alt0 * 1000),

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from uavbridge.sitl.autopilot import MISSION_CMDS, NAV_FRAMES, MissionItem
-from uavbridge.sitl.fence import FENCE_CMDS, RALLY_CMD, fence_from_items
+from uavbridge.sitl.autopilot import DO_CHANGE_SPEED, MISSION_CMDS, NAV_FRAMES, NAV_WAYPOINT, MissionItem
+from uavbridge.sitl.fence import CIRC_EX, FENCE_CMDS, POLY_IN, RALLY_CMD, fence_from_items
 
 T_MISSION, T_FENCE, T_RALLY = (mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_FENCE,
                                mav.MAV_MISSION_TYPE_RALLY)
@@ -55,7 +55,7 @@ class MissionProtocol:
     def _home_item(self) -> MissionItem:
         x, y, alt = self.ap.home
         lat, lon = self.geo.to_latlon(x, y)
-        return MissionItem(0, mav.MAV_FRAME_GLOBAL, 16, 0, 1, 0, 0, 0, 0,
+        return MissionItem(0, mav.MAV_FRAME_GLOBAL, NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
                            int(round(lat * 1e7)), int(round(lon * 1e7)), self.ap.alt0 + alt, T_MISSION)
 
     # -- upload --------------------------------------------------------------------------
@@ -113,7 +113,7 @@ class MissionProtocol:
                 return mav.MAV_MISSION_UNSUPPORTED
         elif it.command != RALLY_CMD:
             return mav.MAV_MISSION_UNSUPPORTED
-        if it.mission_type != T_MISSION or it.command != 178:
+        if it.mission_type != T_MISSION or it.command != DO_CHANGE_SPEED:
             if it.frame not in NAV_FRAMES:
                 return mav.MAV_MISSION_UNSUPPORTED_FRAME
         return None
@@ -191,3 +191,20 @@ class MissionProtocol:
         self.ap.loiter_until = None
         self.ap.mission_changed = True
         return True
+
+
+def default_fence(bounds, obstacles, geo, mpu: float) -> list:
+    """World bounds as an inclusion polygon, obstacles (x, y, r) as exclusion circles:
+    MISSION_TYPE_FENCE items."""
+    b = bounds
+    items = []
+    corners = [(b.x.min, b.y.min), (b.x.max, b.y.min), (b.x.max, b.y.max), (b.x.min, b.y.max)]
+    for x, y in corners:
+        lat, lon = geo.to_latlon(x, y)
+        items.append(MissionItem(len(items), mav.MAV_FRAME_GLOBAL, POLY_IN, 0, 1, 4, 0, 0, 0,
+                                 int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, T_FENCE))
+    for x, y, r in obstacles:
+        lat, lon = geo.to_latlon(x, y)
+        items.append(MissionItem(len(items), mav.MAV_FRAME_GLOBAL, CIRC_EX, 0, 1, r * mpu, 0, 0, 0,
+                                 int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, T_FENCE))
+    return items

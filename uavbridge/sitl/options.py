@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+from uavbridge.errors import UserError
 
 
 @dataclass
@@ -26,3 +29,34 @@ class SitlOptions:
     log: str | None = None            # MCAP file of vehicle states
     guided_response: str = "env"      # "env": a guided setpoint flies as the env's step (response.py); "direct"
     quiet: bool = False
+
+
+class OptionError(UserError):
+    pass
+
+
+def check_options(o: SitlOptions) -> None:
+    """Bad options → OptionError naming the flag; fills in the default tracker sysid."""
+    if o.n < 1:
+        raise OptionError(f"--n must be ≥ 1, got {o.n}")
+    if not (o.speedup > 0 and math.isfinite(o.speedup)):
+        raise OptionError(f"--speedup must be > 0, got {o.speedup}")
+    if o.profile not in ("ardupilot", "px4"):
+        raise OptionError(f"--profile must be ardupilot or px4, got {o.profile!r}")
+    if o.guided_response not in ("env", "direct"):
+        raise OptionError(f"--guided-response must be env or direct, got {o.guided_response!r}")
+    if o.start not in ("ground", "air"):
+        raise OptionError(f"--start must be ground or air, got {o.start!r}")
+    if o.seed is not None and o.seed < 0:
+        raise OptionError(f"--seed must be ≥ 0, got {o.seed}")
+    for name, base, span in (("--gcs-port", o.gcs_port, 1), ("--api-port-base", o.api_port_base, o.n),
+                             ("--port-base", o.local_port_base, o.n), ("--tracker-port", o.tracker_port, 1)):
+        if base and not 1 <= base <= 65536 - span:
+            raise OptionError(f"{name} {base}: ports {base}…{base + span - 1} must lie in 1…65535")
+    if o.n > 253:
+        raise OptionError(f"--n {o.n}: MAVLink system ids end at 255; at most 253 vehicles "
+                          f"(+ the target tracker, + a GCS at 255)")
+    if o.tracker_sysid is None:
+        o.tracker_sysid = 200 if o.n < 200 else o.n + 1
+    if not 1 <= o.tracker_sysid <= 254 or o.tracker_sysid <= o.n:
+        raise OptionError(f"--tracker-sysid {o.tracker_sysid} collides with vehicle sysids 1…{o.n}")

@@ -20,6 +20,8 @@ same action does). Loiter, RTL, mission and position setpoints are untouched.
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from uavbridge.sim.jit import jit
@@ -72,6 +74,26 @@ def shape_after(st, mask, s1, par, n_done, ticks):
         else:
             st[i, S_X] += par[i, 2]
             st[i, S_Y] += par[i, 3]
+
+
+class GuidedResponse(Protocol):
+    """The seam for "the vehicle's response to a setpoint": the server calls ``before`` and
+    ``after`` around every tick's ``step_batch`` for the vehicles in ``mask`` (flying on a
+    client's heading/speed or velocity setpoint) and ``reset`` at a scenario reset. A
+    response may rewrite this tick's guidance ``sp`` (before) and the stepped states (after)."""
+
+    mask: np.ndarray
+
+    def reset(self) -> None: ...
+    def before(self, st: np.ndarray, sp: np.ndarray) -> None: ...
+    def after(self, st: np.ndarray) -> None: ...
+
+
+def make_response(kind: str, n: int, lim: np.ndarray, period_s: float,
+                  tick_dt: float) -> GuidedResponse | None:
+    """``--guided-response``: ``env`` (the env's step, below) or ``direct`` (None: the
+    guidance setpoint is stepped at the tick rate as it is)."""
+    return EnvStepResponse(n, lim, period_s, tick_dt) if kind == "env" else None
 
 
 class EnvStepResponse:

@@ -21,69 +21,40 @@ from collections import Counter, deque
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
 from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_V, S_X, S_Y, pack_limits, step_batch
 from uavbridge.sitl import telemetry as tm
-from uavbridge.sitl.codec import FastFrame, pack
+from uavbridge.mavlink.codec import FastFrame
 from uavbridge.sitl.messages import Messages
-from uavbridge.sitl.autopilot import Autopilot, MissionItem
+from uavbridge.sitl.autopilot import Autopilot
 from uavbridge.sitl.clock import SimClock
-from uavbridge.sitl.fence import CIRC_EX, POLY_IN, fence_from_items
-from uavbridge.sitl.geo import Geo
+from uavbridge.sitl.fence import fence_from_items
+from uavbridge.mavlink.geo import Geo
+from uavbridge.sitl.context import HandlerContext
 from uavbridge.sitl.inbound import Inbound
-from uavbridge.sitl.mission_proto import T_FENCE, MissionProtocol
-from uavbridge.sitl.modes import Mode, Profile
-from uavbridge.sitl.options import SitlOptions
+from uavbridge.sitl.lockstep import Lockstep
+from uavbridge.sitl.mission_proto import T_FENCE, MissionProtocol, default_fence
+from uavbridge.mavlink.modes import Mode, Profile
+from uavbridge.sitl.outbound import Outbound
+from uavbridge.sitl.options import SitlOptions, check_options
 from uavbridge.sitl.params import ParamTable
-from uavbridge.sitl.response import EnvStepResponse
-from uavbridge.sitl.signing import Verifier, now_timestamp
+from uavbridge.sitl.response import make_response
+from uavbridge.mavlink.signing import Verifier, now_timestamp, sign_outgoing
 from uavbridge.sitl.transport import UdpEndpoint, split_frames
 from uavbridge.sitl.world import World
 
 M = mav
-RADIO_STATUS = 109
-MAV_COMP_ID_ADSB = 156
+RADIO_STATUS = mav.MAVLINK_MSG_ID_RADIO_STATUS  # radios inject it unsigned
+MAV_COMP_ID_ADSB = mav.MAV_COMP_ID_ADSB
 PEER_TTL_S = 30.0
 
 
-class OptionError(UserError):
-    pass
-
-
-def _check_options(o: SitlOptions) -> None:
-    if o.n < 1:
-        raise OptionError(f"--n must be ≥ 1, got {o.n}")
-    if not (o.speedup > 0 and math.isfinite(o.speedup)):
-        raise OptionError(f"--speedup must be > 0, got {o.speedup}")
-    if o.profile not in ("ardupilot", "px4"):
-        raise OptionError(f"--profile must be ardupilot or px4, got {o.profile!r}")
-    if o.guided_response not in ("env", "direct"):
-        raise OptionError(f"--guided-response must be env or direct, got {o.guided_response!r}")
-    if o.start not in ("ground", "air"):
-        raise OptionError(f"--start must be ground or air, got {o.start!r}")
-    if o.seed is not None and o.seed < 0:
-        raise OptionError(f"--seed must be ≥ 0, got {o.seed}")
-    for name, base, span in (("--gcs-port", o.gcs_port, 1), ("--api-port-base", o.api_port_base, o.n),
-                             ("--port-base", o.local_port_base, o.n), ("--tracker-port", o.tracker_port, 1)):
-        if base and not 1 <= base <= 65536 - span:
-            raise OptionError(f"{name} {base}: ports {base}…{base + span - 1} must lie in 1…65535")
-    if o.n > 253:
-        raise OptionError(f"--n {o.n}: MAVLink system ids end at 255; at most 253 vehicles "
-                          f"(+ the target tracker, + a GCS at 255)")
-    if o.tracker_sysid is None:
-        o.tracker_sysid = 200 if o.n < 200 else o.n + 1
-    if not 1 <= o.tracker_sysid <= 254 or o.tracker_sysid <= o.n:
-        raise OptionError(f"--tracker-sysid {o.tracker_sysid} collides with vehicle sysids 1…{o.n}")
-
-
 FREEZE_S = 30.0  # a scenario reset holds the world still at most this long (wall s)
-LOCKSTEP_TIMEOUT_S = 5.0  # a lockstep hold without a new grant ends after this (wall s)
 
 
-class Sitl(Inbound):
+class Sitl:
     def __init__(self, opt: SitlOptions) -> None:
-        _check_options(opt)
+        check_options(opt)
         self.opt = opt
         self.mission = mission = load_mission(opt.mission)
         seed = mission.seed if opt.seed is None else opt.seed
@@ -95,9 +66,6 @@ class Sitl(Inbound):
         self.world = World(mission, n, seed)
         self.episode: tuple[int, int, int] | None = None  # (i, of, seed) after a scenario reset
         self.frozen_until: float | None = None  # wall time; the world holds still until then
-        self.hold_tick: int | None = None  # lockstep: sim time stands at this tick (MAV_CMD_USER_2)
-        self._hold_wall: float | None = None  # wall time the current hold began
-        self._snap_tick = -1
         self.lim = pack_limits(mission.uav, self.mpu)
         self.profile = Profile(opt.profile)
         self.clock = SimClock(opt.tick_hz, opt.speedup)
@@ -105,15 +73,14 @@ class Sitl(Inbound):
         self.states = self.world.uav0.copy()
         self.setpoints = np.zeros((n, 3))
         self.flying = np.zeros(n, dtype=np.bool_)
-        self.response = (EnvStepResponse(n, self.lim, w.dt, self.dt) if opt.guided_response == "env"
-                         else None)
+        self.response = make_response(opt.guided_response, n, self.lim, w.dt, self.dt)
         self.counters: Counter = Counter()
         vmin, vmax = mission.uav.min_speed * self.mpu, mission.uav.max_speed * self.mpu
         cruise = 0.5 * (vmin + vmax)
         turn_r = cruise / math.radians(mission.uav.max_turn_rate_deg)
         loiter_r = max(2.0 * turn_r, 40.0)
         wp_r = max(1.5 * turn_r, 20.0)
-        fence_items = self._default_fence()
+        fence_items = default_fence(self.mission.world.bounds, self.world.obstacles(), self.geo, self.mpu)
         self.aps: list[Autopilot] = []
         self.missions: list[MissionProtocol] = []
         for i in range(n):
@@ -142,9 +109,7 @@ class Sitl(Inbound):
             sysid, comp = (i + 1, 1) if i < n else (opt.tracker_sysid, MAV_COMP_ID_ADSB)
             c = mav.MAVLink(None, srcSystem=sysid, srcComponent=comp)
             if key:
-                c.signing.secret_key = key
-                c.signing.sign_outgoing = True
-                c.signing.timestamp = now_timestamp()
+                sign_outgoing(c, key)
             self.codecs.append(c)
         self.decoder = mav.MAVLink(None)  # stateless decode of validated frames
         self.verifier = Verifier(key) if key else None
@@ -158,15 +123,23 @@ class Sitl(Inbound):
         self.inbox: list[tuple[int, bytes, tuple]] = []
         self.endpoints: list[UdpEndpoint] = []
         self.tracker: UdpEndpoint | None = None
-        self._last_hb_state = [(ap.mode, ap.armed) for ap in self.aps]
         self._next_target_t = w.dt
         self._target_every = self.sched.ticks(opt.target_rate_hz)
         self._wall_1hz = 0.0
         self._errors_reported: set[str] = set()
         self.unix0 = time.time()
         self.started = threading.Event()
-        self._handlers = self._build_handlers()
         self.msgs = Messages(self)
+        self.out = Outbound(self.endpoints, self.codecs, self.msgs, self.aps, self.sched,
+                            self._fast, self.pending_oneshot)
+        self.reply, self.broadcast = self.out.reply, self.out.broadcast
+        self.ctx = HandlerContext(
+            n=n, aps=self.aps, states=self.states, missions=self.missions, endpoints=self.endpoints,
+            profile=self.profile, geo=self.geo, clock=self.clock, sched=self.sched,
+            counters=self.counters, param_queue=self.param_queue, pending_oneshot=self.pending_oneshot,
+            reply=self.reply, broadcast=self.broadcast, build=self.msgs.build, control=self)
+        self.inbound = Inbound(self.ctx)
+        self.lock = Lockstep(self.clock, self.counters, self.aps, self.out)
         # Compile (or load from numba's cache) the kernels now, not on the first tick a
         # client is already waiting on.
         step_batch(self.states[:0], self.setpoints[:0], self.lim, self.dt)
@@ -196,7 +169,7 @@ class Sitl(Inbound):
         e, r = episode_slot(episode, of)
         self.world = World(self.mission, self.n, seed, env=e, episode=r)
         self.states[:] = self.world.uav0
-        fence = self._default_fence()
+        fence = default_fence(self.mission.world.bounds, self.world.obstacles(), self.geo, self.mpu)
         for i, ap in enumerate(self.aps):
             s = self.states[i]
             ap.items[T_FENCE] = list(fence)
@@ -213,9 +186,7 @@ class Sitl(Inbound):
         self.prev_alt[:] = self.states[:, S_ALT]
         if self.response is not None:
             self.response.reset()
-        if self._held_now():  # a new episode ends any lockstep of the last one
-            self._release()
-        self.hold_tick = None
+        self.lock.end()  # a new episode ends any lockstep of the last one
         self.episode = (episode, of, seed)
         self.frozen_until = time.monotonic() + freeze_s
 
@@ -230,73 +201,14 @@ class Sitl(Inbound):
 
     # -- lockstep (SITL only: MAV_CMD_USER_2, docs/sitl.md) -------------------------------
     def lockstep_grant(self, until_ms: int) -> int:
-        """Run until vehicle time ``until_ms`` (0 or the past: hold at the current tick), then
-        hold sim time — telemetry, physics, targets — until the next grant; → the hold time
-        (ms). Inbound traffic is served while held (ACKs, modes, setpoints)."""
-        tick = max(self.clock.tick, int(round(until_ms * 1e-3 / self.dt))) if until_ms else self.clock.tick
-        if self.hold_tick is not None and tick > self.hold_tick and self._held_now():
-            self._release()
-        self.hold_tick = tick
-        return int(round(tick * self.dt * 1000))
+        return self.lock.grant(until_ms)
 
     def lockstep_off(self, why: str) -> None:
-        if self.hold_tick is not None and self._held_now():
-            self._release()
-        self.hold_tick = None
-        self.counters[f"lockstep_off_{why}"] += 1
+        self.lock.off(why)
 
-    def _held_now(self) -> bool:
-        return self.hold_tick is not None and self.clock.tick >= self.hold_tick
-
-    def _release(self) -> None:
-        """Leave a hold: re-anchor the pacing at the current tick (no sprint to catch up)."""
-        c = self.clock
-        c.t0 = time.monotonic() - c.tick * c.dt / c.speedup
-        self._hold_wall = None
-
-    def _held(self, wall: float) -> bool:
-        """Lockstep: is sim time standing at the granted tick? Sends the snapshot (every
-        vehicle's position and attitude and every target, all of this tick) on arrival."""
-        if not self._held_now():
-            return False
-        if self._hold_wall is None:
-            self._hold_wall = wall
-        if self._snap_tick != self.clock.tick:
-            self._snap_tick = self.clock.tick
-            self._snapshot()
-        if wall - self._hold_wall > LOCKSTEP_TIMEOUT_S:
-            for ap in self.aps:
-                ap.say(mav.MAV_SEVERITY_WARNING, "Lockstep: no grant, free-running")
-            self._announce()
-            self.lockstep_off("timeout")
-            return False
-        return True
-
-    def _snapshot(self) -> None:
-        fast = self._fast
-        for i in range(self.n):
-            for msgid in (tm.GLOBAL_POSITION_INT, tm.ATTITUDE):
-                if fast is not None:
-                    self.endpoints[i].broadcast(self.msgs.fast_frame(fast[msgid], msgid, i))
-                else:
-                    self.broadcast(i, self.msgs.build(msgid, i))
-        self.msgs.send_targets(self.clock.tick)
-
-    # -- world → fence ------------------------------------------------------------------
-    def _default_fence(self) -> list[MissionItem]:
-        """World bounds as an inclusion polygon, obstacles as exclusion circles."""
-        b = self.mission.world.bounds
-        items = []
-        corners = [(b.x.min, b.y.min), (b.x.max, b.y.min), (b.x.max, b.y.max), (b.x.min, b.y.max)]
-        for x, y in corners:
-            lat, lon = self.geo.to_latlon(x, y)
-            items.append(MissionItem(len(items), M.MAV_FRAME_GLOBAL, POLY_IN, 0, 1, 4, 0, 0, 0,
-                                     int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, T_FENCE))
-        for x, y, r in self.world.obstacles():
-            lat, lon = self.geo.to_latlon(x, y)
-            items.append(MissionItem(len(items), M.MAV_FRAME_GLOBAL, CIRC_EX, 0, 1, r * self.mpu, 0, 0, 0,
-                                     int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, T_FENCE))
-        return items
+    @property
+    def hold_tick(self) -> int | None:
+        return self.lock.hold_tick
 
     # -- sockets ---------------------------------------------------------------------------
     def open(self) -> None:
@@ -325,7 +237,8 @@ class Sitl(Inbound):
     def close(self) -> None:
         for ep in self.endpoints + ([self.tracker] if self.tracker else []):
             ep.close()
-        self.endpoints, self.tracker = [], None
+        self.endpoints.clear()  # the same list the handlers and the outbound side hold
+        self.tracker = None
         if getattr(self, "sel", None) is not None:
             self.sel.close()
             self.sel = None
@@ -358,7 +271,7 @@ class Sitl(Inbound):
         while not stop.is_set():
             if max_sim_s is not None and clock.sim_time >= max_sim_s:
                 break
-            if self._held_now():  # lockstep: time stands; serve inbound until the next grant
+            if self.lock.held_now():  # lockstep: time stands; serve inbound until the next grant
                 for key, _ in sel.select(0.005):
                     self._recv(key.data)
                 self.step()
@@ -380,12 +293,12 @@ class Sitl(Inbound):
     def step(self) -> None:
         """One tick of sim time."""
         wall = time.monotonic()
-        held = self._held_now()
+        held = self.lock.held_now()
         if self.inbox:
             inbox, self.inbox = self.inbox, []
             for idx, data, addr in inbox:
                 self._ingest(idx, data, addr, wall)
-        if held and not self._held_now():
+        if held and not self.lock.held_now():
             # released by a grant: whatever the client sent before it (the setpoints of this
             # decision, to other vehicles' sockets) is in the socket buffers by now
             for key, _ in self.sel.select(0):
@@ -393,12 +306,12 @@ class Sitl(Inbound):
             inbox, self.inbox = self.inbox, []
             for idx, data, addr in inbox:
                 self._ingest(idx, data, addr, wall)
-        if self._held(wall):
-            self._announce()
+        if self.lock.held(wall):
+            self.out.announce()
             for i in range(self.n):
                 self.missions[i].tick(wall)
             if self.param_queue:
-                self._send_params()
+                self.inbound.send_params()
             return
         st, sp, t = self.states, self.setpoints, self.clock.sim_time
         frozen = self._frozen(wall)
@@ -441,10 +354,10 @@ class Sitl(Inbound):
         for i in range(phase, self.n, 5):
             self.aps[i].slow_update(st[i], 5 * self.dt, wall)
             self.missions[i].tick(wall)
-        self._announce()
-        self._telemetry(tick)
+        self.out.announce()
+        self.out.telemetry(tick)
         if self.param_queue:
-            self._send_params()
+            self.inbound.send_params()
         if self._target_every and tick % self._target_every == 0:
             self.msgs.send_targets(tick)
         if wall - self._wall_1hz >= 1.0:
@@ -483,7 +396,7 @@ class Sitl(Inbound):
             if addr not in ep.dests:
                 ep.learn(addr, wall)
             try:
-                self._dispatch(idx, msg, addr, wall)
+                self.inbound.dispatch(idx, msg, addr, wall)
             except Exception as e:  # a bug must not take N vehicles down; loud and counted
                 cnt["handler_error"] += 1
                 name = msg.get_type()
@@ -491,50 +404,3 @@ class Sitl(Inbound):
                     self._errors_reported.add(name)
                     print(f"sitl: vehicle {idx + 1}: error handling {name}: {e!r}", file=sys.stderr)
                     traceback.print_exc()
-
-    # -- outbound ----------------------------------------------------------------------------
-    def reply(self, i: int, msg, addr) -> None:
-        self.endpoints[i].send(pack(self.codecs[i], msg), addr)
-
-    def broadcast(self, i: int, msg) -> None:
-        self.endpoints[i].broadcast(pack(self.codecs[i], msg))
-
-    def _announce(self) -> None:
-        """STATUSTEXT for events; extra HEARTBEAT on mode/arm changes; mission progress; home."""
-        for i, ap in enumerate(self.aps):
-            if ap.events:
-                for sev, text in ap.events:
-                    self.broadcast(i, M.MAVLink_statustext_message(sev, text.encode(), 0, 0))
-                ap.events.clear()
-            state = (ap.mode, ap.armed)
-            if state != self._last_hb_state[i]:
-                self._last_hb_state[i] = state
-                self.broadcast(i, self.msgs.build(tm.HEARTBEAT, i))
-            if ap.mission_changed:
-                ap.mission_changed = False
-                if ap.reached >= 0:
-                    self.broadcast(i, M.MAVLink_mission_item_reached_message(ap.reached))
-                    ap.reached = -1
-                self._send_mission_current(i)
-            if ap.home_changed:
-                ap.home_changed = False
-                self.broadcast(i, self.msgs.build(tm.HOME_POSITION, i))
-
-    def _send_mission_current(self, i: int) -> None:
-        self.broadcast(i, self.msgs.build(tm.MISSION_CURRENT, i))
-
-    def _telemetry(self, tick: int) -> None:
-        ii, kk = self.sched.pop_due(tick)
-        streams, fast = tm.STREAMS, self._fast
-        for i, k in zip(ii.tolist(), kk.tolist()):
-            msgid = streams[k]
-            if msgid == tm.HOME_POSITION and not self.aps[i].home_set:
-                continue
-            if fast is not None and msgid in fast:
-                self.endpoints[i].broadcast(self.msgs.fast_frame(fast[msgid], msgid, i))
-                continue
-            self.broadcast(i, self.msgs.build(msgid, i))
-        if self.pending_oneshot:
-            jobs, self.pending_oneshot = self.pending_oneshot, []
-            for i, msgid, addr in jobs:
-                self.reply(i, self.msgs.build(msgid, i), addr)

@@ -12,14 +12,22 @@ import math
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from uavbridge.mavlink.geo import psi_to_yaw
 from uavbridge.sim.jit import jit
 from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, S_X, S_Y
 
 M = mav
-HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT = 0, 1, 2, 24
-ATTITUDE, LOCAL_POSITION_NED, GLOBAL_POSITION_INT, MISSION_CURRENT = 30, 32, 33, 42
-VFR_HUD, BATTERY_STATUS, HOME_POSITION, EXTENDED_SYS_STATE = 74, 147, 242, 245
-AUTOPILOT_VERSION, PROTOCOL_VERSION = 148, 300
+# The one definition, compiled in. numba re-validates compute_derived's cache by this file
+# only: after editing psi_to_yaw, touch this file (or clear the cache).
+_psi_to_yaw = jit(inline="always")(psi_to_yaw)
+HEARTBEAT, SYS_STATUS = M.MAVLINK_MSG_ID_HEARTBEAT, M.MAVLINK_MSG_ID_SYS_STATUS
+SYSTEM_TIME, GPS_RAW_INT = M.MAVLINK_MSG_ID_SYSTEM_TIME, M.MAVLINK_MSG_ID_GPS_RAW_INT
+ATTITUDE, LOCAL_POSITION_NED = M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+GLOBAL_POSITION_INT, MISSION_CURRENT = M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_MISSION_CURRENT
+VFR_HUD, BATTERY_STATUS = M.MAVLINK_MSG_ID_VFR_HUD, M.MAVLINK_MSG_ID_BATTERY_STATUS
+HOME_POSITION, EXTENDED_SYS_STATE = M.MAVLINK_MSG_ID_HOME_POSITION, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
+AUTOPILOT_VERSION = M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+PROTOCOL_VERSION = 300  # MAVLink 2 common; not in this pymavlink dialect
 
 STREAMS = [HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT, ATTITUDE, LOCAL_POSITION_NED,
            GLOBAL_POSITION_INT, MISSION_CURRENT, VFR_HUD, BATTERY_STATUS, HOME_POSITION,
@@ -119,7 +127,7 @@ def compute_derived(st, prev_alt, dt, lat0, lon0, m_lat, m_lon, mpu, out):
         out[i, D_LAT] = lat0 + st[i, S_Y] * mpu / m_lat
         out[i, D_LON] = lon0 + st[i, S_X] * mpu / m_lon
         out[i, D_ALT] = st[i, S_ALT]
-        yaw = (0.5 * math.pi - psi) % (2.0 * math.pi)
+        yaw = _psi_to_yaw(psi)
         out[i, D_HDG] = yaw
         out[i, D_YAW] = yaw - 2.0 * math.pi if yaw > math.pi else yaw
         out[i, D_V] = v

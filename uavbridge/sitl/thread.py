@@ -1,4 +1,4 @@
-"""Start the SITL in this process (a thread) on free loopback ports, for demo and tests."""
+"""Start the SITL in this process (a thread) on free loopback ports, for demo, harness runs and tests."""
 
 from __future__ import annotations
 

@@ -41,7 +41,7 @@ def env_trace(mission: Mission, policy: str, episode: int = 0, episodes: int = 1
               seed: int | None = None) -> dict:
     """Episode ``episode`` of ``eval --episodes episodes --seed seed`` in the env: per step
     the UAV and target states (before the action), the observation and the action."""
-    from uavbridge.bridge.parity import env_policy
+    from uavbridge.harness.parity import env_policy
     from uavbridge.sim.env import UavEnv
     from uavbridge.sim.rollout import episode_slot
     seed = mission.seed if seed is None else seed
@@ -110,7 +110,7 @@ def wire_trace(mission_name: str, policy: str, episode: int = 0, episodes: int =
     record, the SITL's per-tick record and the report."""
     from uavbridge.bridge.controller import Flight, FlyOptions
     from uavbridge.bridge.policy import make_policy
-    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.sitl.thread import SitlThread
     m = load_mission(mission_name)
     seed = m.seed if seed is None else seed
     act, label = make_policy(policy, m)
@@ -122,7 +122,7 @@ def wire_trace(mission_name: str, policy: str, episode: int = 0, episodes: int =
             steps.append({"k": k, "t": t, "wall": time.monotonic(), "uav": v.uav.copy(),
                           "uav_ok": v.uav_ok.copy(), "tgt": v.tgt.copy(), "obs": obs.copy(),
                           "act": None if a is None else np.asarray(a, np.float64).copy(),
-                          "sp": self.sp.copy(), "outcome": outcome})
+                          "sp": self.stream.sp.copy(), "outcome": outcome})
 
     old = sys.getswitchinterval()
     sys.setswitchinterval(0.0005)

@@ -18,11 +18,8 @@ from uavbridge.mission import load_mission
 
 def env_policy(mission, policy: str):
     """The env-side policy of ``eval``: ``apf`` or a checkpoint's actor."""
-    from uavbridge.sim.rollout import apf_policy
-    if policy == "apf":
-        return apf_policy
-    from uavbridge.policies.common import load_policy, torch_policy
-    return torch_policy(load_policy(policy, mission)[0])
+    from uavbridge.policies.registry import env_policy as registered
+    return registered(policy, mission)[0]
 
 
 def env_episode(mission, policy: str, seed: int) -> dict:
@@ -35,7 +32,7 @@ def env_episode(mission, policy: str, seed: int) -> dict:
 
 def fly_episode(mission_name: str, policy: str, seed: int, speedup: float,
                 profile: str = "ardupilot") -> dict:
-    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.sitl.thread import SitlThread
     from uavbridge.commands.fly import fly
     m = load_mission(mission_name)
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
@@ -96,7 +93,7 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
                    profile: str = "ardupilot", lockstep: bool = True) -> dict:
     """``fly --episodes N --seed S`` (one in-process SITL, its scenario reset per episode)
     vs ``eval --episodes N --seed S``: the same episode set, summary figures compared."""
-    from uavbridge.bridge.sitl_runner import SitlThread
+    from uavbridge.sitl.thread import SitlThread
     from uavbridge.commands.fly import fly
     from uavbridge.sim.rollout import evaluate
     sys.setswitchinterval(0.0005)

@@ -66,5 +66,12 @@ class Verifier:
         return None
 
 
+def sign_outgoing(codec, key: bytes) -> None:
+    """Make pymavlink's ``codec`` sign every frame it packs with ``key``."""
+    codec.signing.secret_key = key
+    codec.signing.sign_outgoing = True
+    codec.signing.timestamp = now_timestamp()
+
+
 def pack_timestamp(ts: int) -> bytes:
     return struct.pack("<Q", ts)[:6]

@@ -1,7 +1,9 @@
 """Flight modes and how each autopilot profile encodes them in HEARTBEAT.custom_mode.
 
-ArduPlane numbers its modes (MANUAL 0 … GUIDED 15). PX4 packs a main mode into byte 2
-and a sub mode into byte 3 of custom_mode (``px4_custom_mode.h``).
+ArduPlane numbers its modes (pymavlink's ``PLANE_MODE_*``). PX4 packs a main mode into
+byte 2 and a sub mode into byte 3 of custom_mode (``px4_custom_mode.h``; pymavlink has no
+enum for them). The one table of both, for the SITL (encode what it flies) and the bridge
+(command a mode, read one back).
 """
 
 from __future__ import annotations
@@ -21,9 +23,9 @@ class Mode(enum.Enum):
     OFFBOARD = "OFFBOARD"  # streamed SET_POSITION_TARGET_* setpoints
 
 
-# ArduPlane mode numbers (ArduPlane/mode.h).
-APM_MODES = {Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.LOITER: 12,
-             Mode.TAKEOFF: 13, Mode.GUIDED: 15}
+APM_MODES = {Mode.MANUAL: mav.PLANE_MODE_MANUAL, Mode.AUTO: mav.PLANE_MODE_AUTO,
+             Mode.RTL: mav.PLANE_MODE_RTL, Mode.LOITER: mav.PLANE_MODE_LOITER,
+             Mode.TAKEOFF: mav.PLANE_MODE_TAKEOFF, Mode.GUIDED: mav.PLANE_MODE_GUIDED}
 _APM_DECODE = {v: k for k, v in APM_MODES.items()}
 
 # PX4 main modes and AUTO sub modes (px4_custom_mode.h).
@@ -72,6 +74,14 @@ class Profile:
             main, sub = PX4_MODES[mode]
             return (main << 16) | (sub << 24)
         return APM_MODES.get(mode, APM_MODES[Mode.GUIDED])  # OFFBOARD shows as GUIDED
+
+    def set_mode_params(self, mode: Mode) -> tuple[int, ...]:
+        """MAV_CMD_DO_SET_MODE param1.. for ``mode``: the custom-mode flag, then ArduPlane's
+        mode number, or PX4's main and sub mode."""
+        flag = _F.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.is_px4:
+            return (flag, *PX4_MODES[mode])
+        return (flag, APM_MODES[mode])
 
     def base_mode(self, mode: Mode, armed: bool) -> int:
         b = _F.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | _BASE_FLAGS[mode]

@@ -1,0 +1,117 @@
+"""The policy loop: one decision per mission ``dt`` of vehicle time, checked as the env
+checks a step.
+
+Decision ``k`` is taken at vehicle time ``t0 + k·dt`` as soon as telemetry newer than that
+instant has arrived (with lockstep: once the SITL's snapshot of that instant is in).
+Between decisions the current setpoints are re-sent at ``rate`` Hz (wall clock: the
+autopilots' setpoint timeouts are wall-clock). Step ``k`` is checked like the env checks
+it: hazards and the formation on the world at ``t0 + k·dt``, the hold counter, and
+:func:`~uavbridge.sim.outcome.episode_outcome`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from uavbridge.bridge.commander import Commander
+from uavbridge.bridge.setpoints import SetpointStream
+from uavbridge.bridge.sitl_control import Lockstep
+from uavbridge.bridge.worldview import WorldView
+from uavbridge.mission import Mission
+from uavbridge.sim.outcome import OUTCOME_NAMES, episode_outcome
+from uavbridge.sim.vehicle import S_PSI, action_to_setpoint
+
+
+class ControlLoop:
+    def __init__(self, cmd: Commander, view: WorldView, mission: Mission, act, lim,
+                 stream: SetpointStream, lockstep: Lockstep, *, rate_hz: float, max_steps: int,
+                 lost_after_s: float, end_on_outcome: bool, kill_after_steps: int | None,
+                 log_step: Callable, progress: Callable | None, notes: list[str]) -> None:
+        self.cmd, self.view, self.m, self.act, self.lim = cmd, view, mission, act, lim
+        self.stream, self.lockstep = stream, lockstep
+        self.rate_hz, self.max_steps, self.lost_after_s = rate_hz, max_steps, lost_after_s
+        self.end_on_outcome, self.kill_after_steps = end_on_outcome, kill_after_steps
+        self.log_step, self.progress, self.notes = log_step, progress, notes
+        self.latency_ms: list[float] = []
+        self.t0 = 0.0
+        self.steps = 0
+        self.ack_failures = 0
+
+    def run(self) -> dict:
+        cmd, v, m, stream, ls = self.cmd, self.view, self.m, self.stream, self.lockstep
+        f = cmd.fleet
+        dt = m.world.dt
+        max_steps = self.max_steps
+        resend = 1.0 / self.rate_hz
+        t0 = ls.t_hold if ls.active else f.clock
+        k, hold = 0, 0
+        outcome = None
+        min_sep, min_gap = math.inf, math.inf
+        lost_seen: set[int] = set()
+        collisions = 0
+        self.t0 = t0
+        while True:
+            cmd.check_stop()
+            now = time.monotonic()
+            wait = max(0.0, min(resend - (now - stream.last_send), 0.05))
+            got = cmd.pump(wait)
+            if f.acks:
+                self.ack_failures += sum(1 for a in f.acks if a[2] != mav.MAV_RESULT_ACCEPTED)
+                f.acks.clear()
+            for i in f.update_lost():
+                lost_seen.add(int(i))
+                cmd.link.stats[i].lost_events += 1
+                self.notes.append(f"vehicle {i + 1} lost (silent > {self.lost_after_s:g} s) at step {k}")
+            if f.lost.all():
+                outcome = "lost"
+                break
+            t_k = t0 + k * dt
+            if (ls.snapshot_in(t_k) if ls.active else f.clock > t_k + 1e-6):
+                rx_wall = max((w for _, _, w in got), default=time.monotonic())
+                f.fill(t_k, v.uav, v.uav_ok, v.tgt, v.tgt_ok)
+                v.geometry()
+                if k > 0:
+                    holds, col, out = v.check()
+                    hold = hold + 1 if holds else 0
+                    d, g = v.min_separation()
+                    min_sep, min_gap = min(min_sep, d), min(min_gap, g)
+                    collisions += int(col)
+                    outcome = OUTCOME_NAMES[episode_outcome(hold, m.task.hold_steps, col, out,
+                                                            k, max_steps)]
+                obs = v.observe(hold)
+                if outcome is not None and not self.end_on_outcome and k < max_steps:
+                    outcome = None
+                if outcome is not None:
+                    self.log_step(k, t_k, obs, None, hold, None, outcome)
+                    break
+                if self.kill_after_steps is not None and k >= self.kill_after_steps:
+                    outcome = "killed"
+                    break
+                act = np.asarray(self.act(v), dtype=np.float32)
+                for i in range(v.N):
+                    if v.uav_ok[i]:
+                        psi, spd = action_to_setpoint(float(act[i, 0]), float(act[i, 1]),
+                                                      v.uav[i, S_PSI], self.lim)
+                        stream.sp[i] = psi, spd, m.world.altitude
+                stream.send_all()
+                if ls.active:
+                    ls.grant(t_k + dt)
+                lat = (time.monotonic() - rx_wall) * 1e3
+                self.latency_ms.append(lat)
+                self.log_step(k, t_k, obs, act, hold, lat, None)
+                if self.progress:
+                    self.progress(k)
+                k += 1
+            elif time.monotonic() - stream.last_send >= resend:
+                stream.send_all()
+        self.steps = k
+        mpu = m.world.metres_per_unit
+        return dict(outcome=outcome, steps=k, handover_t=round(t0, 3), collisions=collisions,
+                    min_separation_m=None if not math.isfinite(min_sep) else min_sep * mpu,
+                    min_obstacle_gap_m=None if not math.isfinite(min_gap) else min_gap * mpu,
+                    lost=sorted(i + 1 for i in lost_seen), setpoint_nacks=self.ack_failures)
