@@ -19,7 +19,7 @@ target states, the setpoint guidance applied). :func:`compare` lines them up per
 * ``act_diff``: the bridge's action vs the env's at the same step;
 * ``gap_env_m`` / ``gap_wire_m``: smallest UAV–obstacle surface gap.
 
-``bench/trace_diff.py`` is the command line.
+``tools/trace_diff.py`` is the command line.
 """
 
 from __future__ import annotations

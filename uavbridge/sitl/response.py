@@ -6,7 +6,7 @@ end of the period (clipped to the turn-rate / bank limits), the speed ramps line
 (clipped to ``max_accel``), the position moves along the midpoint chord. Stepping the same
 function at the SITL's 50 Hz instead (``step_one(1/50)``) is a different vehicle: it turns
 at the full rate until the command is reached and then flies straight — up to 0.6 m and
-2° off the env after one period (measured with ``bench/trace_diff.py``), which the policy
+2° off the env after one period (measured with ``tools/trace_diff.py``), which the policy
 then amplifies.
 
 So a guided setpoint starts a *period* of ``τ``: the end state is the env's
