@@ -16,6 +16,8 @@ def main() -> None:
     for n in (1, PARALLEL_MIN_ENVS):
         env = UavEnv("s3", num_envs=n)
         env.step(np.zeros((n, env.num_uavs, 2), np.float32))
+    from uavbridge.sim.inner_loops import warm
+    warm()  # the JSBSim airframe's inner loops (which need no jsbsim to compile)
 
 
 if __name__ == "__main__":
