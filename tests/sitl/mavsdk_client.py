@@ -1,8 +1,10 @@
 """MAVSDK 4.x (ctypes, no mavsdk_server) client run as a subprocess by test_clients.py.
 
-Usage: mavsdk_client.py PORT LAT LON — connects udpin on PORT (the vehicle streams there),
-then: discovery, health_all_ok, param get/set, arm, takeoff, mission upload/download,
-offboard velocity segment. Prints one ``OK <step>`` line per step; exits non-zero on failure.
+Usage: mavsdk_client.py PORT LAT LON [--mission-only SYSID] — connects udpin on PORT (the
+vehicles stream there), then: discovery, health_all_ok, param get/set, arm, takeoff, mission
+upload/download, offboard velocity segment; with ``--mission-only``: discovery of system SYSID
+among several and a mission upload/download to it. Prints one ``OK <step>`` line per step;
+exits non-zero on failure.
 """
 
 import sys
@@ -25,10 +27,35 @@ def until(cond, timeout, what):
     raise SystemExit(f"FAIL {what}")
 
 
+def _system(m: Mavsdk, sysid: int):
+    end = time.monotonic() + 15
+    while time.monotonic() < end:
+        for s in m.get_systems():
+            if s.get_system_id() == sysid and s.has_autopilot():
+                return s
+        time.sleep(0.1)
+    raise SystemExit(f"FAIL discovery of system {sysid}")
+
+
+def _mission(system, lat: float, lon: float) -> None:
+    mr = MissionRaw(system)
+    items = [MissionItem(k, 6, 16, 1 if k == 0 else 0, 1, 0, 0, 0, float("nan"),
+                         int((lat + 0.001 * k) * 1e7), int(lon * 1e7), 40.0, 0) for k in range(3)]
+    mr.upload_mission(items)
+    back = mr.download_mission()
+    assert [(b.x, b.y, b.command) for b in back] == [(a.x, a.y, a.command) for a in items], back
+    print("OK mission", flush=True)
+
+
 def main() -> None:
     port, lat, lon = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
     m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     m.add_any_connection(f"udpin://127.0.0.1:{port}")
+    if sys.argv[4:5] == ["--mission-only"]:
+        _mission(_system(m, int(sys.argv[5])), lat, lon)
+        m.destroy()
+        print("DONE", flush=True)
+        return
     system = m.first_autopilot(15.0)
     if system is None:
         raise SystemExit("FAIL discovery")
@@ -40,13 +67,7 @@ def main() -> None:
     assert abs(par.get_param_float("MIS_TAKEOFF_ALT") - 35.0) < 1e-4
     assert par.get_param_int("MAV_SYS_ID") == 1
     print("OK param", flush=True)
-    mr = MissionRaw(system)
-    items = [MissionItem(k, 6, 16, 1 if k == 0 else 0, 1, 0, 0, 0, float("nan"),
-                         int((lat + 0.001 * k) * 1e7), int(lon * 1e7), 40.0, 0) for k in range(3)]
-    mr.upload_mission(items)
-    back = mr.download_mission()
-    assert [(b.x, b.y, b.command) for b in back] == [(a.x, a.y, a.command) for a in items], back
-    print("OK mission", flush=True)
+    _mission(system, lat, lon)
     act.arm()
     until(tel.armed, 5, "armed")
     print("OK arm", flush=True)

@@ -36,6 +36,13 @@ class Gcs:
         self.sock.sendto(buf, self.sitl.endpoints[i].addr)
         return buf
 
+    def send_all(self, msg) -> bytes:
+        """One datagram to every vehicle's socket, as QGC and MAVProxy (udpin) send."""
+        buf = msg.pack(self.mav)
+        for ep in self.sitl.endpoints:
+            self.sock.sendto(buf, ep.addr)
+        return buf
+
     def send_raw(self, i: int, buf: bytes) -> None:
         self.sock.sendto(buf, self.sitl.endpoints[i].addr)
 
@@ -85,3 +92,24 @@ def arm_and_takeoff(gcs: Gcs, i: int = 0, alt: float = 30.0) -> None:
     assert gcs.command(i, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(i, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt) == mav.MAV_RESULT_ACCEPTED
     gcs.wait("GLOBAL_POSITION_INT", i + 1, lambda m: m.relative_alt > (alt - 1) * 1000, timeout=20)
+
+
+REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+
+
+def mission_item(seq, cmd, lat=0.0, lon=0.0, alt=0.0, p1=0.0, frame=REL, mtype=0, sysid=1):
+    return mav.MAVLink_mission_item_int_message(sysid, 1, seq, frame, cmd, 0, 1, p1, 0, 0, 0,
+                                                int(lat * 1e7), int(lon * 1e7), alt, mtype)
+
+
+def upload(gcs: Gcs, items, mtype: int = 0, i: int = 0) -> int:
+    """Upload ``items`` to vehicle ``i``; the MISSION_ACK type."""
+    gcs.send(i, mav.MAVLink_mission_count_message(i + 1, 1, len(items), mtype))
+    while True:
+        m = gcs.wait("MISSION_REQUEST_INT", i + 1, None, 5) if items else None
+        if m is None:
+            break
+        gcs.send(i, items[m.seq])
+        if m.seq == len(items) - 1:
+            break
+    return gcs.wait("MISSION_ACK", i + 1, lambda m: m.mission_type == mtype).type

@@ -235,12 +235,13 @@ def test_targets_as_adsb_from_the_env_world(sitl_factory):
     assert later.flags & A.ADSB_FLAGS_VALID_COORDS
 
 
-def test_messages_for_another_fleet_vehicle_are_routed(sitl_factory):
+def test_messages_for_another_fleet_vehicle_are_left_to_it(sitl_factory):
+    # a GCS on one port sends each datagram to every vehicle: vehicle 2 gets its own copy
     sitl, gcs = sitl_factory(n=2)
     gcs.send(0, A.MAVLink_command_long_message(2, 1, A.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
-    ack = gcs.wait("COMMAND_ACK", 2, lambda m: m.command == A.MAV_CMD_COMPONENT_ARM_DISARM)
-    assert ack.result == A.MAV_RESULT_ACCEPTED and sitl.aps[1].armed and not sitl.aps[0].armed
-    assert sitl.counters["rx_routed"] == 1
+    msgs = gcs.collect(0.5)
+    assert not [m for m in msgs if m.get_type() == "COMMAND_ACK"]
+    assert not sitl.aps[1].armed and not sitl.aps[0].armed and sitl.counters["rx_not_for_us"] == 1
 
 
 def test_fast_frames_decode_like_pymavlink():

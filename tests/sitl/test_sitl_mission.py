@@ -4,27 +4,13 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from sitl_client import arm_and_takeoff
+from sitl_client import REL, arm_and_takeoff, mission_item, upload
 
 A = mav
-REL = A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
 def _item(seq, cmd, lat=0.0, lon=0.0, alt=0.0, p1=0.0, frame=REL, mtype=0):
-    return A.MAVLink_mission_item_int_message(1, 1, seq, frame, cmd, 0, 1, p1, 0, 0, 0,
-                                              int(lat * 1e7), int(lon * 1e7), alt, mtype)
-
-
-def upload(gcs, items, mtype=0, i=0):
-    gcs.send(i, A.MAVLink_mission_count_message(i + 1, 1, len(items), mtype))
-    while True:
-        m = gcs.wait("MISSION_REQUEST_INT", i + 1, None, 5) if items else None
-        if m is None:
-            break
-        gcs.send(i, items[m.seq])
-        if m.seq == len(items) - 1:
-            break
-    return gcs.wait("MISSION_ACK", i + 1, lambda m: m.mission_type == mtype).type
+    return mission_item(seq, cmd, lat, lon, alt, p1, frame, mtype)
 
 
 def download(gcs, mtype=0, i=0):
@@ -114,11 +100,13 @@ def test_battery_low_rtl(sitl_factory):
 def test_gcs_heartbeat_loss_rtl(sitl_factory):
     sitl, gcs = sitl_factory(n=1, speedup=10.0)
     gcs.set_param(0, "FENCE_ENABLE", 0, A.MAV_PARAM_TYPE_INT8)
+    gcs.set_param(0, "FS_GCS_ENABL", 1, A.MAV_PARAM_TYPE_INT8)  # ArduPlane ships it off
+    gcs.set_param(0, "FS_LONG_ACTN", 1, A.MAV_PARAM_TYPE_INT8)  # RTL (default 0: continue)
     gcs.set_param(0, "FS_LONG_TIMEOUT", 1.0)
     hb = A.MAVLink_heartbeat_message(A.MAV_TYPE_GCS, A.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
     gcs.send(0, hb)
     arm_and_takeoff(gcs, 0, 30)  # takes > 1 s only if slow; keep the GCS alive meanwhile
     gcs.send(0, hb)
     assert sitl.aps[0].mode.value == "LOITER" or sitl.aps[0].mode.value == "TAKEOFF"
-    gcs.wait("STATUSTEXT", 1, lambda m: "GCS heartbeat lost" in m.text, timeout=5)
+    gcs.wait("STATUSTEXT", 1, lambda m: m.text.startswith("GCS Failsafe On"), timeout=5)
     gcs.wait("HEARTBEAT", 1, lambda m: m.custom_mode == 11)

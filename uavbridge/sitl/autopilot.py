@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate
 from uavbridge.sitl.fence import Fence
-from uavbridge.mavlink.modes import Mode, Profile
+from uavbridge.mavlink.modes import WINGS_LEVEL, Mode, Profile
 from uavbridge.sitl.params import ParamTable
 
 SEV_INFO, SEV_NOTICE, SEV_WARNING, SEV_CRITICAL = (mav.MAV_SEVERITY_INFO, mav.MAV_SEVERITY_NOTICE,
@@ -31,6 +31,10 @@ _REL_FRAMES = {mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_
                mav.MAV_FRAME_GLOBAL_TERRAIN_ALT, mav.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}
 _AMSL_FRAMES = {mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT}
 NAV_FRAMES = _REL_FRAMES | _AMSL_FRAMES | {mav.MAV_FRAME_MISSION}
+# ArduPlane FS_LONG_ACTN (ArduPlane/defines.h failsafe_action_long) and the modes in which
+# Continue means carry on (elsewhere it means RTL)
+FS_LONG_CONTINUE, FS_LONG_RTL, FS_LONG_GLIDE, FS_LONG_PARACHUTE = 0, 1, 2, 3
+_APM_AUTO_MODES = {Mode.AUTO, Mode.RTL, Mode.LOITER, Mode.GUIDED, Mode.OFFBOARD}
 
 
 @dataclass
@@ -79,6 +83,7 @@ class Autopilot:
     radius_m: float | None = None  # loiter radius override (command), None: parameter
     alt_target: float = 0.0
     heading_hold: float | None = None        # GUIDED heading (math psi), None: circle centre
+    hold_psi: float = 0.0                    # a WINGS_LEVEL mode's heading (its entry heading)
     speed_override: float | None = None      # DO_CHANGE_SPEED, m/s
     takeoff_alt: float = 0.0
     takeoff_psi: float = 0.0
@@ -142,13 +147,16 @@ class Autopilot:
 
     # -- modes ----------------------------------------------------------------------------
     def set_mode(self, mode: Mode, s: np.ndarray, why: str = "") -> None:
-        if mode is Mode.LOITER or (mode is Mode.GUIDED and self.mode is not Mode.GUIDED):
+        if mode in (Mode.LOITER, Mode.CIRCLE) or mode in WINGS_LEVEL \
+                or (mode is Mode.GUIDED and self.mode is not Mode.GUIDED):
             self.centre = (float(s[S_X]), float(s[S_Y]))
             self.alt_target = float(s[S_ALT]) if self.flying else self.params.get("takeoff_alt")
             self.radius_m = None
             self.heading_hold = None
             self.sp = None
             self.guided_cmd = False
+        if mode in WINGS_LEVEL:
+            self.hold_psi = float(s[S_PSI])
         if mode is Mode.RTL:
             self.alt_target = self.params.get("rtl_alt")
             self.centre = self._rtl_point(s)
@@ -230,6 +238,8 @@ class Autopilot:
             return self.heading_hold, v, self.alt_target
         if m is Mode.MANUAL:
             return float(s[S_PSI]), v, float(s[S_ALT])
+        if m in WINGS_LEVEL:  # no stick input ever arrives: wings level, trimmed
+            return self.hold_psi, v, self.alt_target
         return self._circle(s, self.centre), v, self.alt_target
 
     @property
@@ -346,15 +356,8 @@ class Autopilot:
             self.guided_cmd = False
             self.say(SEV_CRITICAL, "Failsafe: setpoint timeout, LOITER")
             self.set_mode(Mode.LOITER, s, "failsafe")
-        # GCS heartbeat lost → RTL (only once a GCS has been seen, like the real ones)
-        if self.params.get("fs_gcs_enable") and self.gcs_last_wall is not None:
-            lost = wall - self.gcs_last_wall > self.params.get("fs_gcs_timeout")
-            if lost and not self.gcs_fs:
-                self.gcs_fs = True
-                self.say(SEV_CRITICAL, "Failsafe: GCS heartbeat lost, RTL")
-                self.set_mode(Mode.RTL, s, "failsafe")
-            elif not lost:
-                self.gcs_fs = False
+        if self.gcs_last_wall is not None:  # only once a GCS has been seen, like the real ones
+            self._gcs_failsafe(s, wall)
         # geofence → RTL
         if self.params.get("fence_enable") and self.params.get("fence_action"):
             what = self.fence.breach(float(s[S_X]), float(s[S_Y]))
@@ -369,6 +372,32 @@ class Autopilot:
             self.batt_fs = True
             self.say(SEV_CRITICAL, "Failsafe: battery low, RTL")
             self.set_mode(Mode.RTL, s, "battery")
+
+    def _gcs_failsafe(self, s: np.ndarray, wall: float) -> None:
+        """GCS heartbeat lost for the timeout: ArduPlane (FS_GCS_ENABL, FS_LONG_ACTN) or
+        PX4 (NAV_DLL_ACT ≠ 0: return)."""
+        lost = wall - self.gcs_last_wall > self.params.get("fs_gcs_timeout")
+        px4 = self.profile.is_px4
+        if not lost or not self.params.get("fs_gcs_enable"):
+            if self.gcs_fs:
+                self.gcs_fs = False
+                self.say(SEV_INFO, "Data link regained" if px4 else "GCS Failsafe Cleared")
+            return
+        if self.gcs_fs:
+            return
+        self.gcs_fs = True
+        if px4:
+            self.say(SEV_CRITICAL, "Connection to ground station lost, RTL")
+            return self.set_mode(Mode.RTL, s, "failsafe")
+        self.say(SEV_CRITICAL, "GCS Failsafe On: heartbeat lost")
+        act = int(self.params.get("fs_long_action"))
+        if self.mode is Mode.TAKEOFF or act == FS_LONG_PARACHUTE:  # ArduPlane: nothing (no chute)
+            return
+        if act == FS_LONG_GLIDE:
+            return self.set_mode(Mode.FBWA, s, "failsafe")
+        if act == FS_LONG_CONTINUE and self.mode in _APM_AUTO_MODES:
+            return  # carry on with the mission / guided point / loiter
+        self.set_mode(Mode.RTL, s, "failsafe")  # RTL, and Continue from a stick mode
 
     def battery_frac(self) -> float:
         cap = max(self.params.get("batt_capacity"), 1.0)

@@ -20,6 +20,7 @@ ACCEPTED, TEMP_REJECTED, DENIED = (mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_TEMPO
                                    mav.MAV_RESULT_DENIED)
 UNSUPPORTED, FAILED = mav.MAV_RESULT_UNSUPPORTED, mav.MAV_RESULT_FAILED
 FORCE_MAGIC = 21196
+INT32_MAX = 2**31 - 1
 
 
 class Cmd:
@@ -33,9 +34,9 @@ class Cmd:
         self.is_int = is_int
         alt0 = ctx.geo.alt0
         rel = True
-        if is_int:
-            self.lat = m.x * 1e-7 if m.x else None
-            self.lon = m.y * 1e-7 if m.y else None
+        if is_int:  # 0 or INT32_MAX: not given
+            self.lat = m.x * 1e-7 if m.x not in (0, INT32_MAX) else None
+            self.lon = m.y * 1e-7 if m.y not in (0, INT32_MAX) else None
             z = m.z
             rel = m.frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT)
         else:
@@ -130,10 +131,19 @@ def _reposition(ctx, i, c, addr):
     ap, s = ctx.aps[i], ctx.states[i]
     if not ap.flying:
         return TEMP_REJECTED
+    px4 = ctx.profile.is_px4
     if c.lat is None or c.lon is None:
-        return DENIED
+        if not px4:
+            return DENIED
+        # PX4: NaN lat/lon means "here" — QGC's change altitude (altitude given) keeps the
+        # point being held, its pause (all NaN) holds where the vehicle is now
+        holding = ap.mode in (Mode.GUIDED, Mode.LOITER) and c.alt is not None
+        x, y = ap.centre if holding else (float(s[S_X]), float(s[S_Y]))
+        c.lat, c.lon = ctx.geo.to_latlon(x, y)
+        if c.alt is None:
+            c.alt = float(s[S_ALT])
     if ap.mode is not Mode.GUIDED:
-        if ctx.profile.is_px4 or int(c.p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
+        if px4 or int(c.p[1]) & mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
             ap.set_mode(Mode.GUIDED, s)
         else:
             return TEMP_REJECTED  # ArduPlane repositions only in GUIDED unless told to switch
@@ -144,6 +154,20 @@ def _reposition(ctx, i, c, addr):
         ap.speed_override = c.p[0]
     if c.p[2] and math.isfinite(c.p[2]) and c.p[2] > 0:
         ap.radius_m = c.p[2]
+    return ACCEPTED
+
+
+def _mission_start(ctx, i, c, addr):
+    """ArduPlane: AUTO, mission or not (it circles without one). PX4: Mission mode and
+    arm, DENIED without a valid mission ("Mission start denied! No valid mission")."""
+    ap, s = ctx.aps[i], ctx.states[i]
+    if ctx.profile.is_px4:
+        if not ap.has_nav:
+            ap.say(mav.MAV_SEVERITY_CRITICAL, "Mission start denied! No valid mission")
+            return DENIED
+        if not ap.arm(s)[0]:
+            return TEMP_REJECTED
+    ap.set_mode(Mode.AUTO, s)
     return ACCEPTED
 
 
@@ -301,6 +325,7 @@ _HANDLERS = {
     mav.MAV_CMD_NAV_RETURN_TO_LAUNCH: _rtl,                  # 20
     mav.MAV_CMD_NAV_LOITER_UNLIM: _loiter_unlim,             # 17
     mav.MAV_CMD_DO_REPOSITION: _reposition,                  # 192
+    mav.MAV_CMD_MISSION_START: _mission_start,               # 300
     mav.MAV_CMD_DO_CHANGE_SPEED: _change_speed,              # 178
     mav.MAV_CMD_GUIDED_CHANGE_SPEED: _guided_only(_g_speed),     # 43000
     mav.MAV_CMD_GUIDED_CHANGE_ALTITUDE: _guided_only(_g_alt),    # 43001

@@ -6,6 +6,7 @@ Handlers see a :class:`~uavbridge.sitl.context.HandlerContext`, not the server; 
 
 from __future__ import annotations
 
+import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
@@ -18,6 +19,11 @@ from uavbridge.mavlink.modes import Mode
 
 M = mav
 PARAMS_PER_TICK = 8
+# MAVFTP opcodes and NAK error codes (mavlink.io "File Transfer Protocol"; not in the XML)
+FTP_TERMINATE_SESSION, FTP_RESET_SESSIONS, FTP_ACK, FTP_NAK = 1, 2, 128, 129
+FTP_PATH_OPS = {3, 4, 6, 8, 9, 10, 11, 12, 13, 14}  # list, open, create, remove, mkdir, rmdir, truncate, …
+FTP_SESSION_OPS = {5, 7, 15}                        # read, write, burst read
+FTP_ERR_INVALID_SESSION, FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 4, 7, 10
 
 
 class Inbound:
@@ -28,17 +34,13 @@ class Inbound:
         self._handlers = self._build_handlers()
 
     def dispatch(self, i: int, msg, addr, wall: float) -> None:
+        # QGC and MAVProxy (udpin) send every datagram to every vehicle that streams to
+        # them: a vehicle takes only what is addressed to it (target 0: to all), so a
+        # command is handled, and answered, exactly once.
         ts = getattr(msg, "target_system", None)
-        if ts is not None and ts != 0 and ts != i + 1:
-            if not 1 <= ts <= self.ctx.n:
-                self.ctx.counters["rx_not_for_us"] += 1
-                return
-            # A GCS on one UDP link (MAVProxy/QGC udpin) answers whichever vehicle spoke
-            # last: route to the addressee, as a MAVLink router on a shared link would.
-            self.ctx.counters["rx_routed"] += 1
-            i = ts - 1
         tc = getattr(msg, "target_component", None)
-        if tc is not None and tc not in (0, 1) and msg.id != M.MAVLINK_MSG_ID_COMMAND_ACK:
+        if (ts is not None and ts not in (0, i + 1)) or \
+                (tc is not None and tc not in (0, 1) and msg.id != M.MAVLINK_MSG_ID_COMMAND_ACK):
             self.ctx.counters["rx_not_for_us"] += 1
             return
         h = self._handlers.get(msg.id)
@@ -74,8 +76,8 @@ class Inbound:
         }
 
     def _on_heartbeat(self, i, m, addr, wall) -> None:
-        """A GCS heartbeat counts for every vehicle that talks to that GCS address: a GCS
-        on one UDP port sends it to whichever vehicle spoke last, not to all of them."""
+        """A GCS heartbeat counts for every vehicle that talks to that GCS address (not
+        every GCS sends its heartbeat to each vehicle)."""
         if m.type != M.MAV_TYPE_GCS:
             return
         self.ctx.aps[i].gcs_last_wall = wall
@@ -168,6 +170,8 @@ class Inbound:
 
     def _on_target_local(self, i, m, addr, wall) -> None:
         mask, f = m.type_mask, m.coordinate_frame
+        if f == M.MAV_FRAME_LOCAL_OFFSET_NED and not self.ctx.profile.is_px4 and not mask & 0b100:
+            return self._change_alt(i, -m.z)
         if f not in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED, M.MAV_FRAME_BODY_NED,
                      M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
             self.ctx.counters["setpoint_bad_frame"] += 1
@@ -191,6 +195,16 @@ class Inbound:
             return
         self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
 
+    def _change_alt(self, i: int, dz: float) -> None:
+        """ArduPlane reads a LOCAL_OFFSET_NED target (QGC's change altitude) in GUIDED as a
+        one-shot altitude change, not a setpoint stream: no setpoint timeout follows."""
+        ap = self.ctx.aps[i]
+        if ap.mode is not Mode.GUIDED or not math.isfinite(dz):
+            self.ctx.counters["setpoint_ignored"] += 1
+            return
+        ap.alt_target += dz
+        ap.say(M.MAV_SEVERITY_INFO, f"Change alt to {ap.alt_target:.1f}")
+
     def _on_target_global(self, i, m, addr, wall) -> None:
         mask, f = m.type_mask, m.coordinate_frame
         vel = pos = None
@@ -207,16 +221,21 @@ class Inbound:
         self._setpoint(i, Setpoint(vel=vel, pos=pos), wall)
 
     def _on_ftp(self, i, m, addr, wall) -> None:
-        """NAK every MAVFTP request (no file system): MAVProxy then falls back to PARAM_*."""
+        """MAVFTP without a file system: every path is FileNotFound — the one refusal on
+        which QGC (``@PARAM/param.pck``) and MAVProxy fall back to PARAM_* at once; session
+        operations have no session; resets are ACKed."""
         p = bytes(m.payload)
-        seq = int.from_bytes(p[0:2], "little")
+        seq, op = int.from_bytes(p[0:2], "little"), p[3]
         payload = bytearray(251)
         payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
         payload[2] = p[2]       # session
-        payload[3] = 129        # NAK
-        payload[4] = 1          # size
-        payload[5] = p[3]       # req_opcode
-        payload[12] = 1         # error: Fail
+        payload[5] = op         # req_opcode
+        if op in (FTP_TERMINATE_SESSION, FTP_RESET_SESSIONS):
+            payload[3] = FTP_ACK
+        else:
+            payload[3], payload[4] = FTP_NAK, 1
+            payload[12] = (FTP_ERR_FILE_NOT_FOUND if op in FTP_PATH_OPS else
+                           FTP_ERR_INVALID_SESSION if op in FTP_SESSION_OPS else FTP_ERR_UNKNOWN_COMMAND)
         self.ctx.reply(i, M.MAVLink_file_transfer_protocol_message(0, m.get_srcSystem(), m.get_srcComponent(),
                                                               list(payload)), addr)
 

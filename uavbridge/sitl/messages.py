@@ -15,6 +15,7 @@ from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y
 from uavbridge.sitl import telemetry as tm
 from uavbridge.sitl.autopilot import Autopilot
 from uavbridge.mavlink.codec import FastFrame, pack
+from uavbridge.mavlink.extra_messages import MAVLink_protocol_version_message
 from uavbridge.mavlink.geo import psi_to_yaw
 from uavbridge.mavlink.modes import Mode
 
@@ -70,8 +71,11 @@ class Messages:
                                               0.0, 0.0, float(r[D.D_YAWRATE]))
         if msgid == tm.HEARTBEAT:
             fs = ap.gcs_fs or ap.fence_fs or ap.batt_fs
+            # ArduPlane is ACTIVE only when flying (QGC reads armed + ACTIVE as airborne);
+            # PX4 whenever armed
+            active = ap.armed and (ap.flying or s.profile.is_px4)
             status = (M.MAV_STATE_CRITICAL if fs and ap.armed else
-                      M.MAV_STATE_ACTIVE if ap.armed else M.MAV_STATE_STANDBY)
+                      M.MAV_STATE_ACTIVE if active else M.MAV_STATE_STANDBY)
             return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, s.profile.autopilot,
                                                s.profile.base_mode(ap.mode, ap.armed),
                                                s.profile.custom_mode(ap.mode), status, 3)
@@ -136,7 +140,7 @@ class Messages:
                                                        [0] * 8, [0] * 8, [0] * 8, 0, 0, 0x5500 + i + 1,
                                                        [0] * 18)
         if msgid == tm.PROTOCOL_VERSION:
-            return M.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8)
+            return MAVLink_protocol_version_message(200, 100, 200)
         raise KeyError(msgid)
 
     @staticmethod

@@ -8,6 +8,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from uavbridge.mavlink.codec import pack
 from uavbridge.sitl import telemetry as tm
 from uavbridge.sitl.autopilot import Autopilot
+from uavbridge.sitl.faults import FaultLog
 from uavbridge.sitl.messages import Messages
 from uavbridge.sitl.transport import UdpEndpoint
 
@@ -17,9 +18,10 @@ M = mav
 class Outbound:
     def __init__(self, endpoints: list[UdpEndpoint], codecs: list, msgs: Messages,
                  aps: list[Autopilot], sched: tm.Scheduler, fast: dict | None,
-                 pending_oneshot: list) -> None:
+                 pending_oneshot: list, faults: FaultLog) -> None:
         self.endpoints, self.codecs, self.msgs, self.aps = endpoints, codecs, msgs, aps
         self.sched, self.fast, self.pending_oneshot = sched, fast, pending_oneshot
+        self.faults = faults
         self._last_hb_state = [(ap.mode, ap.armed) for ap in aps]
 
     def reply(self, i: int, msg, addr) -> None:
@@ -70,7 +72,11 @@ class Outbound:
             jobs = list(self.pending_oneshot)
             self.pending_oneshot.clear()  # the handlers append to this very list
             for i, msgid, addr in jobs:
-                self.reply(i, self.msgs.build(msgid, i), addr)
+                try:  # a requested answer that fails to build is a handler fault, not a crash
+                    self.reply(i, self.msgs.build(msgid, i), addr)
+                except Exception as e:
+                    cls = M.mavlink_map.get(msgid)
+                    self.faults.record(f"answering {cls.msgname if cls else msgid}", e)
 
     def snapshot(self, tick: int) -> None:
         """Lockstep: every vehicle's position and attitude and every target, all of ``tick``."""

@@ -40,9 +40,9 @@ def _table(profile: str, vmin: float, vmax: float, cruise: float, loiter_r: floa
         ("TKOFF_ALT", 30.0, REAL32, "takeoff_alt"),
         ("RTL_ALTITUDE", 60.0, REAL32, "rtl_alt"),
         ("ARMING_CHECK", 1, INT32, "arming_check"),
-        ("FS_GCS_ENABL", 1, INT8, "fs_gcs_enable"),
+        ("FS_GCS_ENABL", 0, INT8, "fs_gcs_enable"),  # ArduPlane ships the GCS failsafe off
         ("FS_LONG_TIMEOUT", 5.0, REAL32, "fs_gcs_timeout"),
-        ("FS_LONG_ACTN", 1, INT8, None),
+        ("FS_LONG_ACTN", 0, INT8, "fs_long_action"),  # 0 Continue, 1 RTL, 2 Glide, 3 Parachute
         ("GUID_TIMEOUT", 3.0, REAL32, "setpoint_timeout"),
         ("FENCE_ENABLE", 1, INT8, "fence_enable"),
         ("FENCE_ACTION", 1, INT8, "fence_action"),

@@ -12,10 +12,8 @@ from __future__ import annotations
 
 import math
 import selectors
-import sys
 import threading
 import time
-import traceback
 from collections import Counter, deque
 
 import numpy as np
@@ -28,6 +26,7 @@ from uavbridge.mavlink.codec import FastFrame
 from uavbridge.sitl.messages import Messages
 from uavbridge.sitl.autopilot import Autopilot
 from uavbridge.sitl.clock import SimClock
+from uavbridge.sitl.faults import FaultLog
 from uavbridge.sitl.fence import fence_from_items
 from uavbridge.mavlink.geo import Geo
 from uavbridge.sitl.context import HandlerContext
@@ -126,12 +125,12 @@ class Sitl:
         self._next_target_t = w.dt
         self._target_every = self.sched.ticks(opt.target_rate_hz)
         self._wall_1hz = 0.0
-        self._errors_reported: set[str] = set()
+        self.faults = FaultLog(self.counters)
         self.unix0 = time.time()
         self.started = threading.Event()
         self.msgs = Messages(self)
         self.out = Outbound(self.endpoints, self.codecs, self.msgs, self.aps, self.sched,
-                            self._fast, self.pending_oneshot)
+                            self._fast, self.pending_oneshot, self.faults)
         self.reply, self.broadcast = self.out.reply, self.out.broadcast
         self.ctx = HandlerContext(
             n=n, aps=self.aps, states=self.states, missions=self.missions, endpoints=self.endpoints,
@@ -398,9 +397,4 @@ class Sitl:
             try:
                 self.inbound.dispatch(idx, msg, addr, wall)
             except Exception as e:  # a bug must not take N vehicles down; loud and counted
-                cnt["handler_error"] += 1
-                name = msg.get_type()
-                if name not in self._errors_reported:
-                    self._errors_reported.add(name)
-                    print(f"sitl: vehicle {idx + 1}: error handling {name}: {e!r}", file=sys.stderr)
-                    traceback.print_exc()
+                self.faults.record(f"handling {msg.get_type()}", e)

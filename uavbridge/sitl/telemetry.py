@@ -12,6 +12,7 @@ import math
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from uavbridge.mavlink.extra_messages import MAVLINK_MSG_ID_PROTOCOL_VERSION
 from uavbridge.mavlink.geo import psi_to_yaw
 from uavbridge.sim.jit import jit
 from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, S_X, S_Y
@@ -27,7 +28,7 @@ GLOBAL_POSITION_INT, MISSION_CURRENT = M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.M
 VFR_HUD, BATTERY_STATUS = M.MAVLINK_MSG_ID_VFR_HUD, M.MAVLINK_MSG_ID_BATTERY_STATUS
 HOME_POSITION, EXTENDED_SYS_STATE = M.MAVLINK_MSG_ID_HOME_POSITION, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
 AUTOPILOT_VERSION = M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-PROTOCOL_VERSION = 300  # MAVLink 2 common; not in this pymavlink dialect
+PROTOCOL_VERSION = MAVLINK_MSG_ID_PROTOCOL_VERSION  # common.xml; not in this pymavlink dialect
 
 STREAMS = [HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT, ATTITUDE, LOCAL_POSITION_NED,
            GLOBAL_POSITION_INT, MISSION_CURRENT, VFR_HUD, BATTERY_STATUS, HOME_POSITION,
@@ -72,44 +73,56 @@ CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILIT
 
 
 class Scheduler:
+    """Intervals and due times in (fractional) ticks: a stream due every 2.5 ticks goes out
+    after 2 and 3 ticks alternately, so any rate up to the tick rate holds exactly on
+    average (20 Hz at a 50 Hz tick is 20 Hz, not 25)."""
+
     def __init__(self, n: int, tick_hz: float, rates: dict[int, float]) -> None:
         self.tick_hz = tick_hz
-        self.default = {m: self.ticks(r) for m, r in rates.items()}
-        self.interval = np.zeros((n, len(STREAMS)), dtype=np.int64)
+        self.default = {m: self.interval_ticks(r) for m, r in rates.items()}
+        self.interval = np.zeros((n, len(STREAMS)))
         for m, k in COL.items():
-            self.interval[:, k] = self.default.get(m, 0)
-        self.due = np.where(self.interval > 0, np.arange(n)[:, None] % np.maximum(self.interval, 1), 0)
+            self.interval[:, k] = self.default.get(m, 0.0)
+        # the first telemetry goes out after tick 1 (sim time runs from 0)
+        self.due = 1.0 + np.where(self.interval > 0, np.arange(n)[:, None] % np.maximum(self.interval, 1), 0.0)
 
     def ticks(self, rate_hz: float) -> int:
-        """Hz → interval in ticks; 0 = off; faster than the tick rate runs every tick."""
+        """Hz → a whole interval in ticks for tick-counting callers; 0 = off."""
         if rate_hz <= 0:
             return 0
         return max(1, int(round(self.tick_hz / rate_hz)))
 
+    def interval_ticks(self, rate_hz: float) -> float:
+        """Hz → interval in ticks; 0 = off; faster than the tick rate runs every tick."""
+        return 0.0 if rate_hz <= 0 else max(1.0, self.tick_hz / rate_hz)
+
     def set_interval_us(self, i: int, msgid: int, us: float, tick: int) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, else µs."""
-        if msgid not in COL:
+        if msgid not in COL or not math.isfinite(us):
             return False
         k = COL[msgid]
         if us < 0:
-            t = 0
+            t = 0.0
         elif us == 0:
-            t = self.default.get(msgid, 0)
+            t = self.default.get(msgid, 0.0)
         else:
-            t = max(1, int(round(us * 1e-6 * self.tick_hz)))
+            t = max(1.0, us * 1e-6 * self.tick_hz)
         self.interval[i, k] = t
-        self.due[i, k] = tick + (t if t else 0)
+        self.due[i, k] = tick + t
         return True
 
     def interval_us(self, i: int, msgid: int) -> int:
-        t = int(self.interval[i, COL[msgid]])
-        return -1 if t == 0 else int(t * 1e6 / self.tick_hz)
+        """The interval in force (µs), -1 if off."""
+        t = float(self.interval[i, COL[msgid]])
+        return -1 if t == 0 else int(round(t * 1e6 / self.tick_hz))
 
     def pop_due(self, tick: int) -> tuple[np.ndarray, np.ndarray]:
         hit = (self.interval > 0) & (self.due <= tick)
         ii, kk = np.nonzero(hit)
         if len(ii):
-            self.due[ii, kk] = tick + self.interval[ii, kk]
+            nxt = self.due[ii, kk] + self.interval[ii, kk]
+            # accumulate (exact average); re-anchor a stream that fell behind (no burst)
+            self.due[ii, kk] = np.where(nxt > tick, nxt, tick + self.interval[ii, kk])
         return ii, kk
 
 
