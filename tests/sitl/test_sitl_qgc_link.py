@@ -87,6 +87,29 @@ def test_a_raising_handler_or_answer_never_stops_the_sitl(sitl_factory, capfd):
     assert err.count("error answering AUTOPILOT_VERSION") == 1
 
 
+def test_fault_log_prints_once_per_kind_then_a_summary_per_interval(capfd, monkeypatch):
+    from collections import Counter
+
+    from uavbridge.sitl import faults
+    now = [100.0]
+    monkeypatch.setattr(faults.time, "monotonic", lambda: now[0])
+    log = faults.FaultLog(Counter())
+    for k in range(5):
+        try:
+            raise ValueError(k)
+        except ValueError as e:
+            log.record("handling X", e)
+        now[0] += 1.0
+    now[0] += faults.SUMMARY_S
+    try:
+        raise ValueError("late")
+    except ValueError as e:
+        log.record("handling X", e)
+    err = capfd.readouterr().err
+    assert log.counters["handler_error"] == 6
+    assert err.count("sitl: error handling X") == 2 and "5 more" in err.splitlines()[-1]
+
+
 # -- one GCS port, every datagram to every vehicle (QGC, MAVProxy udpin) ---------------------
 def _count(msgs, mtype, **want):
     return [m for m in msgs if m.get_type() == mtype
