@@ -69,11 +69,15 @@ def test_lossy_link_still_completes(sitl_env):
 def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path, profile):
     """PX4: the offboard setpoint-timeout failsafe → LOITER (HOLD). ArduPilot: GUIDED
     heading/speed commands stop → LOITER after GUID_TIMEOUT (3 s), and the GCS-heartbeat
-    failsafe (5 s) then sends them home (RTL) — which one a vehicle shows first depends on
+    failsafe (5 s; FS_GCS_ENABL 1, FS_LONG_ACTN 1 set here) then sends them home (RTL) — which one a vehicle shows first depends on
     when it last heard the bridge's heartbeat, so only the final mode is asserted."""
     # from the ground: a bridge started seconds after an airborne SITL would find its loitering
     # vehicles near (or past) the south bound already
     sitl, connect, _ = sitl_env(speedup=5.0, profile=profile)
+    if profile == "ardupilot":  # ArduPlane ships the GCS failsafe off, its action Continue
+        for ap in sitl.aps:
+            ap.params.set_key("fs_gcs_enable", 1)
+            ap.params.set_key("fs_long_action", 1)  # RTL
     path = tmp_path / "f.mcap"
     flying = Mode.OFFBOARD if profile == "px4" else Mode.GUIDED
     after = Mode.LOITER if profile == "px4" else Mode.RTL

@@ -3,12 +3,16 @@ conftest modules when the whole suite runs)."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
+import threading
 import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
+from uavbridge.sitl.thread import free_udp_port
 
 
 class Gcs:
@@ -92,6 +96,26 @@ def arm_and_takeoff(gcs: Gcs, i: int = 0, alt: float = 30.0) -> None:
     assert gcs.command(i, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(i, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt) == mav.MAV_RESULT_ACCEPTED
     gcs.wait("GLOBAL_POSITION_INT", i + 1, lambda m: m.relative_alt > (alt - 1) * 1000, timeout=20)
+
+
+@contextlib.contextmanager
+def running_sitl(**kw):
+    """A SITL in a thread streaming to a free GCS port, for a real client listening there;
+    yields (sitl, port) and stops it on exit."""
+    port = free_udp_port()
+    sitl = Sitl(SitlOptions(**{"gcs_port": port, "api_port_base": 0, "local_port_base": 0,
+                               "tracker_port": 0, **kw}))
+    sitl.open()
+    stop = threading.Event()
+    th = threading.Thread(target=sitl.run, args=(stop,), daemon=True)
+    th.start()
+    try:
+        yield sitl, port
+    finally:
+        stop.set()
+        th.join(5)
+        sitl.close()
+        assert not th.is_alive()
 
 
 REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT

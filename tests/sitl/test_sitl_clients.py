@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
 import queue
 import subprocess
@@ -13,30 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from uavbridge.sitl.options import SitlOptions
-from uavbridge.sitl.server import Sitl
-from uavbridge.sitl.thread import free_udp_port
+from sitl_client import running_sitl
 
 HERE = Path(__file__).parent
 BIN = Path(sys.executable).parent
-
-
-@contextlib.contextmanager
-def running_sitl(**kw):
-    port = free_udp_port()
-    sitl = Sitl(SitlOptions(**{"gcs_port": port, "api_port_base": 0, "local_port_base": 0,
-                               "tracker_port": 0, **kw}))
-    sitl.open()
-    stop = threading.Event()
-    th = threading.Thread(target=sitl.run, args=(stop,), daemon=True)
-    th.start()
-    try:
-        yield sitl, port
-    finally:
-        stop.set()
-        th.join(5)
-        sitl.close()
-        assert not th.is_alive()
 
 
 @pytest.mark.skipif(not (BIN / "mavproxy.py").exists(), reason="MAVProxy not installed (scripts/setup.sh)")

@@ -15,7 +15,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 from pymavlink.generator.mavcrc import x25crc
 
-from sitl_client import mission_item
+from sitl_client import mission_item, running_sitl
 
 A = mav
 HERE = Path(__file__).parent
@@ -163,7 +163,6 @@ def test_mission_upload_to_one_of_six_requests_each_item_once(sitl_factory):
 @pytest.mark.skipif(__import__("importlib").util.find_spec("mavsdk") is None,
                     reason="mavsdk not installed (scripts/setup.sh)")
 def test_mavsdk_mission_raw_upload_to_one_of_six_over_the_gcs_port():
-    from test_sitl_clients import running_sitl
     with running_sitl(n=6, profile="px4", speedup=2.0) as (sitl, port):
         lat, lon = sitl.geo.to_latlon(0.0, 0.0)
         r = subprocess.run([sys.executable, str(HERE / "mavsdk_client.py"), str(port), str(lat), str(lon),
