@@ -3,12 +3,16 @@ conftest modules when the whole suite runs)."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
+import threading
 import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
+from uavbridge.sitl.thread import free_udp_port
 
 
 class Gcs:
@@ -34,6 +38,13 @@ class Gcs:
     def send(self, i: int, msg) -> bytes:
         buf = msg.pack(self.mav)
         self.sock.sendto(buf, self.sitl.endpoints[i].addr)
+        return buf
+
+    def send_all(self, msg) -> bytes:
+        """One datagram to every vehicle's socket, as QGC and MAVProxy (udpin) send."""
+        buf = msg.pack(self.mav)
+        for ep in self.sitl.endpoints:
+            self.sock.sendto(buf, ep.addr)
         return buf
 
     def send_raw(self, i: int, buf: bytes) -> None:
@@ -85,3 +96,44 @@ def arm_and_takeoff(gcs: Gcs, i: int = 0, alt: float = 30.0) -> None:
     assert gcs.command(i, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
     assert gcs.command(i, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt) == mav.MAV_RESULT_ACCEPTED
     gcs.wait("GLOBAL_POSITION_INT", i + 1, lambda m: m.relative_alt > (alt - 1) * 1000, timeout=20)
+
+
+@contextlib.contextmanager
+def running_sitl(**kw):
+    """A SITL in a thread streaming to a free GCS port, for a real client listening there;
+    yields (sitl, port) and stops it on exit."""
+    port = free_udp_port()
+    sitl = Sitl(SitlOptions(**{"gcs_port": port, "api_port_base": 0, "local_port_base": 0,
+                               "tracker_port": 0, **kw}))
+    sitl.open()
+    stop = threading.Event()
+    th = threading.Thread(target=sitl.run, args=(stop,), daemon=True)
+    th.start()
+    try:
+        yield sitl, port
+    finally:
+        stop.set()
+        th.join(5)
+        sitl.close()
+        assert not th.is_alive()
+
+
+REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+
+
+def mission_item(seq, cmd, lat=0.0, lon=0.0, alt=0.0, p1=0.0, frame=REL, mtype=0, sysid=1):
+    return mav.MAVLink_mission_item_int_message(sysid, 1, seq, frame, cmd, 0, 1, p1, 0, 0, 0,
+                                                int(lat * 1e7), int(lon * 1e7), alt, mtype)
+
+
+def upload(gcs: Gcs, items, mtype: int = 0, i: int = 0) -> int:
+    """Upload ``items`` to vehicle ``i``; the MISSION_ACK type."""
+    gcs.send(i, mav.MAVLink_mission_count_message(i + 1, 1, len(items), mtype))
+    while True:
+        m = gcs.wait("MISSION_REQUEST_INT", i + 1, None, 5) if items else None
+        if m is None:
+            break
+        gcs.send(i, items[m.seq])
+        if m.seq == len(items) - 1:
+            break
+    return gcs.wait("MISSION_ACK", i + 1, lambda m: m.mission_type == mtype).type
