@@ -62,18 +62,24 @@ def test_lossy_link_still_completes(sitl_env):
     assert relay.dropped > 100
     assert not r["lost"] and not any(link["lost"] for link in r["links"]), r["notes"]
     assert r["steps"] == 24, (r["outcome"], r["steps"])
-    assert r["steps"] == 24 or r["success"]
+    # the hand-back command got through the lossy link too (acknowledged, or retried until it was)
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps), [ap.mode for ap in sitl.aps]
+    assert not any("LOITER" in n for n in r["notes"]), r["notes"]
 
 
 @pytest.mark.parametrize("profile", ["px4", "ardupilot"])
 def test_killed_bridge_leaves_vehicles_loitering(sitl_env, tmp_path, profile):
     """PX4: the offboard setpoint-timeout failsafe → LOITER (HOLD). ArduPilot: GUIDED
     heading/speed commands stop → LOITER after GUID_TIMEOUT (3 s), and the GCS-heartbeat
-    failsafe (5 s) then sends them home (RTL) — which one a vehicle shows first depends on
+    failsafe (5 s; FS_GCS_ENABL 1, FS_LONG_ACTN 1 set here) then sends them home (RTL) — which one a vehicle shows first depends on
     when it last heard the bridge's heartbeat, so only the final mode is asserted."""
     # from the ground: a bridge started seconds after an airborne SITL would find its loitering
     # vehicles near (or past) the south bound already
     sitl, connect, _ = sitl_env(speedup=5.0, profile=profile)
+    if profile == "ardupilot":  # ArduPlane ships the GCS failsafe off, its action Continue
+        for ap in sitl.aps:
+            ap.params.set_key("fs_gcs_enable", 1)
+            ap.params.set_key("fs_long_action", 1)  # RTL
     path = tmp_path / "f.mcap"
     flying = Mode.OFFBOARD if profile == "px4" else Mode.GUIDED
     after = Mode.LOITER if profile == "px4" else Mode.RTL
