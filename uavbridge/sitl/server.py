@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import selectors
+import sys
 import threading
 import time
 from collections import Counter, deque
@@ -216,7 +217,9 @@ class Sitl:
         ap.flying = ap.armed = False
         ap.crashed = True
         ap.say(M.MAV_SEVERITY_CRITICAL, "Crash: the airframe diverged or hit the ground")
-        print(f"sitl: vehicle {i + 1} crashed (JSBSim airframe)", file=sys.stderr)
+        self.counters["crashed"] += 1
+        print(f"sitl: vehicle {i + 1} crashed (JSBSim airframe); the others fly on",
+              file=sys.stderr)
 
     def param_changed(self, i: int, name: str, value: float) -> None:
         """PARAM_SET: a realism parameter (``sitl/realism.py``) changes vehicle ``i``'s
