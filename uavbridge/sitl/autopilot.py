@@ -83,6 +83,8 @@ class Autopilot:
     radius_m: float | None = None  # loiter radius override (command), None: parameter
     alt_target: float = 0.0
     heading_hold: float | None = None        # GUIDED heading (math psi), None: circle centre
+    heading_on_course: bool = True           # GUIDED_CHANGE_HEADING param1: 0 course, 1 heading
+    heading_accel: float = 0.05              # its param3, m/s² (ArduPlane floors it at 0.05)
     hold_psi: float = 0.0                    # a WINGS_LEVEL mode's heading (its entry heading)
     speed_override: float | None = None      # DO_CHANGE_SPEED, m/s
     takeoff_alt: float = 0.0
@@ -102,6 +104,7 @@ class Autopilot:
     gcs_fs: bool = False
     fence_fs: bool = False
     batt_fs: bool = False
+    crashed: bool = False  # --model jsbsim: the airframe diverged or hit the ground
     events: list[tuple[int, str]] = field(default_factory=list)
     mission_changed: bool = False
     home_changed: bool = False
@@ -190,6 +193,9 @@ class Autopilot:
     def arm(self, s: np.ndarray) -> tuple[bool, str]:
         if self.armed:
             return True, ""
+        if self.crashed:
+            self.say(SEV_CRITICAL, "PreArm: crashed (a scenario reset restores it)")
+            return False, "crashed"
         if self.params.get("arming_check") and not self.healthy:
             self.say(SEV_CRITICAL, "PreArm: GPS: no fix")
             return False, "gps"
