@@ -36,19 +36,14 @@ from torch import nn
 
 from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import Mission, load_mission
+# torch-free, so the .onnx loader (uavbridge/bridge/onnx_policy.py) checks the same things
+from uavbridge.policies.compat import ACTION_SPEC, check_compatible
 from uavbridge.policies.nets import ACTOR_FRAMES, actor_net
 from uavbridge.sim.obs_spec import OBS_DIM, spec_dict
 
 FORMAT = "uavbridge-policy"
 FORMAT_VERSION = 1
 POLICIES_DIR = Path(__file__).resolve().parent
-ACTION_SPEC = {
-    "dim": 2,
-    "low": -1.0,
-    "high": 1.0,
-    "meaning": "commanded velocity vector: direction = heading, |a| clipped to 1 maps to "
-               "speed in [uav.min_speed, uav.max_speed]",
-}
 EVAL_SEED_OFFSET = 10_000
 """Evaluation during training uses env seed ``EVAL_SEED_OFFSET + train seed``: episodes
 drawn from a seed no training env uses."""
@@ -264,33 +259,6 @@ def read_checkpoint(path: str | Path) -> dict:
         if key not in meta:
             raise CheckpointError(f"{path}: checkpoint metadata lacks '{key}'")
     return blob
-
-
-def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_mission: bool
-                     ) -> None:
-    spec = spec_dict()
-    got = meta["obs_spec"]
-    if not isinstance(got, dict) or got.get("version") != spec["version"]:
-        v = got.get("version") if isinstance(got, dict) else got
-        raise CheckpointError(f"{path}: trained on observation spec v{v}, this uavbridge "
-                              f"builds v{spec['version']}")
-    if got.get("dim") != spec["dim"] or list(got.get("fields", [])) != spec["fields"]:
-        raise CheckpointError(f"{path}: observation fields differ from this uavbridge's "
-                              f"(dim {got.get('dim')} vs {spec['dim']})")
-    a = meta["action_spec"]
-    if not isinstance(a, dict) or (a.get("dim"), a.get("low"), a.get("high")) != (
-            ACTION_SPEC["dim"], ACTION_SPEC["low"], ACTION_SPEC["high"]):
-        raise CheckpointError(f"{path}: action spec {a} differs from this uavbridge's")
-    if strict_mission:
-        if meta["mission"] != mission.name:
-            raise CheckpointError(f"{path}: trained for mission '{meta['mission']}', not "
-                                  f"'{mission.name}' (pass --mission {meta['mission']})")
-        # Checkpoints before flight_hash existed recorded only the whole mission's hash.
-        key, now = (("flight_hash", mission.flight_hash) if "flight_hash" in meta
-                    else ("mission_hash", mission.content_hash))
-        if meta[key] != now:
-            raise CheckpointError(f"{path}: mission '{mission.name}' changed since training "
-                                  f"(content hash {str(meta[key])[:12]} vs {now[:12]})")
 
 
 def load_policy(path: str | Path, mission: Mission, strict_mission: bool = True,

@@ -26,6 +26,14 @@ def make_policy(name: str, mission: Mission, strict_mission: bool = True) -> tup
             return apf_action(w.force)
         apf.meta = {"algo": "apf"}
         return apf, "apf"
+    if str(name).endswith(".onnx"):  # torch-free: onnxruntime (policies/onnx_actor.py)
+        from uavbridge.policies.onnx_actor import load_onnx_actor
+        actor, meta = load_onnx_actor(name, mission, strict_mission=strict_mission)
+
+        def act_onnx(w) -> np.ndarray:
+            return actor(w.obs)
+        act_onnx.meta = meta
+        return act_onnx, f"{Path(name).name} ({meta.get('algo', '?')}, onnx)"
     try:
         from uavbridge.policies.common import load_policy, resolve_policy_path
     except ImportError:  # pragma: no cover - the policies package is part of uavbridge

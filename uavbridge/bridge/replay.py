@@ -27,35 +27,30 @@ def load_flight(path: str) -> dict:
     return {"meta": meta, "steps": steps, "report": report}
 
 
-def _draw(ax, fl: dict, upto: int) -> None:
-    import matplotlib.patches as mp
+def scene(fl: dict, upto: int):
+    """The first ``upto`` decisions of a flight as a :class:`~uavbridge.sim.draw.Scene`."""
+    import numpy as np
+
+    from uavbridge.sim.draw import Scene, Track
     meta, steps = fl["meta"], fl["steps"][:upto]
-    x0, x1, y0, y1 = meta["bounds"]
+
+    def track(key: str, i: int) -> Track:
+        rows = [(s[key][i][:2], s.get("t_vehicle", s.get("k", 0) * meta["dt"])) for s in steps
+                if s[f"{key}_ok"][i]]
+        return Track(np.array([r[0] for r in rows], float).reshape(-1, 2),
+                     np.array([r[1] for r in rows], float))
+    return Scene(bounds=tuple(meta["bounds"]), metres_per_unit=meta.get("metres_per_unit", 1.0),
+                 uavs=[track("uav", i) for i in range(meta["vehicles"])],
+                 targets=[track("tgt", j) for j in range(meta["targets"])],
+                 obstacles=[tuple(o) for o in meta["obstacles"]], ring=tuple(meta["ring"]),
+                 uav_radius=meta["uav_radius"])
+
+
+def _draw(ax, fl: dict, upto: int) -> None:
+    from uavbridge.sim.draw import draw_scene
+    meta, steps = fl["meta"], fl["steps"][:upto]
     ax.clear()
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.add_patch(mp.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1.0, ec="k"))
-    for x, y, r in meta["obstacles"]:
-        ax.add_patch(mp.Circle((x, y), r, color="0.55", alpha=0.7))
-    n, T = meta["vehicles"], meta["targets"]
-    cm = __import__("matplotlib").colormaps["tab10"]
-    for i in range(n):
-        pts = [s["uav"][i][:2] for s in steps if s["uav_ok"][i]]
-        if pts:
-            xs, ys = zip(*pts)
-            ax.plot(xs, ys, "-", lw=1.0, color=cm(i % 10))
-            ax.plot(xs[-1], ys[-1], "o", ms=5, color=cm(i % 10))
-            ax.add_patch(mp.Circle((xs[-1], ys[-1]), meta["uav_radius"], fill=False, color=cm(i % 10)))
-    rin, rout = meta["ring"]
-    for j in range(T):
-        pts = [s["tgt"][j][:2] for s in steps if s["tgt_ok"][j]]
-        if pts:
-            xs, ys = zip(*pts)
-            ax.plot(xs, ys, "--", lw=0.8, color="r")
-            ax.plot(xs[-1], ys[-1], "r*", ms=10)
-            for rr in (rin, rout):
-                ax.add_patch(mp.Circle((xs[-1], ys[-1]), rr, fill=False, ls=":", color="g"))
+    draw_scene(ax, scene(fl, upto))
     rep = fl.get("report") or {}
     last = steps[-1] if steps else {}
     ax.set_title(f"{meta['mission']} · {meta['policy']} · {meta.get('profile')} · step {last.get('k', 0)}"
@@ -67,7 +62,8 @@ def render(path: str, png: str | None = None, gif: str | None = None, frames: in
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fl = load_flight(path)
-    fig, ax = plt.subplots(figsize=(6, 6), dpi=100)
+    fig, ax = plt.subplots(figsize=(7.6, 6), dpi=100)
+    fig.subplots_adjust(left=0.1, right=0.76)  # the legend sits right of the map
     try:
         if png:
             _draw(ax, fl, len(fl["steps"]))

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from uavbridge.commands.episodes import EVAL_SEED, add_episode_args, check_episode_args
+from uavbridge.errors import UserError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -16,7 +17,19 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    "for apf / random)")
     add_episode_args(p, episodes=1000, seed=EVAL_SEED)
     p.add_argument("--device", default="cpu")
+    p.add_argument("--png", help="draw the first episodes of the set, one panel each, to this PNG")
+    p.add_argument("--png-episodes", type=int, default=9, help="panels in --png (default 9)")
     return p
+
+
+def draw_samples(args: argparse.Namespace, mission, policy) -> None:
+    from uavbridge.sim.episode_grid import draw_grid, sample_episodes
+    k = min(args.png_episodes, args.episodes)
+    try:
+        draw_grid(sample_episodes(mission, policy, args.seed, k), args.png,
+                  f"{mission.name} · {args.policy} · seed {args.seed}")
+    except OSError as e:
+        raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,7 +58,11 @@ def run(args: argparse.Namespace) -> int:
             mission = load_mission(args.mission)
         actor, meta = load_policy(path, mission, device=args.device)
         policy = torch_policy(actor, args.device)
+    if args.png and not 1 <= args.png_episodes <= 64:
+        raise UserError(f"--png-episodes must be in 1…64, got {args.png_episodes}")
     res = evaluate(mission, policy, args.episodes, args.seed)
+    if args.png:
+        draw_samples(args, mission, policy)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
                **res.summary()}

@@ -1,0 +1,48 @@
+"""What a policy must match to fly a mission: the observation and action specs it was
+trained on and, unless told otherwise, the mission itself. Torch-free: the ``.pt`` loader
+(``policies/common.py``) and the ``.onnx`` one (``uavbridge/bridge/onnx_policy.py``) both
+check a policy's metadata here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from uavbridge.errors import CheckpointError
+from uavbridge.mission import Mission
+from uavbridge.sim.obs_spec import spec_dict
+
+ACTION_SPEC = {
+    "dim": 2,
+    "low": -1.0,
+    "high": 1.0,
+    "meaning": "commanded velocity vector: direction = heading, |a| clipped to 1 maps to "
+               "speed in [uav.min_speed, uav.max_speed]",
+}
+
+
+def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_mission: bool
+                     ) -> None:
+    spec = spec_dict()
+    got = meta["obs_spec"]
+    if not isinstance(got, dict) or got.get("version") != spec["version"]:
+        v = got.get("version") if isinstance(got, dict) else got
+        raise CheckpointError(f"{path}: trained on observation spec v{v}, this uavbridge "
+                              f"builds v{spec['version']}")
+    if got.get("dim") != spec["dim"] or list(got.get("fields", [])) != spec["fields"]:
+        raise CheckpointError(f"{path}: observation fields differ from this uavbridge's "
+                              f"(dim {got.get('dim')} vs {spec['dim']})")
+    a = meta["action_spec"]
+    if not isinstance(a, dict) or (a.get("dim"), a.get("low"), a.get("high")) != (
+            ACTION_SPEC["dim"], ACTION_SPEC["low"], ACTION_SPEC["high"]):
+        raise CheckpointError(f"{path}: action spec {a} differs from this uavbridge's")
+    if strict_mission:
+        if meta["mission"] != mission.name:
+            raise CheckpointError(f"{path}: trained for mission '{meta['mission']}', not "
+                                  f"'{mission.name}' (pass --mission {meta['mission']})")
+        # Checkpoints before flight_hash existed recorded only the whole mission's hash.
+        key, now = (("flight_hash", mission.flight_hash) if "flight_hash" in meta
+                    else ("mission_hash", mission.content_hash))
+        if meta[key] != now:
+            raise CheckpointError(f"{path}: mission '{mission.name}' changed since training "
+                                  f"(content hash {str(meta[key])[:12]} vs {now[:12]})")
