@@ -108,10 +108,8 @@ def main() -> None:
         sizes(a.sizes)
         return
     if a.mission is None:
-        import torch
-
-        from uavbridge.policies.common import resolve_policy_path
-        a.mission = torch.load(resolve_policy_path(a.policy), weights_only=True)["meta"]["mission"]
+        from uavbridge.policies.registry import checkpoint_mission
+        a.mission = checkpoint_mission(a.policy)
     latency(a)
 
 

@@ -1,7 +1,7 @@
-"""What a policy must match to fly a mission: the observation and action specs it was
-trained on and, unless told otherwise, the mission itself. Torch-free: the ``.pt`` loader
-(``policies/common.py``) and the ``.onnx`` one (``uavbridge/bridge/onnx_policy.py``) both
-check a policy's metadata here.
+"""What a policy must match to fly a mission: the observation and action specs and the env
+dynamics it was trained on and, unless told otherwise, the mission itself. Torch-free: the
+``.pt`` loader (``policies/checkpoint.py``) and the ``.onnx`` one (``policies/onnx_actor.py``)
+both check a policy's metadata here.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from pathlib import Path
 
 from uavbridge.errors import CheckpointError
 from uavbridge.mission import Mission
+from uavbridge.sim.dynamics import DYNAMICS_VERSION
 from uavbridge.sim.obs_spec import spec_dict
 
 ACTION_SPEC = {
@@ -19,6 +20,8 @@ ACTION_SPEC = {
     "meaning": "commanded velocity vector: direction = heading, |a| clipped to 1 maps to "
                "speed in [uav.min_speed, uav.max_speed]",
 }
+LEGACY_DYNAMICS_VERSION = 1
+"""What a checkpoint written before ``dynamics_version`` was recorded was trained on."""
 
 
 def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_mission: bool
@@ -36,6 +39,10 @@ def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_miss
     if not isinstance(a, dict) or (a.get("dim"), a.get("low"), a.get("high")) != (
             ACTION_SPEC["dim"], ACTION_SPEC["low"], ACTION_SPEC["high"]):
         raise CheckpointError(f"{path}: action spec {a} differs from this uavbridge's")
+    dyn = meta.get("dynamics_version", LEGACY_DYNAMICS_VERSION)
+    if dyn != DYNAMICS_VERSION:
+        raise CheckpointError(f"{path}: trained on env dynamics v{dyn}, this uavbridge "
+                              f"simulates v{DYNAMICS_VERSION} (retrain the policy)")
     if strict_mission:
         if meta["mission"] != mission.name:
             raise CheckpointError(f"{path}: trained for mission '{meta['mission']}', not "

@@ -1,7 +1,7 @@
 """An exported actor (``policies/onnx_export.py``) on onnxruntime: torch-free, so a
 companion computer flies a policy with ``uavbridge fly --policy s4.onnx`` and no torch.
 
-:func:`load_onnx_actor` checks the model as :func:`~uavbridge.policies.common.load_policy`
+:func:`load_onnx_actor` checks the model as :func:`~uavbridge.policies.checkpoint.load_policy`
 checks a ``.pt`` — its metadata against the mission (``policies/compat.py``), then its
 input and output shapes — and raises a one-line
 :class:`~uavbridge.errors.CheckpointError` on any mismatch.

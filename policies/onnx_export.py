@@ -22,7 +22,7 @@ from pathlib import Path
 import torch
 
 from uavbridge.errors import CheckpointError, UserError
-from uavbridge.policies.common import load_policy, resolve_policy_path
+from uavbridge.policies.checkpoint import load_policy, resolve_policy_path
 from uavbridge.policies.onnx_actor import FORMAT, FORMAT_VERSION, META_KEY
 from uavbridge.sim.obs_spec import OBS_DIM
 

@@ -16,7 +16,7 @@ pytest.importorskip("onnxscript")
 from uavbridge.bridge.sitl_runner import free_udp_port  # noqa: E402
 from uavbridge.cli import main  # noqa: E402
 from uavbridge.mission import load_mission  # noqa: E402
-from uavbridge.policies.common import (  # noqa: E402
+from uavbridge.policies.checkpoint import (  # noqa: E402
     POLICIES_DIR,
     checkpoint_meta,
     load_policy,
@@ -153,6 +153,10 @@ def test_bad_onnx_policies_are_one_line_errors(exported, tmp_path, capsys):
     stale = tmp_path / "stale.onnx"
     _model_with_input(stale, json.dumps(old), OBS_DIM)
     assert "observation spec v0" in _fly_error(stale, capsys, "--mission", "s4")
+    old = json.loads(meta_json)
+    old["meta"]["dynamics_version"] = -1
+    _model_with_input(stale, json.dumps(old), OBS_DIM)
+    assert "env dynamics v-1" in _fly_error(stale, capsys, "--mission", "s4")
 
 
 def test_any_mission_lifts_only_the_mission_check(exported):
