@@ -12,7 +12,7 @@ recorded from env rollouts of the policy itself. Each figure is the median and p
 shared 2-core machine makes the tails pessimistic).
 
 ``--sizes A B``: the bytes under each venv's site-packages (A: the torch-free flight set,
-tests/test_fly_torch_free.py builds it as ``.venv-fly``; B: a full install).
+tests/bridge/test_fly_torch_free.py builds it as ``.venv-fly``; B: a full install).
 """
 
 from __future__ import annotations

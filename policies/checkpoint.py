@@ -29,7 +29,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from uavbridge.errors import CheckpointError
+from uavbridge.errors import CheckpointError, first_line
 from uavbridge.mission import Mission
 # torch-free, so the .onnx loader (policies/onnx_actor.py) checks the same things
 from uavbridge.policies.compat import ACTION_SPEC, check_compatible
@@ -102,8 +102,8 @@ def read_checkpoint(path: str | Path) -> dict:
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # truncated zip, not a torch file, unsafe pickle, ...
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise CheckpointError(f"{path}: not a readable policy checkpoint ({msg[:160]})") from None
+        raise CheckpointError(f"{path}: not a readable policy checkpoint ({first_line(e)})"
+                              ) from None
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a uavbridge policy checkpoint")
     if blob.get("format_version") != FORMAT_VERSION:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavbridge.errors import CheckpointError, UserError
+from uavbridge.errors import CheckpointError, UserError, first_line
 from uavbridge.mission import Mission
 from uavbridge.policies.compat import check_compatible
 from uavbridge.sim.obs_spec import OBS_DIM
@@ -100,8 +100,7 @@ def load_onnx_actor(path: str | Path, mission: Mission, strict_mission: bool = T
     try:
         session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
     except Exception as e:  # onnxruntime raises its own types for a damaged or foreign file
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise CheckpointError(f"{path}: not a readable ONNX model ({msg[:160]})") from None
+        raise CheckpointError(f"{path}: not a readable ONNX model ({first_line(e)})") from None
     meta = read_onnx_meta(path, session)
     check_compatible(path, meta, mission, strict_mission)
     _check_shapes(path, session, mission.uav.count)
@@ -109,8 +108,7 @@ def load_onnx_actor(path: str | Path, mission: Mission, strict_mission: bool = T
     try:
         probe = actor(np.zeros((mission.uav.count, OBS_DIM), np.float32))
     except Exception as e:
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise CheckpointError(f"{path}: the actor does not run ({msg[:160]})") from None
+        raise CheckpointError(f"{path}: the actor does not run ({first_line(e)})") from None
     if probe.shape != (mission.uav.count, ACTION_DIM) or not np.isfinite(probe).all():
         raise CheckpointError(f"{path}: the actor returns {probe.shape} (finite: "
                               f"{bool(np.isfinite(probe).all())}), expected "

@@ -11,17 +11,17 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-import socket
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
 
 import pytest
+from test_fly import _free_block
 
 pytest.importorskip("onnxscript")
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 VENV = REPO / ".venv-fly"
 NOT_FOR_FLIGHT = {"torch", "matplotlib", "tqdm"}  # training, drawing, progress bars
 
@@ -49,29 +49,6 @@ def torch_free_venv() -> Path:
     return py
 
 
-def free_port_run(n: int) -> int:
-    """A base port with ``n`` free UDP ports above it on 127.0.0.1."""
-    for _ in range(50):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-            s.bind(("127.0.0.1", 0))
-            base = s.getsockname()[1]
-        if base + n >= 65535:
-            continue
-        socks = []
-        try:
-            for i in range(n):
-                t = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(t)
-                t.bind(("127.0.0.1", base + i))
-            return base
-        except OSError:
-            continue
-        finally:
-            for t in socks:
-                t.close()
-    raise RuntimeError("no run of free UDP ports")
-
-
 @pytest.mark.slow
 @pytest.mark.timeout(1500)
 def test_fly_onnx_from_a_venv_without_torch(tmp_path):
@@ -81,7 +58,7 @@ def test_fly_onnx_from_a_venv_without_torch(tmp_path):
     assert probe.returncode != 0  # no torch there
     onnx_path = tmp_path / "s4.onnx"
     export_onnx("s4.pt", onnx_path)
-    n, api = 6, free_port_run(6)
+    n, api = 6, _free_block(6)
     sitl = subprocess.Popen(
         [str(py), "-m", "uavbridge.cli", "sitl", "--n", str(n), "--mission", "s4", "--speedup", "10",
          "--api-port-base", str(api), "--port-base", "0", "--gcs-port", "0", "--tracker-port", "0",
