@@ -13,7 +13,7 @@ import torch
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnxscript")
 
-from uavbridge.bridge.sitl_runner import free_udp_port  # noqa: E402
+from uavbridge.sitl.thread import free_udp_port  # noqa: E402
 from uavbridge.cli import main  # noqa: E402
 from uavbridge.mission import load_mission  # noqa: E402
 from uavbridge.policies.checkpoint import (  # noqa: E402
