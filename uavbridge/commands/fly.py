@@ -38,6 +38,10 @@ def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf")
     p.add_argument("--any-mission", action="store_true",
                    help="fly a checkpoint on a mission other than the one it was trained for")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve the flight live over the Foxglove WebSocket protocol (default "
+                        "port 8765, on --live-host)")
+    p.add_argument("--live-host", default="127.0.0.1", help="address --live binds (loopback)")
 
 
 def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=None,
@@ -85,6 +89,9 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
             fl.notes.append(note)
         path = episode_log_path(args.log, i, args.episodes)
         fl.log = FlightLog(path) if path else None
+        if live is not None:
+            from uavbridge.bridge.live import LiveLog
+            fl.log = LiveLog(live, fl.log)
         try:
             r = fl.run()
         finally:
@@ -103,11 +110,20 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
             if reports[-1].get("outcome") == "interrupted":
                 break
 
-    if vehicles is not None:
-        with vehicles as v:
-            all_episodes(v.connect, getattr(v, "on_handover", None))
-    else:
-        all_episodes(args.connect)
+    live = None
+    if getattr(args, "live", None) is not None:  # before the vehicles: a taken port fails first
+        from uavbridge.bridge.live import LiveServer
+        live = LiveServer(args.live, args.live_host)
+        print(f"uavbridge: live view on ws://{live.host}:{live.port} (Foxglove)", file=sys.stderr)
+    try:
+        if vehicles is not None:
+            with vehicles as v:
+                all_episodes(v.connect, getattr(v, "on_handover", None))
+        else:
+            all_episodes(args.connect)
+    finally:
+        if live is not None:
+            live.close()
     if not many:
         return reports[0]
     return {"summary": summarize(reports, mission.name, label, seed, args.episodes),

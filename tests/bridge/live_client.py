@@ -1,0 +1,68 @@
+"""A Foxglove WebSocket client for the live-view tests: subscribes to topics and decodes
+the messages (the protocol's binary MessageData frames)."""
+
+from __future__ import annotations
+
+import json
+import struct
+import threading
+import time
+
+from websockets.sync.client import connect
+
+SUBPROTOCOL = "foxglove.sdk.v1"
+MESSAGE_DATA = 0x01
+
+
+class LiveClient(threading.Thread):
+    """Subscribes to every advertised channel whose topic passes ``want``; with
+    ``stall_after`` set, stops reading once subscribed to that many (its socket then backs
+    up: a stalled client). ``messages``: topic → decoded JSON list. Bounded by ``timeout``."""
+
+    def __init__(self, port: int, want=lambda t: True, stall_after: int | None = None,
+                 timeout: float = 60.0):
+        super().__init__(daemon=True)
+        self.port, self.want, self.stall_after, self.timeout = port, want, stall_after, timeout
+        self.messages: dict[str, list] = {}
+        self.subscribed: dict[int, str] = {}
+        self.ready = threading.Event()  # connected: the server sent its serverInfo
+        self.stalled = threading.Event()
+        self.stop = threading.Event()
+        self.error: Exception | None = None
+
+    def run(self) -> None:
+        deadline = time.monotonic() + self.timeout
+        try:
+            with connect(f"ws://127.0.0.1:{self.port}", subprotocols=[SUBPROTOCOL],
+                         max_queue=1, open_timeout=10) as ws:
+                while not self.stop.is_set() and time.monotonic() < deadline:
+                    if self.stall_after is not None and len(self.subscribed) >= self.stall_after:
+                        self.stalled.set()  # read nothing more: the server's queue fills
+                        self.stop.wait(deadline - time.monotonic())
+                        return
+                    try:
+                        frame = ws.recv(timeout=0.5)
+                    except TimeoutError:
+                        continue
+                    if isinstance(frame, str):
+                        self._control(ws, json.loads(frame))
+                    elif frame[0] == MESSAGE_DATA:
+                        sub, _ = struct.unpack_from("<IQ", frame, 1)
+                        topic = self.subscribed.get(sub)
+                        if topic is not None:
+                            self.messages.setdefault(topic, []).append(json.loads(frame[13:]))
+        except Exception as e:  # reported to the test, which fails on it
+            self.error = e
+
+    def _control(self, ws, msg: dict) -> None:
+        if msg.get("op") == "serverInfo":
+            self.ready.set()
+        if msg.get("op") != "advertise":
+            return
+        subs = []
+        for ch in msg["channels"]:
+            if self.want(ch["topic"]) and ch["id"] not in self.subscribed:
+                self.subscribed[ch["id"]] = ch["topic"]
+                subs.append({"id": ch["id"], "channelId": ch["id"]})
+        if subs:
+            ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
