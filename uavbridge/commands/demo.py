@@ -17,6 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--log", default="flight.mcap")
     p.add_argument("--png", default="flight.png")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve the flight live over the Foxglove WebSocket protocol (as fly)")
     return p
 
 
@@ -44,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
     seed = mission.seed if args.seed is None else args.seed
     fa = argparse.Namespace(mission=args.mission, profile="auto", connect=st.connect, rate=10.0,
                             log=args.log, episodes=1, seed=seed, end="loiter",
-                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False)
+                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False,
+                            live=args.live, live_host="127.0.0.1")
     out = fly(fa, policy, note=note, vehicles=st)
     report = out["reports"][0]
     render(args.log, args.png)
