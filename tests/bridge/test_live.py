@@ -19,11 +19,12 @@ from uavbridge.mission import load_mission  # noqa: E402
 def test_client_receives_location_fixes_while_flying(sitl_env):
     sitl, connect, _ = sitl_env(speedup=10.0)
     server = LiveServer(0)
+    log = LiveLog(server, mission=load_mission("s3"))  # channels advertised from the start
     client = LiveClient(server.port, want=lambda t: t.endswith("/fix") or t == "/scene")
     client.start()
     assert client.ready.wait(30), client.error
     try:
-        r = fly(connect, log=LiveLog(server), max_steps=40)
+        r = fly(connect, log=log, max_steps=40)
         client.stop.set()
         client.join(10)
     finally:
@@ -42,11 +43,12 @@ def test_client_receives_location_fixes_while_flying(sitl_env):
 def test_stalled_client_does_not_stop_the_flight(sitl_env):
     sitl, connect, _ = sitl_env(speedup=10.0)
     server = LiveServer(0)
+    log = LiveLog(server, mission=load_mission("s3"))
     stalled = LiveClient(server.port, stall_after=6)  # subscribes, then never reads
     stalled.start()
     assert stalled.ready.wait(30), stalled.error
     try:
-        r = fly(connect, log=LiveLog(server), max_steps=60)
+        r = fly(connect, log=log, max_steps=60)
         got_stalled = stalled.stalled.is_set()
     finally:
         stalled.stop.set()

@@ -7,9 +7,7 @@ The same messages the MCAP log carries, on the same topics and JSON schemas:
 ``/bridge/critic`` (APF force, Critic2 value), ``/bridge/meta`` and ``/bridge/report``. Raw
 MAVLink frames stay in the file only.
 
-A slow or stalled client never slows the control loop: ``Channel.log`` hands the message to
-the SDK's server, which queues at most ``BACKLOG`` messages per client and drops the oldest
-past that (its sending runs on its own threads, off the GIL).
+A slow or stalled client never slows the control loop (``uavbridge/live.py``).
 """
 
 from __future__ import annotations
@@ -17,50 +15,10 @@ from __future__ import annotations
 import json
 import time
 
-from uavbridge.bridge.mcaplog import ANY, FlightLog
-from uavbridge.errors import UserError
+from uavbridge.bridge.mcaplog import ANY, LOCATION_FIX, SCENE_UPDATE, FlightLog
+from uavbridge.live import LiveServer
 
-DEFAULT_PORT = 8765
-BACKLOG = 1024
-"""Messages queued per client before the oldest are dropped (about 10 s of a 9-UAV flight)."""
 LIVE_PREFIXES = ("/vehicle/", "/target/", "/scene", "/bridge/")
-
-
-class LiveServer:
-    """A Foxglove WebSocket server on ``host:port`` (port 0: any free one, see ``port``)."""
-
-    def __init__(self, port: int = DEFAULT_PORT, host: str = "127.0.0.1"):
-        try:
-            import foxglove
-        except ImportError:
-            raise UserError("--live needs foxglove-sdk (pip install 'uavbridge[live]')") from None
-        if not 0 <= port <= 65535:
-            raise UserError(f"--live port must be in 0…65535, got {port}")
-        self._foxglove = foxglove
-        foxglove.set_log_level("ERROR")  # its per-client notices are not the flight's output
-        self.context = foxglove.Context()  # channels of this flight only, not the global log
-        try:
-            self.server = foxglove.start_server(name="uavbridge", host=host, port=port,
-                                                context=self.context,
-                                                message_backlog_size=BACKLOG)
-        except Exception as e:  # the SDK reports a taken port as a RuntimeError of its own
-            raise UserError(f"--live {host}:{port}: cannot serve ({str(e).strip()[:120]})"
-                            ) from None
-        self.host, self.port = host, self.server.port
-        self._channels: dict[str, object] = {}
-
-    def publish(self, topic: str, schema: dict, data: bytes, log_time_ns: int) -> None:
-        ch = self._channels.get(topic)
-        if ch is None:
-            name = schema.get("title", "uavbridge." + topic.strip("/").split("/")[-1])
-            ch = self._channels[topic] = self._foxglove.Channel(
-                topic, message_encoding="json", context=self.context,
-                schema=self._foxglove.Schema(name=name, encoding="jsonschema",
-                                             data=json.dumps(schema).encode()))
-        ch.log(data, log_time=log_time_ns)
-
-    def close(self) -> None:
-        self.server.stop()
 
 
 class LiveLog(FlightLog):
@@ -68,8 +26,16 @@ class LiveLog(FlightLog):
     still gets everything. Reuses FlightLog's message building (fixes, scene) through
     :meth:`write`, the one place a message leaves."""
 
-    def __init__(self, server: LiveServer, inner: FlightLog | None = None):  # noqa: D107
+    def __init__(self, server: LiveServer, inner: FlightLog | None = None, mission=None):
+        """``mission``: advertise its channels now (clients see them from the start)."""
         self.server, self.inner = server, inner
+        if mission is not None:
+            topics = ([(f"/vehicle/{i + 1}/fix", LOCATION_FIX) for i in range(mission.uav.count)]
+                      + [(f"/target/{j}/fix", LOCATION_FIX) for j in range(mission.targets.count)]
+                      + [("/scene", SCENE_UPDATE)] + [(f"/bridge/{t}", ANY) for t in (
+                          "meta", "step", "critic", "report")])
+            for topic, schema in topics:
+                server.json_channel(topic, schema)
         self.t0_wall = inner.t0_wall if inner else time.monotonic()
         self.unix0 = inner.unix0 if inner else time.time()
         self.closed = False

@@ -91,7 +91,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         fl.log = FlightLog(path) if path else None
         if live is not None:
             from uavbridge.bridge.live import LiveLog
-            fl.log = LiveLog(live, fl.log)
+            fl.log = LiveLog(live, fl.log, mission)
         try:
             r = fl.run()
         finally:

@@ -30,6 +30,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--log", help="write vehicle and target states to this MCAP file")
     p.add_argument("--duration", type=float, default=None, help="stop after this many sim seconds")
     p.add_argument("--quiet", action="store_true", help="no endpoint table at start")
+    p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve vehicle and target positions over the Foxglove WebSocket protocol "
+                        "(default port 8765, on --bind)")
     return p
 
 
@@ -43,9 +46,12 @@ def run(args: argparse.Namespace) -> int:
                       seed=args.seed, bind=args.bind, gcs_port=args.gcs_port,
                       api_port_base=args.api_port_base, local_port_base=args.port_base,
                       tracker_port=args.tracker_port, tracker_sysid=args.tracker_sysid,
+                      live=args.live, live_host=args.bind,
                       signing_key=key, start=args.start, log=args.log, quiet=args.quiet)
     sitl = Sitl(opt)
     sitl.open()
+    if sitl.live_port is not None:
+        print(f"sitl: live view on ws://{args.bind}:{sitl.live_port} (Foxglove)", file=sys.stderr)
     stop = threading.Event()
 
     def on_signal(signum, frame):  # SIGTERM stops like Ctrl-C

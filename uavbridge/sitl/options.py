@@ -27,6 +27,8 @@ class SitlOptions:
     tick_hz: float = 50.0             # physics tick, sim time
     position_rate_hz: float = 10.0    # GLOBAL_POSITION_INT / ATTITUDE default rate
     log: str | None = None            # MCAP file of vehicle states
+    live: int | None = None           # Foxglove WebSocket port of the live view (0: any free)
+    live_host: str = "127.0.0.1"      # the address it binds: loopback unless told otherwise
     guided_response: str = "env"      # "env": a guided setpoint flies as the env's step (response.py); "direct"
     quiet: bool = False
 

@@ -148,6 +148,7 @@ class Sitl:
             self.response.after(self.states[:0])
         self.msgs._d()
         self._log = None
+        self._live = None
 
     @staticmethod
     def _spawn_air(ap: Autopilot, s: np.ndarray) -> None:
@@ -233,6 +234,15 @@ class Sitl:
         if o.log:
             from uavbridge.sitl.log import StateLog
             self._log = StateLog(o.log, self)
+        if o.live is not None:
+            from uavbridge.live import LiveServer
+            from uavbridge.sitl.live import LiveState
+            self._live = LiveState(LiveServer(o.live, o.live_host), self)
+
+    @property
+    def live_port(self) -> int | None:
+        """The port ``--live`` serves on (None without it)."""
+        return None if self._live is None else self._live.server.port
 
     def close(self) -> None:
         for ep in self.endpoints + ([self.tracker] if self.tracker else []):
@@ -245,6 +255,9 @@ class Sitl:
         if self._log is not None:
             self._log.close()
             self._log = None
+        if self._live is not None:
+            self._live.close()
+            self._live = None
 
     def table(self) -> str:
         o = self.opt
@@ -370,6 +383,8 @@ class Sitl:
                 ep.expire(wall, PEER_TTL_S)
         if self._log is not None:
             self._log.tick(tick)
+        if self._live is not None:
+            self._live.tick(tick)
 
     # -- inbound ----------------------------------------------------------------------------
     def _ingest(self, idx: int, data: bytes, addr: tuple, wall: float) -> None:
