@@ -29,8 +29,10 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from uavbridge.errors import CheckpointError
+from uavbridge.errors import CheckpointError, first_line
 from uavbridge.mission import Mission
+# torch-free, so the .onnx loader (policies/onnx_actor.py) checks the same things
+from uavbridge.policies.compat import ACTION_SPEC, check_compatible
 from uavbridge.policies.nets import ACTOR_FRAMES, actor_net
 from uavbridge.sim.dynamics import DYNAMICS_VERSION
 from uavbridge.sim.obs_spec import OBS_DIM, spec_dict
@@ -38,17 +40,6 @@ from uavbridge.sim.obs_spec import OBS_DIM, spec_dict
 FORMAT = "uavbridge-policy"
 FORMAT_VERSION = 1
 POLICIES_DIR = Path(__file__).resolve().parent
-ACTION_SPEC = {
-    "dim": 2,
-    "low": -1.0,
-    "high": 1.0,
-    "meaning": "commanded velocity vector: direction = heading, |a| clipped to 1 maps to "
-               "speed in [uav.min_speed, uav.max_speed]",
-}
-LEGACY_DYNAMICS_VERSION = 1
-"""What a checkpoint written before ``dynamics_version`` was recorded was trained on."""
-
-
 def git_revision() -> str:
     try:
         out = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=POLICIES_DIR,
@@ -111,8 +102,8 @@ def read_checkpoint(path: str | Path) -> dict:
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # truncated zip, not a torch file, unsafe pickle, ...
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise CheckpointError(f"{path}: not a readable policy checkpoint ({msg[:160]})") from None
+        raise CheckpointError(f"{path}: not a readable policy checkpoint ({first_line(e)})"
+                              ) from None
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a uavbridge policy checkpoint")
     if blob.get("format_version") != FORMAT_VERSION:
@@ -125,37 +116,6 @@ def read_checkpoint(path: str | Path) -> dict:
         if key not in meta:
             raise CheckpointError(f"{path}: checkpoint metadata lacks '{key}'")
     return blob
-
-
-def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_mission: bool
-                     ) -> None:
-    spec = spec_dict()
-    got = meta["obs_spec"]
-    if not isinstance(got, dict) or got.get("version") != spec["version"]:
-        v = got.get("version") if isinstance(got, dict) else got
-        raise CheckpointError(f"{path}: trained on observation spec v{v}, this uavbridge "
-                              f"builds v{spec['version']}")
-    if got.get("dim") != spec["dim"] or list(got.get("fields", [])) != spec["fields"]:
-        raise CheckpointError(f"{path}: observation fields differ from this uavbridge's "
-                              f"(dim {got.get('dim')} vs {spec['dim']})")
-    a = meta["action_spec"]
-    if not isinstance(a, dict) or (a.get("dim"), a.get("low"), a.get("high")) != (
-            ACTION_SPEC["dim"], ACTION_SPEC["low"], ACTION_SPEC["high"]):
-        raise CheckpointError(f"{path}: action spec {a} differs from this uavbridge's")
-    dyn = meta.get("dynamics_version", LEGACY_DYNAMICS_VERSION)
-    if dyn != DYNAMICS_VERSION:
-        raise CheckpointError(f"{path}: trained on env dynamics v{dyn}, this uavbridge "
-                              f"simulates v{DYNAMICS_VERSION} (retrain the policy)")
-    if strict_mission:
-        if meta["mission"] != mission.name:
-            raise CheckpointError(f"{path}: trained for mission '{meta['mission']}', not "
-                                  f"'{mission.name}' (pass --mission {meta['mission']})")
-        # Checkpoints before flight_hash existed recorded only the whole mission's hash.
-        key, now = (("flight_hash", mission.flight_hash) if "flight_hash" in meta
-                    else ("mission_hash", mission.content_hash))
-        if meta[key] != now:
-            raise CheckpointError(f"{path}: mission '{mission.name}' changed since training "
-                                  f"(content hash {str(meta[key])[:12]} vs {now[:12]})")
 
 
 def load_policy(path: str | Path, mission: Mission, strict_mission: bool = True,

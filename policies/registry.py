@@ -1,5 +1,5 @@
 """Policy name → callable: the one place a ``--policy`` value (``apf``, ``random`` or a
-checkpoint path) becomes something that acts, for ``eval``, ``sim``, ``fly``, the parity
+checkpoint path, ``.pt`` or an exported ``.onnx``) becomes something that acts, for ``eval``, ``sim``, ``fly``, the parity
 check and bench/.
 
 Two views of the same table: :func:`env_policy` acts on the vectorized env (a
@@ -72,6 +72,14 @@ def vehicle_policy(name: str, mission: Mission, strict_mission: bool = True,
 
         def act(w) -> np.ndarray:
             return rng.uniform(-1, 1, (len(w.obs), 2)).astype(np.float32)
+    elif str(name).endswith(".onnx"):  # an exported actor on onnxruntime: no torch
+        from uavbridge.policies.onnx_actor import load_onnx_actor
+        actor, meta = load_onnx_actor(name, mission, strict_mission=strict_mission)
+
+        def act(w) -> np.ndarray:
+            return actor(w.obs)
+        act.meta = meta
+        return act, f"{Path(name).name} ({meta.get('algo', '?')}, onnx)"
     else:
         import torch
 

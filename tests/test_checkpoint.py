@@ -185,15 +185,15 @@ def test_edited_mission_file_is_refused(ckpt, tmp_path, capsys):
 def test_dynamics_version_recorded_and_checked(ckpt, monkeypatch):
     """A checkpoint names the env dynamics it was trained on; one from before that was
     recorded reads as version 1, and any other version than the code's is refused."""
-    from uavbridge.policies import checkpoint
+    from uavbridge.policies import compat  # where the check lives (torch-free, .onnx too)
     m = load_mission("s3")
     assert read_checkpoint(ckpt)["meta"]["dynamics_version"] == DYNAMICS_VERSION
     old = _blob(ckpt)
     del old["meta"]["dynamics_version"]
     old_path = _write(ckpt.parent / "unversioned.pt", old)
-    monkeypatch.setattr(checkpoint, "DYNAMICS_VERSION", 1)
+    monkeypatch.setattr(compat, "DYNAMICS_VERSION", 1)
     load_policy(old_path, m)
-    monkeypatch.setattr(checkpoint, "DYNAMICS_VERSION", 2)
+    monkeypatch.setattr(compat, "DYNAMICS_VERSION", 2)
     with pytest.raises(CheckpointError, match="env dynamics v1, this uavbridge simulates v2"):
         load_policy(old_path, m)
     with pytest.raises(CheckpointError, match="env dynamics"):

@@ -41,6 +41,9 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="where the wind blows from, deg clockwise from north (270: a west wind)")
     p.add_argument("--gusts", type=float, default=None, metavar="M_S",
                    help="Dryden gust intensity, m/s (about 1.2 light, 2.4 moderate)")
+    p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve vehicle and target positions over the Foxglove WebSocket protocol "
+                        "(default port 8765, on --bind)")
     return p
 
 
@@ -54,11 +57,14 @@ def run(args: argparse.Namespace) -> int:
                       seed=args.seed, bind=args.bind, gcs_port=args.gcs_port,
                       api_port_base=args.api_port_base, local_port_base=args.port_base,
                       tracker_port=args.tracker_port, tracker_sysid=args.tracker_sysid,
+                      live=args.live, live_host=args.bind,
                       signing_key=key, start=args.start, log=args.log, quiet=args.quiet,
                       fidelity=args.fidelity, model=args.model, wind=args.wind,
                       wind_dir=args.wind_dir, gusts=args.gusts)
     sitl = Sitl(opt)
     sitl.open()
+    if sitl.live_port is not None:
+        print(f"sitl: live view on ws://{args.bind}:{sitl.live_port} (Foxglove)", file=sys.stderr)
     stop = threading.Event()
 
     def on_signal(signum, frame):  # SIGTERM stops like Ctrl-C
