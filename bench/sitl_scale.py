@@ -3,6 +3,7 @@
     .venv/bin/python bench/sitl_scale.py                       # both, 60 s windows (the issue's test)
     .venv/bin/python bench/sitl_scale.py --seconds 10 --ns 100 200 300
     .venv/bin/python bench/sitl_scale.py --only speedup
+    .venv/bin/python bench/sitl_scale.py --fidelity env       # the env-step twin
 
 Real time: N vehicles, GLOBAL_POSITION_INT + ATTITUDE at 10 Hz each (plus the default
 1–2 Hz streams and the target feed), every vehicle streaming to a GCS port drained by a
@@ -45,12 +46,14 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run_one(n: int, speedup: float, seconds: float, warm: float = 2.0) -> dict:
+def run_one(n: int, speedup: float, seconds: float, warm: float = 2.0,
+            fidelity: str = "real") -> dict:
     sink = subprocess.Popen([sys.executable, "-c", _SINK], stdout=subprocess.PIPE, text=True)
     try:
         port = int(sink.stdout.readline())
         sitl = Sitl(SitlOptions(n=n, speedup=speedup, gcs_port=port, api_port_base=0,
-                                local_port_base=0, tracker_port=0, quiet=True))
+                                local_port_base=0, tracker_port=0, quiet=True,
+                                fidelity=fidelity))
         sitl.open()
         try:
             sitl.run(max_sim_s=warm * speedup)  # compile, settle
@@ -80,13 +83,15 @@ def main() -> None:
     ap.add_argument("--ns", type=int, nargs="+", default=[100, 200, 253])
     ap.add_argument("--max-speedup", type=float, default=400.0)
     ap.add_argument("--only", choices=["realtime", "speedup"])
+    ap.add_argument("--fidelity", default="real", choices=["real", "env"])
     a = ap.parse_args()
-    print(f"# {os.cpu_count()} CPUs · load average {os.getloadavg()[0]:.2f} at start · window {a.seconds:g} s")
+    print(f"# {os.cpu_count()} CPUs · load average {os.getloadavg()[0]:.2f} at start · window "
+          f"{a.seconds:g} s · fidelity {a.fidelity}")
     if a.only != "speedup":
         print("# real time, 10 Hz position + attitude per vehicle")
         best = 0
         for n in a.ns:
-            r = run_one(n, 1.0, a.seconds)
+            r = run_one(n, 1.0, a.seconds, fidelity=a.fidelity)
             ok = r["rtf"] >= 0.99
             best = n if ok else best
             print(f"N={n:4d}  sim/wall={r['rtf']:.3f}  {'PASS' if ok else 'FAIL'}  cpu={r['cpu_pct']:.0f}%"
@@ -94,10 +99,10 @@ def main() -> None:
                   f"  lag_resets={r['lag_resets']}", flush=True)
         print(f"largest N in real time: {best}")
     if a.only != "realtime":
-        r = run_one(6, a.max_speedup, a.seconds)
+        r = run_one(6, a.max_speedup, a.seconds, fidelity=a.fidelity)
         print(f"# N=6 asked {a.max_speedup:g}×: achieved {r['rtf']:.1f}× sim/wall, cpu={r['cpu_pct']:.0f}%,"
               f" tx={r['tx_per_s']:.0f} msg/s")
-        r50 = run_one(6, 50.0, min(a.seconds, 20.0))
+        r50 = run_one(6, 50.0, min(a.seconds, 20.0), fidelity=a.fidelity)
         print(f"# N=6 at 50×: sim/wall={r50['rtf'] / 50:.3f} of asked, cpu={r50['cpu_pct']:.0f}%")
 
 
