@@ -16,10 +16,11 @@ import time
 from uavbridge.mission import load_mission
 
 
-def env_policy(mission, policy: str):
-    """The env-side policy of ``eval``: ``apf`` or a checkpoint's actor."""
+def env_policy(mission, policy: str, strict_mission: bool = True):
+    """The env-side policy of ``eval``: ``apf`` or a checkpoint's actor (``strict_mission``
+    False: any mission, as ``--any-mission``)."""
     from uavbridge.policies.registry import env_policy as registered
-    return registered(policy, mission)[0]
+    return registered(policy, mission, strict_mission=strict_mission)[0]
 
 
 def env_episode(mission, policy: str, seed: int) -> dict:
@@ -69,7 +70,8 @@ def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,
             "outcome_agreement": agree, "rows": rows}
 
 
-def env_outcomes(mission, policy: str, episodes: int, seed: int) -> list[str]:
+def env_outcomes(mission, policy: str, episodes: int, seed: int,
+                 strict_mission: bool = True) -> list[str]:
     """Per-episode outcomes of ``eval --episodes N --seed S`` (N ≤ 1024: episode i = env i)."""
     import numpy as np
 
@@ -78,7 +80,7 @@ def env_outcomes(mission, policy: str, episodes: int, seed: int) -> list[str]:
     if episodes > MAX_ENVS:
         raise ValueError(f"per-episode outcomes need episodes ≤ {MAX_ENVS}")
     env = UavEnv(mission, num_envs=episodes, seed=seed, with_force=policy == "apf")
-    act = env_policy(mission, policy)
+    act = env_policy(mission, policy, strict_mission)
     out: list[str | None] = [None] * episodes
     while any(o is None for o in out):
         _, _, done, info = env.step(act(env.obs, env))
@@ -90,27 +92,35 @@ def env_outcomes(mission, policy: str, episodes: int, seed: int) -> list[str]:
 
 
 def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, speedup: float,
-                   profile: str = "ardupilot", lockstep: bool = True) -> dict:
+                   profile: str = "ardupilot", lockstep: bool = True, sitl: dict | None = None,
+                   any_mission: bool = False) -> dict:
     """``fly --episodes N --seed S`` (one in-process SITL, its scenario reset per episode)
-    vs ``eval --episodes N --seed S``: the same episode set, summary figures compared."""
+    vs ``eval --episodes N --seed S``: the same episode set, summary figures compared.
+    ``sitl``: further :class:`SitlOptions` (default the env twin, ``fidelity="env"``);
+    ``any_mission``: fly a checkpoint on a mission other than its own (both sides)."""
     from uavbridge.sitl.thread import SitlThread
     from uavbridge.commands.fly import fly
     from uavbridge.sim.rollout import evaluate
     sys.setswitchinterval(0.0005)
     m = load_mission(mission_name)
-    e = evaluate(m, env_policy(m, policy), episodes, seed)
+    strict = not any_mission
+    e = evaluate(m, env_policy(m, policy, strict), episodes, seed)
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air", handshake_speedup=1.0, fidelity="env")
+                    seed=seed, start="air", handshake_speedup=1.0,
+                    **{"fidelity": "env", **(sitl or {})})
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=episodes, seed=seed, end="loiter",
-                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=False,
+                            signing_key_file=None, heartbeat_timeout=10.0, any_mission=any_mission,
                             no_lockstep=not lockstep)
+    wall0 = time.monotonic()
     f = fly(fa, policy, vehicles=st)["summary"]
-    eo = env_outcomes(m, policy, episodes, seed) if episodes <= 1024 else None
+    wall, sim_s = time.monotonic() - wall0, st.sitl.clock.sim_time
+    eo = env_outcomes(m, policy, episodes, seed, strict) if episodes <= 1024 else None
     return {"mission": mission_name, "policy": policy, "episodes": episodes, "seed": seed,
             "speedup": speedup, "eval_success": e.success_rate, "fly_success": f["success_rate"],
             "gap_points": round(100 * (f["success_rate"] - e.success_rate), 1),
             "eval_mean_steps": e.mean_steps, "fly_mean_steps": f["mean_steps"],
             "fly_outcomes": f["outcomes"], "eval_outcomes": eo,
+            "eval": e.summary(), "fly": f, "wall_s": wall, "sitl_sim_s": sim_s,
             "outcome_agreement": None if eo is None else
             sum(a == b for a, b in zip(eo, f["outcomes"])) / len(eo)}

@@ -1,0 +1,151 @@
+"""Reality gap: the shipped policies flown over MAVLink, free-running, against the SITL's
+fidelities and weathers, next to ``eval`` of the same episodes in the env.
+
+    .venv/bin/python bench/reality_gap.py --missions s4 --episodes 50 --speedup 10 --json gap.json
+    .venv/bin/python bench/reality_gap.py --missions s4 --speedup 1 --episodes 3 \\
+        --conditions env-twin,real-calm --json gap.json --md gap.md
+
+Each condition is ``fly --episodes N --seed S --no-lockstep`` (one in-process SITL, its
+scenario reset per episode, so episode i is eval's episode i of seed S) vs ``eval
+--episodes N --seed S``. Wind rows give the mean speed and the Dryden gust intensity; the
+wind direction is drawn per episode from the seed (the mission's default range 0–360°).
+The JSBSim rows fly ``missions/variants/sN_aerosonde.yaml`` (the airframe's speed range)
+on both sides, the checkpoint flown there as ``--any-mission`` does. ``--json`` keeps the
+rows of earlier runs (a row is replaced by a run of the same mission, condition and
+speedup) and is rewritten after every row, so a long run can be read as it goes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from uavbridge.harness.parity import run_parity_set
+from uavbridge.mission import MISSIONS_DIR
+from uavbridge.seeds import HELD_OUT_SEED
+
+GUSTS = 1.5  # m/s, Dryden σ_u = σ_v: between MIL-F-8785C's light (1.2) and moderate (2.4) at 60 m
+
+CONDITIONS: dict[str, tuple[str, dict]] = {
+    "env-twin": ("env-step twin (`--fidelity env`)", {"fidelity": "env"}),
+    "real-calm": ("realistic kinematic, calm", {"fidelity": "real"}),
+    "real-wind3": (f"realistic kinematic, 3 m/s + {GUSTS:g} m/s gusts",
+                   {"fidelity": "real", "wind": 3.0, "gusts": GUSTS}),
+    "real-wind6": (f"realistic kinematic, 6 m/s + {GUSTS:g} m/s gusts",
+                   {"fidelity": "real", "wind": 6.0, "gusts": GUSTS}),
+    "jsbsim-calm": ("JSBSim Aerosonde, calm", {"fidelity": "real", "model": "jsbsim"}),
+    "jsbsim-wind5": ("JSBSim Aerosonde, steady 5 m/s", {"fidelity": "real", "model": "jsbsim",
+                                                       "wind": 5.0}),
+}
+
+
+def mission_of(mission: str, condition: str) -> tuple[str, bool]:
+    """→ (the mission to fly, whether the checkpoint flies a mission not its own)."""
+    if CONDITIONS[condition][1].get("model") == "jsbsim":
+        return str(MISSIONS_DIR / "variants" / f"{mission}_aerosonde.yaml"), True
+    return mission, False
+
+
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def measure(mission: str, condition: str, episodes: int, seed: int, speedup: float,
+            policy: str | None) -> dict:
+    name, any_mission = mission_of(mission, condition)
+    pol = policy or f"{mission}.pt"
+    load0, cpu0 = os.getloadavg()[0], _cpu()
+    r = run_parity_set(name, pol, episodes, seed, speedup, lockstep=False,
+                       sitl=CONDITIONS[condition][1], any_mission=any_mission)
+    ev, fl = r["eval"], r["fly"]
+    return {"mission": mission, "flown": Path(name).stem, "condition": condition,
+            "label": CONDITIONS[condition][0], "policy": pol, "episodes": episodes, "seed": seed,
+            "speedup": speedup, "any_mission": any_mission,
+            "eval": {k: ev[k] for k in ("success_rate", "collision_rate", "avg_step_cost", "mean_steps")},
+            "fly": {k: fl[k] for k in ("success_rate", "collision_rate", "avg_step_cost", "mean_steps")},
+            "gap_points": r["gap_points"], "outcome_agreement": r["outcome_agreement"],
+            "fly_outcomes": r["fly_outcomes"], "eval_outcomes": r["eval_outcomes"],
+            "wall_s": round(r["wall_s"], 1), "sim_per_wall": round(r["sitl_sim_s"] / r["wall_s"], 2),
+            "cpu_pct": round(100 * (_cpu() - cpu0) / r["wall_s"]),
+            "load_avg": [round(load0, 2), round(os.getloadavg()[0], 2)],
+            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+
+
+def _f(x, fmt: str = ".2f") -> str:
+    return "–" if x is None else format(x, fmt)
+
+
+def table(rows: list[dict]) -> str:
+    """The markdown table of ``rows``: fly / eval per figure, and the success gap."""
+    out = ["| mission | condition | speedup | N | success fly / eval (gap, points) | collisions "
+           "fly / eval | step cost fly / eval | same outcome | sim/wall | bench CPU | load avg |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        fl, ev = r["fly"], r["eval"]
+        out.append(
+            f"| {r['flown']} | {r['label']} | {r['speedup']:g}× | {r['episodes']} | "
+            f"{_f(fl['success_rate'])} / {_f(ev['success_rate'])} ({r['gap_points']:+.1f}) | "
+            f"{_f(fl['collision_rate'])} / {_f(ev['collision_rate'])} | "
+            f"{_f(fl['avg_step_cost'], '.1f')} / {_f(ev['avg_step_cost'], '.1f')} | "
+            f"{_f(r['outcome_agreement'], '.0%')} | {r['sim_per_wall']:g} | {r['cpu_pct']} % | "
+            f"{r['load_avg'][0]:g}–{r['load_avg'][1]:g} |")
+    return "\n".join(out) + "\n"
+
+
+def _load(path: str | None) -> list[dict]:
+    if path and Path(path).exists():
+        return json.loads(Path(path).read_text())
+    return []
+
+
+def _store(rows: list[dict], row: dict) -> None:
+    key = (row["mission"], row["condition"], row["speedup"])
+    rows[:] = [r for r in rows if (r["mission"], r["condition"], r["speedup"]) != key] + [row]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--missions", default="s3,s4,s5", help="comma-separated, e.g. s4 or s3,s4,s5")
+    ap.add_argument("--conditions", default=",".join(CONDITIONS),
+                    help=f"comma-separated, of: {', '.join(CONDITIONS)}")
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=HELD_OUT_SEED)
+    ap.add_argument("--speedup", type=float, default=10.0)
+    ap.add_argument("--policy", help="a checkpoint for every mission (default: the shipped sN.pt)")
+    ap.add_argument("--json", help="rows, kept across runs and rewritten after each row")
+    ap.add_argument("--md", help="write the markdown table of all rows in --json (or of this run) here")
+    a = ap.parse_args()
+    conds = [c for c in a.conditions.split(",") if c]
+    bad = [c for c in conds if c not in CONDITIONS]
+    if bad:
+        ap.error(f"--conditions: unknown {', '.join(bad)} (known: {', '.join(CONDITIONS)})")
+    if a.episodes < 1 or a.speedup <= 0:
+        ap.error("--episodes must be ≥ 1 and --speedup > 0")
+    rows = _load(a.json)
+    print(f"# {os.cpu_count()} CPUs · load average {os.getloadavg()[0]:.2f} at start · "
+          f"{a.episodes} episodes, seed {a.seed}, {a.speedup:g}×, free-running", flush=True)
+    for m in [m for m in a.missions.split(",") if m]:
+        for c in conds:
+            t = time.monotonic()
+            try:
+                row = measure(m, c, a.episodes, a.seed, a.speedup, a.policy)
+            except Exception as e:  # one failed condition must not lose the others' rows
+                print(f"{m} {c}: FAILED {type(e).__name__}: {e}", flush=True)
+                continue
+            _store(rows, row)
+            if a.json:
+                Path(a.json).write_text(json.dumps(rows, indent=1))
+            print(table([row]).splitlines()[-1] + f"  ({time.monotonic() - t:.0f} s)", flush=True)
+    if a.md:
+        Path(a.md).write_text(table(rows))
+    print(table(rows))
+
+
+if __name__ == "__main__":
+    main()
