@@ -30,18 +30,18 @@ REQUIRED = ("algo", "mission", "mission_hash", "obs_spec", "action_spec")
 class OnnxActor:
     """``actor(obs [B, OBS_DIM] float32) → actions [B, 2] float32``."""
 
-    def __init__(self, session):
-        self.session = session
-        self.input = session.get_inputs()[0].name
+    def __init__(self, ort_session):
+        self.ort_session = ort_session
+        self.input = ort_session.get_inputs()[0].name
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         x = np.ascontiguousarray(obs, dtype=np.float32)
-        return self.session.run(None, {self.input: x})[0]
+        return self.ort_session.run(None, {self.input: x})[0]
 
 
-def read_onnx_meta(path: Path, session) -> dict:
+def read_onnx_meta(path: Path, ort_session) -> dict:
     """The checkpoint metadata an exported model carries; damage → CheckpointError."""
-    raw = session.get_modelmeta().custom_metadata_map.get(META_KEY)
+    raw = ort_session.get_modelmeta().custom_metadata_map.get(META_KEY)
     if raw is None:
         raise CheckpointError(f"{path}: not a uavbridge policy (no '{META_KEY}' metadata; "
                               f"export one with `uavbridge export X.pt --onnx {path.name}`)")
@@ -63,8 +63,8 @@ def read_onnx_meta(path: Path, session) -> dict:
     return meta
 
 
-def _check_shapes(path: Path, session, n_vehicles: int) -> None:
-    ins, outs = session.get_inputs(), session.get_outputs()
+def _check_shapes(path: Path, ort_session, n_vehicles: int) -> None:
+    ins, outs = ort_session.get_inputs(), ort_session.get_outputs()
     if len(ins) != 1 or len(outs) != 1:
         raise CheckpointError(f"{path}: the actor must have one input and one output, "
                               f"has {len(ins)} and {len(outs)}")
@@ -98,13 +98,13 @@ def load_onnx_actor(path: str | Path, mission: Mission, strict_mission: bool = T
     opts.intra_op_num_threads = opts.inter_op_num_threads = 1
     opts.log_severity_level = 3
     try:
-        session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+        ort_session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
     except Exception as e:  # onnxruntime raises its own types for a damaged or foreign file
         raise CheckpointError(f"{path}: not a readable ONNX model ({first_line(e)})") from None
-    meta = read_onnx_meta(path, session)
+    meta = read_onnx_meta(path, ort_session)
     check_compatible(path, meta, mission, strict_mission)
-    _check_shapes(path, session, mission.uav.count)
-    actor = OnnxActor(session)
+    _check_shapes(path, ort_session, mission.uav.count)
+    actor = OnnxActor(ort_session)
     try:
         probe = actor(np.zeros((mission.uav.count, OBS_DIM), np.float32))
     except Exception as e:

@@ -218,7 +218,7 @@ def test_cli_resume_uses_the_runs_arguments(tmp_path, capsys):
 
 
 def test_checkpoint_records_the_revision_the_run_started_on(tmp_path, monkeypatch):
-    """HEAD may move while a run trains (it did, in session 4): the checkpoint names the code
+    """HEAD may move while a run trains: the checkpoint names the code
     the process started with, not the commit that happened to be HEAD when it was written."""
     from uavbridge.policies import checkpoint, runlog
     revs = iter(["rev-at-start", "rev-later", "rev-later", "rev-later"])

@@ -72,7 +72,7 @@ def test_json_report(sitl_env, capsys):
 def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
     # the README's main job: the default s4 world, the shipped s4.pt, succeeds (exit 0) —
     # lockstep makes it the same flight at any speedup and machine load (56 steps with the
-    # session-7 s4.pt)
+    # shipped s4.pt)
     monkeypatch.chdir(tmp_path)
     rc = main(["demo", "--json"])
     rep = json.loads(capsys.readouterr().out)
