@@ -36,7 +36,7 @@ encodings). Bounded by ``timeout``."""
         deadline = time.monotonic() + self.timeout
         try:
             with connect(f"ws://127.0.0.1:{self.port}", subprotocols=[SUBPROTOCOL],
-                         max_queue=1, open_timeout=10) as ws:
+                         max_queue=1, open_timeout=10, close_timeout=2) as ws:  # stopped reading: the close reply may sit behind unread data
                 while not self.stop.is_set() and time.monotonic() < deadline:
                     if self.stall_after is not None and len(self.subscribed) >= self.stall_after:
                         self.stalled.set()  # read nothing more: the server's queue fills
