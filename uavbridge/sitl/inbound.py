@@ -223,13 +223,13 @@ class Inbound:
 
     def _on_ftp(self, i, m, addr, wall) -> None:
         """MAVFTP without a file system: every path is FileNotFound — the one refusal on
-        which QGC (``@PARAM/param.pck``) and MAVProxy fall back to PARAM_* at once; session
-        operations have no session; resets are ACKed."""
+        which QGC (``@PARAM/param.pck``) and MAVProxy fall back to PARAM_* at once; reads
+        and writes answer InvalidSession (no FTP session is ever open); resets are ACKed."""
         p = bytes(m.payload)
         seq, op = int.from_bytes(p[0:2], "little"), p[3]
         payload = bytearray(251)
         payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
-        payload[2] = p[2]       # session
+        payload[2] = p[2]       # the FTP session id
         payload[5] = op         # req_opcode
         if op in (FTP_TERMINATE_SESSION, FTP_RESET_SESSIONS):
             payload[3] = FTP_ACK
