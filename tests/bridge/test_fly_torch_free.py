@@ -3,50 +3,20 @@ torch-free runtime set (the core dependencies less torch and the drawing/progres
 plus the ``fly`` extra, read from pyproject.toml as docs/bridge.md gives them), flying an
 exported ``.onnx`` against a SITL started from that venv too.
 
-Slow (the venv is built once, into ``.venv-fly/``, about two minutes; later runs reuse it):
+Slow (the venv, ``fly_venv.py``, is built once into ``.venv-fly/`` — by ``scripts/test.sh``
+before the suite — and reused):
 ``pytest -m "not slow"`` leaves it out."""
 
 from __future__ import annotations
 
-import hashlib
 import json
-import re
 import subprocess
-import sys
-import tomllib
-from pathlib import Path
 
 import pytest
+from fly_venv import torch_free_venv
 from test_fly import _free_block
 
 pytest.importorskip("onnxscript")
-
-REPO = Path(__file__).resolve().parents[2]
-VENV = REPO / ".venv-fly"
-NOT_FOR_FLIGHT = {"torch", "matplotlib", "tqdm"}  # training, drawing, progress bars
-
-
-def flight_requirements() -> list[str]:
-    proj = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
-    core = [d for d in proj["dependencies"]
-            if re.match(r"[A-Za-z0-9_.-]+", d).group(0).lower() not in NOT_FOR_FLIGHT]
-    return core + proj["optional-dependencies"]["fly"]
-
-
-def torch_free_venv() -> Path:
-    reqs = flight_requirements()
-    stamp = VENV / ".requirements"
-    want = hashlib.sha256("\n".join(reqs).encode()).hexdigest()
-    py = VENV / "bin" / "python"
-    if not (stamp.is_file() and stamp.read_text() == want and py.exists()):
-        subprocess.run([sys.executable, "-m", "venv", "--clear", str(VENV)], check=True,
-                       timeout=120)
-        pip = [str(py), "-m", "pip", "install", "-q"]
-        subprocess.run(pip + reqs, check=True, timeout=900)
-        # editable: the sources (and numba's kernel cache beside them) are this checkout's
-        subprocess.run(pip + ["--no-deps", "-e", str(REPO)], check=True, timeout=300)
-        stamp.write_text(want)
-    return py
 
 
 @pytest.mark.slow
