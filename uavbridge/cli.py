@@ -12,7 +12,8 @@ import sys
 
 # Each module exposes ``add_parser(subparsers)`` and ``run(args) -> int``.
 
-COMMANDS = ["sim", "train", "eval", "sitl", "fly", "replay", "demo", "compare", "export"]
+COMMANDS = ["sim", "train", "eval", "sitl", "fly", "replay", "demo", "compare", "export",
+            "analyze"]
 
 
 def build_parser() -> argparse.ArgumentParser:

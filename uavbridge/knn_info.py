@@ -23,7 +23,7 @@ import numpy as np
 
 EULER_GAMMA = 0.5772156649015329
 BLOCK_FLOATS = 1 << 22
-"""Distances in one block of rows (32 MiB as float64)."""
+"""Distances in one block of rows (16 MiB as float32)."""
 
 
 def digamma_int(n: np.ndarray | int) -> np.ndarray:
@@ -68,7 +68,7 @@ def _cheb(x: np.ndarray, rows: slice) -> np.ndarray:
 
 def kth_distance(x: np.ndarray, k: int) -> np.ndarray:
     """Max-norm distance from each sample to its ``k``-th nearest other sample."""
-    x = _as_samples(x, k)
+    x = _as_samples(x, k).astype(np.float32)  # half the memory traffic of float64
     out = np.empty(len(x))
     for rows in _blocks(len(x)):
         out[rows] = np.partition(_cheb(x, rows), k - 1, axis=1)[:, k - 1]
@@ -88,7 +88,7 @@ def entropy(x: np.ndarray, k: int = 3) -> float:
 def mutual_information(x: np.ndarray, y: np.ndarray, k: int = 3) -> float:
     """Mutual information (nats) between paired samples ``x`` [N, dx] and ``y`` [N, dy]
     (KSG estimator 1). May come out slightly negative for independent data."""
-    x, y = _as_samples(x, k), _as_samples(y, k)
+    x, y = _as_samples(x, k).astype(np.float32), _as_samples(y, k).astype(np.float32)
     if len(x) != len(y):
         raise ValueError(f"x and y must pair up, got {len(x)} and {len(y)} samples")
     n = len(x)
