@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from uavbridge.cli import main
-from uavbridge.complexity import K, PAPER_TABLE_I, collect, continuous
+from uavbridge.complexity import MAX_ATOM_SHARE, PAPER_TABLE_I, collect, continuous
 from uavbridge.mission import load_mission
 from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.rollout import apf_policy
@@ -32,9 +32,10 @@ def test_collect_draws_one_step_per_episode():
 
 def test_atom_columns_are_left_out():
     rng = np.random.default_rng(0)
-    data = np.stack([rng.normal(size=100), np.zeros(100),                 # constant
-                     np.r_[np.ones(K + 1), rng.normal(size=99 - K)],      # an atom
-                     np.r_[np.ones(K), rng.normal(size=100 - K)]], axis=1)  # k ties: kept
+    n, atom = 1000, int(MAX_ATOM_SHARE * 1000)
+    data = np.stack([rng.normal(size=n), np.zeros(n),                        # constant
+                     np.r_[np.ones(atom + 1), rng.normal(size=n - atom - 1)],  # an atom
+                     np.r_[np.ones(atom), rng.normal(size=n - atom)]], axis=1)  # ties: kept
     assert continuous(data).tolist() == [True, False, False, True]
 
 

@@ -13,13 +13,14 @@ the mutual information between each UAV's own data and each target's data. Not t
 observation: it holds the target's offset next to the UAV's own position, so the target's
 state is a function of it and the true MI is infinite (the estimate only grows with N).
 
-Columns with an atom — one value in more than ``K`` rows: constants, absent slots, counts
-such as ``rank`` or ``hold``, a speed pinned at its limit — are left out: a density does
-not exist there, and a k-NN estimate of it is −∞ (its k-th neighbour at distance 0). Each kept column is standardised per agent (zero mean, unit variance), so a
-DE is in nats of standardised data: at most 1.419 per dimension (independent Gaussians),
-lower the more structure the data has; in tens of dimensions from thousands of samples
-the joint estimate is biased (it can pass that bound), so the mean entropy of the single
-columns, whose estimate is not, comes with it. The true MI ignores any scaling, but the KSG
+Columns with an atom — one value in more than ``MAX_ATOM_SHARE`` of the rows (and in more
+than ``K``): constants, absent slots, counts such as ``rank`` or ``hold``, a speed pinned
+at its limit — are left out: a density does not exist there and a k-NN estimate would
+fall without bound as samples grow (a few ties, a target at its region's edge, hardly move
+it). Each kept column is standardised per agent (zero mean, unit variance), so a DE is in
+nats of standardised data: at most 1.419 per dimension (independent Gaussians), lower the
+more structure the data has (in tens of dimensions from thousands of samples the estimate
+is biased and can pass that bound). The true MI ignores any scaling, but the KSG
 estimate's joint max norm weighs X's units against Y's, so MI too sees standardised data.
 """
 
@@ -38,6 +39,7 @@ from uavbridge.sim.obs_spec import field_names
 
 K = 3
 """Neighbours of the k-NN estimators (Kraskov et al. use 2–4)."""
+MAX_ATOM_SHARE = 0.01
 MAX_ENVS = 256
 
 PAPER_TABLE_I = {  # (UAVs, targets) → the paper's dimension, DE, MI
@@ -97,7 +99,7 @@ def continuous(data: np.ndarray) -> np.ndarray:
     keep = np.empty(data.shape[1], bool)
     for j in range(data.shape[1]):
         _, counts = np.unique(data[:, j], return_counts=True)
-        keep[j] = counts.max() <= K
+        keep[j] = counts.max() <= max(K, MAX_ATOM_SHARE * len(data))
     return keep
 
 
@@ -127,14 +129,13 @@ def analyze(mission: Mission, policy: Callable, episodes: int, seed: int) -> dic
     def de(x: np.ndarray, keep: np.ndarray) -> list[float]:
         return [entropy(_standardise(x[:, a][:, keep]), K) for a in range(x.shape[1])]
 
-    uav_de, tgt_de = de(replay, cols["uav"]), de(target, cols["target"])
-    # the mean 1-D entropy of the same columns: no curse of dimension in its estimate
-    marginal = float(np.mean([entropy(_standardise(replay[:, a, j]), K)
-                              for a in range(replay.shape[1])
-                              for j in np.flatnonzero(cols["uav"])]))
-    mi = [[mutual_information(_standardise(own[:, i][:, cols["own"]]),
-                              _standardise(target[:, j][:, cols["target"]]), K)
-           for j in range(target.shape[1])] for i in range(own.shape[1])]
+    try:
+        uav_de, tgt_de = de(replay, cols["uav"]), de(target, cols["target"])
+        mi = [[mutual_information(_standardise(own[:, i][:, cols["own"]]),
+                                  _standardise(target[:, j][:, cols["target"]]), K)
+               for j in range(target.shape[1])] for i in range(own.shape[1])]
+    except ValueError as e:  # rows that repeat whole: no density to estimate
+        raise UserError(f"{mission.name}: cannot estimate: {e}") from None
     names = field_names() + ["action.x", "action.y"]
     du, dt = int(cols["uav"].sum()), int(cols["target"].sum())
     return {
@@ -142,7 +143,7 @@ def analyze(mission: Mission, policy: Callable, episodes: int, seed: int) -> dic
         "uav": {"count": replay.shape[1], "dim": du, "dim_recorded": replay.shape[2],
                 "columns": [n for n, k in zip(names, cols["uav"]) if k],
                 "de": float(np.mean(uav_de)), "de_per_dim": float(np.mean(uav_de)) / du,
-                "de_per_agent": uav_de, "de_marginal_per_dim": marginal},
+                "de_per_agent": uav_de},
         "target": {"count": target.shape[1], "dim": dt, "de": float(np.mean(tgt_de)),
                    "de_per_dim": float(np.mean(tgt_de)) / dt, "de_per_agent": tgt_de},
         "mi": float(np.mean(mi)), "mi_dims": [int(cols["own"].sum()), dt], "mi_per_pair": mi,

@@ -35,8 +35,6 @@ def text(r: dict) -> str:
              f"   (of {u['dim_recorded']} recorded; atoms left out)",
              f"  {'differential entropy, per UAV':34s}{u['de']:>10.3f}   {_fmt(paper.get('de'))}"
              f"   (nats, standardised; {u['de_per_dim']:.3f} per dimension)",
-             f"  {'  single columns, mean':34s}{u['de_marginal_per_dim']:>10.3f}   {'':5s}"
-             f"   (1-D estimates; at most 1.419, a Gaussian's)",
              f"  {'differential entropy, per target':34s}{t['de']:>10.3f}   {'':5s}"
              f"   ({t['dim']} dimensions)",
              f"  {'mutual information, UAV–target':34s}{r['mi']:>10.3f}   {_fmt(paper.get('mi'))}"
