@@ -59,7 +59,7 @@ def test_s3_json_fields(capsys):
 def test_text_puts_ours_next_to_the_paper(capsys):
     rc, out, err = run(capsys, "--mission", "s4", "--episodes", "20", "--policy", "random")
     assert rc == 0, err
-    assert "paper (6 UAVs, 2 targets)" in out
+    assert "paper, 6 UAVs and 2 targets" in out
     assert "0.643" in out and "0.607" in out and "mutual information" in out
 
 

@@ -37,7 +37,7 @@ def test_entropy_moves_with_scale_by_log_det():
 
 @pytest.mark.parametrize("rho", [0.0, 0.6, 0.9])
 def test_mi_of_correlated_gaussians(rho):
-    # X, Y in R² with corr(X_i, Y_i) = ρ: I = −log(1 − ρ²) (two pairs of −½ log(1 − ρ²))
+    # X, Y in R², corr(X_i, Y_i) = ρ: I = −log(1 − ρ²), twice −½ log(1 − ρ²)
     rng = np.random.default_rng(11)
     z = rng.normal(size=(3000, 4))
     x, y = z[:, :2], rho * z[:, :2] + np.sqrt(1 - rho**2) * z[:, 2:]

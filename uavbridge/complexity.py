@@ -1,7 +1,8 @@
 """The paper's Table I on our env: how complex each agent's replay data is (``uavbridge analyze``).
 
 Roll a policy out in :class:`~uavbridge.sim.env.UavEnv` and keep, from one random step of
-each episode, what a replay buffer would hold for each agent (``docs/results.md`` "Data complexity (Table I)"):
+each episode, what a replay buffer would hold for each agent (``docs/results.md``, "Data
+complexity (Table I)"):
 
 - a UAV's *replay record*: its observation (``sim/obs_spec.py``) and its action;
 - a UAV's *own data*: its own state (x, y, cos ψ, sin ψ, speed of ``UavEnv.state()``) and
@@ -59,10 +60,11 @@ class Samples:
 
 
 def collect(mission: Mission, policy: Callable, episodes: int, seed: int) -> Samples:
-    """One step drawn uniformly from each of ``episodes`` episodes (after the first) (``min(episodes,
-    MAX_ENVS)`` envs side by side, env ``e`` running episodes ``e``, ``e + E``, …). One per
-    episode so that samples are independent, as k-NN estimators assume: consecutive steps
-    are nearly equal, and neighbours in time would measure the trajectory, not the data."""
+    """One step drawn uniformly from each of ``episodes`` episodes, after the first step
+    (``min(episodes, MAX_ENVS)`` envs side by side, env ``e`` running episodes ``e``,
+    ``e + E``, …). One per episode so that samples are independent, as k-NN estimators
+    assume: consecutive steps are nearly equal, and neighbours in time would measure the
+    trajectory, not the data."""
     E = min(episodes, MAX_ENVS)
     env = UavEnv(mission, num_envs=E, seed=seed,
                  with_force=bool(getattr(policy, "needs_force", False)))

@@ -20,26 +20,28 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def _fmt(x: float | None, spec: str = ".3f") -> str:
-    return "—" if x is None else format(x, spec)
+def _row(label: str, ours: str, paper: str, note: str) -> str:
+    return f"  {label:34s}{ours:>8s}  {paper:>6s}   {note}"
 
 
 def text(r: dict) -> str:
-    u, t, paper = r["uav"], r["target"], r["paper"] or {}
-    head = (f"{r['mission']} · {r['policy']} · {r['episodes']} episodes · seed {r['seed']} · "
-            f"one step of each per agent · k = {r['k']}")
-    col = (f"paper ({u['count']} UAVs, {t['count']} target{'s' * (t['count'] > 1)})"
-           if paper else "paper (no such column)")
-    lines = [head, f"  {'':34s}{'ours':>10s}   {col}",
-             f"  {'dimension (UAV replay record)':34s}{u['dim']:>10d}   {_fmt(paper.get('dim'), 'd')}"
-             f"   (of {u['dim_recorded']} recorded; atoms left out)",
-             f"  {'differential entropy, per UAV':34s}{u['de']:>10.3f}   {_fmt(paper.get('de'))}"
-             f"   (nats, standardised; {u['de_per_dim']:.3f} per dimension)",
-             f"  {'differential entropy, per target':34s}{t['de']:>10.3f}   {'':5s}"
-             f"   ({t['dim']} dimensions)",
-             f"  {'mutual information, UAV–target':34s}{r['mi']:>10.3f}   {_fmt(paper.get('mi'))}"
-             f"   (nats; own data {r['mi_dims'][0]} × target {r['mi_dims'][1]} dimensions)"]
-    return "\n".join(lines)
+    u, t, paper = r["uav"], r["target"], r["paper"]
+    p = {key: "—" for key in ("dim", "de", "mi")} if paper is None else {
+        "dim": str(paper["dim"]), "de": f"{paper['de']:.3f}", "mi": f"{paper['mi']:.3f}"}
+    col = (f"paper, {u['count']} UAVs and {t['count']} target{'s' * (t['count'] > 1)}"
+           if paper else "paper: no such column")
+    return "\n".join([
+        f"{r['mission']} · {r['policy']} · {r['episodes']} episodes · seed {r['seed']} · "
+        f"one step of each per agent · k = {r['k']}",
+        _row("", "ours", "paper", f"({col})"),
+        _row("dimension (UAV replay record)", str(u["dim"]), p["dim"],
+             f"of {u['dim_recorded']} recorded; atoms left out"),
+        _row("differential entropy, per UAV", f"{u['de']:.3f}", p["de"],
+             f"nats, standardised; {u['de_per_dim']:.3f} per dimension"),
+        _row("differential entropy, per target", f"{t['de']:.3f}", "",
+             f"{t['dim']} dimensions"),
+        _row("mutual information, UAV–target", f"{r['mi']:.3f}", p["mi"],
+             f"nats; own data {r['mi_dims'][0]} × target {r['mi_dims'][1]} dimensions")])
 
 
 def run(args: argparse.Namespace) -> int:
