@@ -107,13 +107,20 @@ RESUME_SAME = ("mission", "seed", "envs", "rollout", "actor_hidden", "critic_hid
 """Arguments a resumed on-policy run must share with the run it continues."""
 
 
-def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) -> dict:
+def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True,
+          prior=None) -> dict:
     """Train per ``args``; returns a summary dict (also what the CLI prints).
-    ``centralized=False`` (``ippo.py``): the value net sees only the UAV's own obs."""
+    ``centralized=False`` (``ippo.py``): the value net sees only the UAV's own obs.
+    ``prior`` (``mappo_shaped.py``, ``mappo_bc.py``): the potential field's help, an object
+    with ``worst_bonus`` (the lowest per-step bonus, so a failure's value stays below
+    surviving), ``bonus(act, force, env_steps)`` → [E, N] added to the reward PPO learns
+    from (None: none) and ``warm_start(policy, env, run, device, obs, state)`` → (obs,
+    state), run before the first rollout (None: none). The env then computes the field
+    (``with_force``)."""
     dev, mission, _ = args.prepare()  # torch seeded: network init
     gen = torch.Generator().manual_seed(args.seed)  # action noise and minibatch order
 
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed)
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=prior is not None)
     E, N, S, T = env.num_envs, env.num_uavs, env.state_dim, args.rollout
     policy = GaussianPolicy(args.actor_hidden, args.log_std_init)
     critic = mlp([OBS_DIM + (S if centralized else 0), *args.critic_hidden, 1])
@@ -126,7 +133,8 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
     opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic, eps=1e-5)
     vnorm = ValueNorm(args.value_norm_beta) if args.value_norm else NoNorm()
     buf = Rollout(T, E, N, OBS_DIM, S, dev)
-    fail_v = mission.rewards.step / (1.0 - args.gamma)
+    fail_v = (mission.rewards.step + (prior.worst_bonus if prior else 0.0)) / (1.0 - args.gamma)
+    bonus = getattr(prior, "bonus", None)
 
     run = Run(algo, args, mission, E, log=log, extra_prog_cols=(
         "pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac", "explained_var", "std",
@@ -153,6 +161,8 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
         return vnorm.denormalize(critic(value_input(o, s, centralized)).squeeze(-1))
 
     run.start()
+    if getattr(prior, "warm_start", None):
+        obs, state = prior.warm_start(policy, env, run, dev, obs, state)
     while run.running():
         # -- collect one rollout -----------------------------------------------------
         for t in range(T):
@@ -160,15 +170,17 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
             act, logp = policy.sample(o, gen)
             with torch.no_grad():
                 v = critic(value_input(o, s, centralized)).squeeze(-1)
-            nobs, rew, done, info = env.step(act.clamp(-1.0, 1.0).cpu().numpy())
+            fly = act.clamp(-1.0, 1.0).cpu().numpy()
+            extra = 0.0 if bonus is None else bonus(fly, env.force, c["env_steps"])
+            nobs, rew, done, info = env.step(fly)
             boot = np.zeros((E, N), np.float32)
             if args.fail_value:
                 boot[done & (info["collision"] | info["out_of_bounds"])] = fail_v
             tr = np.flatnonzero(info["truncated"])
             if len(tr):  # timeouts: V(final_obs), the pre-step global state standing in
                 boot[tr] = value(info["final_obs"][tr], state[tr]).cpu().numpy()
-            buf.store(t, obs=o, state=s, act=act, logp=logp, val=v, rew=rew, done=done,
-                      boot=boot)
+            buf.store(t, obs=o, state=s, act=act, logp=logp, val=v, rew=rew + extra,
+                      done=done, boot=boot)
             c["episodes"] += run.stats.record(rew, done, info)
             obs, state = nobs.copy(), env.state()
             run.advance(E)

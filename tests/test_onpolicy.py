@@ -27,6 +27,8 @@ def small(mod, tmp_path, **kw):
                  clip_vloss=True, ent_coef=0.01, eval_every_s=1e9, eval_episodes=8,
                  checkpoint_every_s=1e9, log_every_s=0.0, out=str(tmp_path / "p.pt"),
                  run_dir=str(tmp_path / "run"), progress=False)
+    if hasattr(a, "bc_env_steps"):  # mappo_bc: one rollout's worth of cloning, then PPO
+        a.bc_env_steps = 128
     for k, v in kw.items():
         setattr(a, k, v)
     return a
@@ -54,9 +56,10 @@ def test_smoke(tmp_path, algo):
     assert meta["algo"] == algo and meta["actor_layers"] == [81, 32, 32, 2]
     for k, v in actor.state_dict().items():  # the only evaluation ran at the end
         assert torch.equal(v, final[k])
-    # MAPPO's value net sees own obs + the global state (32 for s3), IPPO's own obs only
+    # MAPPO's value net (and its variants') sees own obs + the global state (32 for s3),
+    # IPPO's own obs only
     w0 = _resume(tmp_path / "t")["critic"]["0.weight"]
-    assert w0.shape[1] == (81 + 32 if algo == "mappo" else 81)
+    assert w0.shape[1] == (81 if algo == "ippo" else 81 + 32)
 
 
 def test_timeouts_bootstrap(tmp_path):
