@@ -36,7 +36,7 @@ class Args(mappo.Args):
 
     log_std_init: float = -1.2
     """initial log σ of PPO's action noise after cloning (σ ≈ 0.30; MAPPO's own: −0.5)"""
-    bc_env_steps: int = 500_000
+    bc_env_steps: int = 200_000
     """env-steps of noisy-expert rollouts to clone from (part of the budget)"""
     bc_noise: float = 0.2
     """std of the Gaussian noise on the expert's action while collecting (DART)"""

@@ -33,7 +33,8 @@ from uavbridge.policies.learner import (
     RESUME_SAME, OffPolicyArgs, env_step_and_learn, start_or_resume, training_state,
 )
 from uavbridge.policies.nets import ACTOR_FRAMES, actor_net, mlp
-from uavbridge.policies.replay import ReplayBuffer
+from uavbridge.policies.critic2_models import ArimaSetpoint, LstmCritic
+from uavbridge.policies.replay import ReplayBuffer, sample_batch
 from uavbridge.policies.runlog import Run
 from uavbridge.sim.apf import q_f
 from uavbridge.sim.env import UavEnv
@@ -60,7 +61,21 @@ class Args(OffPolicyArgs):
     action's direction (its gradient is orthogonal to a: the speed |a| is Critic1's alone).
     ``velocity``: ``q_F = −‖a − F/max(|F|, 1)‖²``, the action's distance to the field's own
     velocity setpoint (the apf expert's action): direction and speed, and every sample
-    weighs the same, where eq15's gradient is dominated by the large |F| next to obstacles"""
+    weighs the same, where eq15's gradient is dominated by the large |F| next to obstacles.
+    The paper's Fig. 12–13 ablation (policies/critic2_models.py): ``arima``, the velocity
+    form on an ARIMA forecast of the nearest target instead of the field; ``lstm``, a
+    second learned critic, recurrent over the UAV's last ``c2_window`` observations"""
+    c2_window: int = 8
+    """``lstm``: observations in the recurrent critic's window"""
+    c2_lstm_hidden: int = 128
+    """``lstm``: LSTM hidden size (its MLP head is ``critic_hidden``)"""
+    arima_p: int = 3
+    """``arima``: autoregressive order p of ARIMA(p, 1, 0)"""
+    arima_forget: float = 0.999
+    """``arima``: forgetting factor of the online least squares, per env step"""
+    arima_horizon: int = 40
+    """``arima``: the longest forecast, in env steps (a UAV aims where the target will
+    be when it gets there at full speed, at most this far ahead)"""
     actor_frame: str = "world"
     """``world``: the actor reads the observation as it is; ``body``: it reads every relative
     vector turned into the UAV's own frame and answers in it (``BodyFrameActor`` in
@@ -107,8 +122,13 @@ class Args(OffPolicyArgs):
 
     def check(self) -> None:
         self.beta_value()
-        if self.critic2 not in CRITIC2:
-            raise UserError(f"--set critic2={self.critic2}: choose one of {', '.join(CRITIC2)}")
+        if self.critic2 not in CRITIC2_CHOICES:
+            raise UserError(f"--set critic2={self.critic2}: choose one of "
+                            f"{', '.join(CRITIC2_CHOICES)}")
+        if self.c2_window < 1 or self.c2_lstm_hidden < 1 or self.arima_p < 1 \
+                or self.arima_horizon < 1 or not 0.0 < self.arima_forget <= 1.0:
+            raise UserError("--set c2_window, c2_lstm_hidden, arima_p, arima_horizon must be "
+                            "≥ 1 and arima_forget in (0, 1]")
         if not 0.0 <= self.beta_floor <= self.beta_cap <= 1.0:
             raise UserError(f"--set beta_floor={self.beta_floor} beta_cap={self.beta_cap}: "
                             "need 0 ≤ beta_floor ≤ beta_cap ≤ 1")
@@ -202,6 +222,8 @@ def q_f_velocity(force: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
 
 
 CRITIC2 = {"eq15": q_f, "velocity": q_f_velocity}
+"""The field forms: functions of the stored force and the action."""
+CRITIC2_CHOICES = (*CRITIC2, "arima", "lstm")
 
 _GAP, _PRESENT = OBS_OFF + 3, OBS_OFF  # obstacle slot 0 (the nearest): gap, present
 
@@ -232,10 +254,11 @@ def train(args: Args, log=print) -> dict:
     """Train per ``args``; returns a summary dict (also what the CLI prints)."""
     dev, mission, rng = args.prepare()
     beta_fixed = args.beta_value()
-    critic2 = CRITIC2[args.critic2]
+    critic2 = CRITIC2.get(args.critic2, q_f_velocity)  # arima: on its own setpoint
 
     use_c2 = beta_fixed is None or beta_fixed < 1
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=use_c2)
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed,
+                 with_force=use_c2 and args.critic2 in CRITIC2)
     E, N, S = env.num_envs, env.num_uavs, env.state_dim
     perm = cyclic_perm(N).to(dev)
     use_c1 = beta_fixed is None or beta_fixed > 0
@@ -264,9 +287,22 @@ def train(args: Args, log=print) -> dict:
 
     parts = {"actor": actor, "actor_t": actor_t, "critic": critic, "critic_t": critic_t,
              "opt_a": opt_a, "opt_c": opt_c, "ddp": ddp}
+    arima = lstm = None
+    if use_c2 and args.critic2 == "arima":
+        arima = parts["arima"] = ArimaSetpoint(mission, E, args.arima_p, args.arima_forget,
+                                               args.arima_horizon)
+    if use_c2 and args.critic2 == "lstm":
+        lstm = LstmCritic(actor_t, args.c2_window, args.c2_lstm_hidden, args.critic_hidden,
+                          args.lr_critic, OBS_DIM, dev)
+        parts.update(lstm.parts())
+
+    def c2_force() -> np.ndarray:
+        """What Critic2 reads for the env's current state (the field, or the forecast)."""
+        return arima.observe(env) if arima is not None else env.force.copy()
+
     obs, state, force = start_or_resume(args, mission, parts, env, run, buf, rng,
-                                        same=(*RESUME_SAME, "beta"),
-                                        extra={"force": lambda: env.force.copy()})
+                                        same=(*RESUME_SAME, "beta", "critic2"),
+                                        extra={"force": c2_force})
 
     def cur_beta() -> float:
         if beta_fixed is not None:
@@ -295,13 +331,13 @@ def train(args: Args, log=print) -> dict:
                                        state=state, force=force))
 
     def update() -> None:
-        if args.nstep > 1:
-            b = buf.sample_nstep(batch_env, args.nstep, args.gamma, rng, dev)
-            disc = b["disc"][:, None]
-        else:
-            b = buf.sample(batch_env, rng, dev)
-            disc = args.gamma
+        b = sample_batch(buf, batch_env, args.nstep, args.gamma, rng, dev)
+        disc = b["disc"][:, None]
         o, s, a, r = b["obs"], b["state"], b["act"], b["rew"]
+        if lstm is not None:
+            win, win_next = lstm.windows(buf, b)
+            last["g2"] = lstm.update(b, win, win_next, fail_v if args.fail_value else None,
+                                     args.tau, args.max_grad_norm)
         if use_c1:
             with torch.no_grad():
                 a2 = actor_t(b["next_obs"])
@@ -325,13 +361,14 @@ def train(args: Args, log=print) -> dict:
             (g1,) = torch.autograd.grad(q1.sum(), a_leaf)
             c["n1"] = _ema(c["n1"], float(g1.norm(dim=-1).mean()), args.scale_ema)
         if use_c2:
-            qf = critic2(b["force"], a_leaf)
+            qf = lstm.q(win, a_leaf) if lstm is not None else critic2(b["force"], a_leaf)
             if args.c2_obstacle_weight > 0:
                 qf = qf * obstacle_weight(o, args.c2_obstacle_weight, args.c2_obstacle_range)
             (g2,) = torch.autograd.grad(qf.sum(), a_leaf)
             n2_now = float(g2.norm(dim=-1).mean())
             c["n2"] = _ema(c["n2"], n2_now, args.scale_ema)
-            last["g2"] = n2_now
+            if lstm is None:  # a learned Critic2's G₂ is its TD loss's, as Critic1's
+                last["g2"] = n2_now
         if beta_fixed is None:
             ddp.update(last["g1"], last["g2"])
         g = actor_action_grad(g1, g2, cur_beta(), c["n1"] or 1.0, c["n2"] or 1.0)
@@ -354,7 +391,7 @@ def train(args: Args, log=print) -> dict:
         obs, state, info, learning = env_step_and_learn(run, args, env, buf, obs, state, act,
                                                         update, before_updates=set_lr,
                                                         force=force)
-        force = info["force"].copy()
+        force = c2_force()
         run.maybe_log(lambda: {
             "beta1": round(cur_beta(), 5), "ddp_beta1": round(ddp.beta1, 5),
             "critic_loss": last["loss_c"], "q_mean": last["q"], "grad_c1": last["g1"],

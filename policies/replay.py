@@ -49,7 +49,9 @@ class ReplayBuffer:
     def sample(self, n: int, rng: np.random.Generator, device: torch.device
                ) -> dict[str, torch.Tensor]:
         idx = rng.integers(0, self.size, n)
-        return {k: torch.from_numpy(v[idx]).to(device) for k, v in self.data.items()}
+        out = {k: torch.from_numpy(v[idx]).to(device) for k, v in self.data.items()}
+        out["idx"] = out["last"] = torch.from_numpy(idx).to(device)  # rows, for windows
+        return out
 
     def sample_nstep(self, n: int, nstep: int, gamma: float, rng: np.random.Generator,
                      device: torch.device) -> dict[str, torch.Tensor]:
@@ -76,6 +78,7 @@ class ReplayBuffer:
         out.update({k: d[k][last] for k in ("next_obs", "next_state", "term", "fail")})
         out["rew"] = rew.astype(np.float32)
         out["disc"] = (gamma ** m.astype(np.float64)).astype(np.float32)
+        out["idx"], out["last"] = start, last  # the rows of the first and the last step
         return {k: torch.from_numpy(np.ascontiguousarray(v)).to(device) for k, v in out.items()}
 
     def state_dict(self) -> dict:
