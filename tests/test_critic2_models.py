@@ -1,6 +1,8 @@
 """MCDDPG's Critic2 variants of the paper's Fig. 12–13 ablation: the ARIMA setpoint, the
-replay window the LSTM critic reads, and training runs that ship a checkpoint `eval` flies."""
+replay window the LSTM critic reads, exact resume, and training runs that ship a
+checkpoint `eval` flies."""
 
+import csv
 import json
 import math
 from types import SimpleNamespace
@@ -85,25 +87,33 @@ def test_lstm_q_reads_the_history():
     assert not torch.allclose(q(h2, a), v)
 
 
-@pytest.mark.parametrize("critic2", ["arima", "lstm"])
-def test_train_then_eval(tmp_path, critic2, capsys):
-    out = train(small_args(tmp_path, critic2=critic2, env_steps=384, nstep=3, c2_window=4),
-                log=lambda *x: None)
-    assert out["updates"] > 0
-    final = torch.load(tmp_path / "run" / "final_actor.pt", weights_only=True)
-    assert all(torch.isfinite(v).all() for v in final.values())
-    if critic2 == "lstm":
-        R = torch.load(tmp_path / "run" / "resume.pt", weights_only=False)
-        assert "c2_net" in R and all(torch.isfinite(v).all() for v in R["c2_net"].values())
-    else:
-        import csv
-        rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
-        assert math.isfinite(float(rows[-1]["grad_c2"]))
-    capsys.readouterr()
-    assert main(["eval", "--policy", str(tmp_path / "p.pt"), "--episodes", "4", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["episodes"] == 4
-
-
 def test_bad_critic2_settings(tmp_path):
     with pytest.raises(Exception, match="arima_forget"):
         train(small_args(tmp_path, critic2="arima", arima_forget=0.0))
+
+
+@pytest.mark.parametrize("critic2", ["arima", "lstm"])
+def test_train_resume_exactly_then_eval(tmp_path, critic2, capsys):
+    """256 + 256 env-steps with a resume in between == 512 straight (Critic2's state too),
+    and the shipped actor is one `uavbridge eval` flies."""
+    kw = dict(critic2=critic2, nstep=3, c2_window=4, learning_starts=64)
+    out = train(small_args(tmp_path / "a", env_steps=512, **kw), log=lambda *x: None)
+    assert out["updates"] > 0
+    train(small_args(tmp_path / "b", env_steps=256, **kw), log=lambda *x: None)
+    train(small_args(tmp_path / "b", env_steps=512, resume=str(tmp_path / "b" / "run"), **kw),
+          log=lambda *x: None)
+    ra, rb = (torch.load(tmp_path / x / "run" / "resume.pt", weights_only=True) for x in "ab")
+    nets = ["actor", "critic"] + (["c2_net", "c2_net_t"] if critic2 == "lstm" else [])
+    for net in nets:
+        assert all(torch.isfinite(v).all() for v in ra[net].values()), net
+        assert all(torch.equal(ra[net][k], rb[net][k]) for k in ra[net]), net
+    if critic2 == "arima":
+        assert all(torch.equal(ra["arima"][k], rb["arima"][k]) for k in ra["arima"])
+        assert ra["buffer"]["force"].abs().sum() > 0  # the setpoints were stored
+    assert torch.equal(ra["buffer"]["force"], rb["buffer"]["force"])
+    rows = list(csv.DictReader(open(tmp_path / "a" / "run" / "progress.csv")))
+    assert math.isfinite(float(rows[-1]["grad_c2"]))
+    capsys.readouterr()
+    assert main(["eval", "--policy", str(tmp_path / "a" / "p.pt"), "--episodes", "4",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["episodes"] == 4
