@@ -22,12 +22,12 @@ from uavbridge.errors import UserError
 ALGOS: dict[str, str] = {
     "mcddpg": "MCDDPG: DDPG with an MLP critic and the potential-field critic (ours)",
     "mappo": "MAPPO: PPO, shared actor, centralized value V(o_i, s) (baseline)",
-    "mappo_shaped": "MAPPO with the reward shaped by MCDDPG's Critic2 field term (baseline, same prior)",
-    "mappo_bc": "MAPPO started from behaviour cloning of the apf expert (baseline, same prior)",
     "ippo": "IPPO: PPO, shared actor, decentralized value V(o_i) (baseline)",
     "maddpg": "MADDPG: DDPG with centralized per-agent critics (shared weights)",
     "masac": "MASAC: SAC with twin centralized per-agent critics, automatic entropy tuning",
     "isac": "ISAC: independent SAC learners (critics on own obs and action), shared weights",
+    "mappo_shaped": "MAPPO, reward shaped by MCDDPG's Critic2 term (baseline, same prior)",
+    "mappo_bc": "MAPPO from behaviour cloning of the apf expert (baseline, same prior)",
 }
 
 
