@@ -115,12 +115,13 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True,
     with ``worst_bonus`` (the lowest per-step bonus, so a failure's value stays below
     surviving), ``bonus(act, force, env_steps)`` → [E, N] added to the reward PPO learns
     from (None: none) and ``warm_start(policy, env, run, device, obs, state)`` → (obs,
-    state), run before the first rollout (None: none). The env then computes the field
-    (``with_force``)."""
+    state), run before the first rollout (None: none). With a ``bonus`` the env computes
+    the field (``with_force``)."""
     dev, mission, _ = args.prepare()  # torch seeded: network init
     gen = torch.Generator().manual_seed(args.seed)  # action noise and minibatch order
 
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=prior is not None)
+    bonus = getattr(prior, "bonus", None)
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=bonus is not None)
     E, N, S, T = env.num_envs, env.num_uavs, env.state_dim, args.rollout
     policy = GaussianPolicy(args.actor_hidden, args.log_std_init)
     critic = mlp([OBS_DIM + (S if centralized else 0), *args.critic_hidden, 1])
@@ -134,7 +135,6 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True,
     vnorm = ValueNorm(args.value_norm_beta) if args.value_norm else NoNorm()
     buf = Rollout(T, E, N, OBS_DIM, S, dev)
     fail_v = (mission.rewards.step + (prior.worst_bonus if prior else 0.0)) / (1.0 - args.gamma)
-    bonus = getattr(prior, "bonus", None)
 
     run = Run(algo, args, mission, E, log=log, extra_prog_cols=(
         "pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac", "explained_var", "std",

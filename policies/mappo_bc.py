@@ -13,8 +13,10 @@ the same prior MCDDPG gets (the potential field of sim/apf.py), here as demonstr
    the first rollouts fly near the cloned policy. The value net starts untrained.
 
 The reward is the env's own: the prior enters only through the actor's starting point.
-A resumed run never repeats the cloning (it lives in the saved actor); one stopped while
-cloning finishes it, from an empty ring and a fresh noise stream (not bit for bit).
+The demonstrations fly in envs of their own (seed + 1, with the field); PPO's envs run
+without it. A resumed run never repeats the cloning (it lives in the saved actor); one
+stopped while cloning finishes it, from an empty ring, fresh demo envs and a fresh noise
+stream (not bit for bit).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import torch
 from uavbridge.errors import UserError
 from uavbridge.policies import mappo
 from uavbridge.sim.apf import apf_action
+from uavbridge.sim.env import UavEnv
 from uavbridge.sim.obs_spec import OBS_DIM
 
 
@@ -65,15 +68,19 @@ class ExpertCloning:
 
     def warm_start(self, policy, env, run, dev: torch.device, obs: np.ndarray,
                    state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clone into ``policy.mean`` while flying the noisy expert, in chunks of
-        ``rollout`` vectorized steps (each counts as one update, so the env-steps stay a
-        multiple of MAPPO's rollouts) until ``bc_env_steps`` are done (a counter in the
-        resume state: a run stopped while cloning goes on cloning, from a fresh ring);
-        → (obs, state) after."""
+        """Clone into ``policy.mean`` while flying the noisy expert in envs of its own
+        (seed + 1; PPO's ``env`` is left as it is), in chunks of ``rollout`` vectorized
+        steps (each counts as one update, so the env-steps stay a multiple of MAPPO's
+        rollouts) until ``bc_env_steps`` are done (a counter in the resume state: a run
+        stopped while cloning goes on cloning, from a fresh ring and fresh demo envs);
+        → PPO's (obs, state), unchanged."""
         a, E, c = self.args, env.num_envs, run.counters
         c.setdefault("bc_done", 0)
         if c["bc_done"] >= a.bc_env_steps:
             return obs, state
+        # its own envs, with the field (PPO's envs then run without it, a third faster)
+        demo = UavEnv(env.mission, num_envs=E, seed=a.seed + 1, with_force=True)
+        demo.reset()
         cap = a.bc_buffer
         x = torch.zeros(cap, OBS_DIM, device=dev)
         y = torch.zeros(cap, 2, device=dev)
@@ -81,13 +88,13 @@ class ExpertCloning:
         opt = torch.optim.Adam(policy.mean.parameters(), lr=a.bc_lr)
         while c["bc_done"] < a.bc_env_steps and run.running():
             for _ in range(a.rollout):
-                expert = apf_action(env.force)
-                o = torch.from_numpy(env.obs.reshape(-1, OBS_DIM)).to(dev)
+                expert = apf_action(demo.force)
+                o = torch.from_numpy(demo.obs.reshape(-1, OBS_DIM)).to(dev)
                 idx = (pos + torch.arange(len(o), device=dev)) % cap
                 x[idx], y[idx] = o, torch.from_numpy(expert.reshape(-1, 2)).to(dev)
                 pos, size = (pos + len(o)) % cap, min(size + len(o), cap)
                 noisy = expert + self.rng.normal(0.0, a.bc_noise, expert.shape)
-                _, rew, done, info = env.step(np.clip(noisy, -1.0, 1.0).astype(np.float32))
+                _, rew, done, info = demo.step(np.clip(noisy, -1.0, 1.0).astype(np.float32))
                 c["episodes"] += run.stats.record(rew, done, info)
                 run.advance(E)
                 c["bc_done"] += E
@@ -98,7 +105,8 @@ class ExpertCloning:
                 opt.step()
                 run.maybe_log()
             c["updates"] += 1
-        return env.obs.copy(), env.state()
+        return obs, state
+
 
 def train(args: Args, log=print) -> dict:
     """Train per ``args``; returns a summary dict (also what the CLI prints)."""
