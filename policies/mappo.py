@@ -115,8 +115,9 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True,
     with ``worst_bonus`` (the lowest per-step bonus, so a failure's value stays below
     surviving), ``bonus(act, force, env_steps)`` → [E, N] added to the reward PPO learns
     from (None: none) and ``warm_start(policy, env, run, device, obs, state)`` → (obs,
-    state), run before the first rollout (None: none). With a ``bonus`` the env computes
-    the field (``with_force``)."""
+    state), run before the first rollout (None: none), and ``hold_actor(updates)``: True
+    while only the value net may learn. With a ``bonus`` the env computes the field
+    (``with_force``)."""
     dev, mission, _ = args.prepare()  # torch seeded: network init
     gen = torch.Generator().manual_seed(args.seed)  # action noise and minibatch order
 
@@ -201,7 +202,8 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True,
         for opt, lr in ((opt_a, args.lr_actor), (opt_c, args.lr_critic)):
             for g in opt.param_groups:
                 g["lr"] = lr * lr_frac()
-        stats = ppo_update(policy, critic, opt_a, opt_c, batch, args, gen)
+        hold = prior is not None and prior.hold_actor(c["updates"])
+        stats = ppo_update(policy, critic, opt_a, opt_c, batch, args, gen, update_actor=not hold)
         c["updates"] += 1
         run.advance(0)
         last.update({k: round(v, 6) for k, v in stats.items()})

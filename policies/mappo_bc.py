@@ -6,11 +6,15 @@ the same prior MCDDPG gets (the potential field of sim/apf.py), here as demonstr
    ``bc_noise`` (DART, Laskey et al. 2017: the noisy expert visits the states a slightly
    wrong learner will, and every visited state is labelled with the clean expert action).
    Each vectorized step adds its UAV samples to a ring of the last ``bc_buffer`` and takes
-   one Adam step of mean-squared error of the shipped actor's mean on a minibatch of it;
-   cloning runs in whole rollouts (``rollout`` vectorized steps, one "update" each).
+   ``bc_updates_per_step`` Adam steps of mean-squared error of the shipped actor's mean on
+   minibatches of it; cloning runs in whole rollouts (``rollout`` vectorized steps, one
+   "update" each).
 2. **MAPPO** (``mappo.py``, arguments and loop unchanged) from that actor, with a smaller
    initial action noise (``log_std_init`` −1.2, σ ≈ 0.30, where MAPPO starts at 0.61) so
-   the first rollouts fly near the cloned policy. The value net starts untrained.
+   the first rollouts fly near the cloned policy. The value net starts untrained, so for
+   the first ``bc_value_rollouts`` rollouts it learns alone (the actor is held): PPO's
+   first updates on an untrained value net's advantages otherwise start undoing the
+   clone at once.
 
 The reward is the env's own: the prior enters only through the actor's starting point.
 The demonstrations fly in envs of their own (seed + 1, with the field); PPO's envs run
@@ -49,10 +53,18 @@ class Args(mappo.Args):
     """UAV samples per cloning step"""
     bc_buffer: int = 131_072
     """UAV samples the cloning ring holds (the most recent)"""
+    bc_updates_per_step: int = 8
+    """cloning Adam steps per vectorized env step (200 000 env-steps of 256 envs: 6 250)"""
+    bc_value_rollouts: int = 8
+    """PPO rollouts after cloning in which only the value net learns (the actor flies the
+    clone): an untrained value net's advantages are noise, and PPO's first updates on them
+    throw the clone away"""
 
     def check(self) -> None:
-        if self.bc_env_steps < 0 or self.bc_noise < 0 or self.bc_batch < 1 or self.bc_buffer < 1:
-            raise UserError("--set bc_env_steps, bc_noise must be ≥ 0, bc_batch, bc_buffer ≥ 1")
+        if min(self.bc_env_steps, self.bc_noise, self.bc_value_rollouts) < 0 \
+                or min(self.bc_batch, self.bc_buffer, self.bc_updates_per_step) < 1:
+            raise UserError("--set bc_env_steps, bc_noise, bc_value_rollouts must be ≥ 0; "
+                            "bc_batch, bc_buffer, bc_updates_per_step ≥ 1")
         super().check()
 
 
@@ -64,6 +76,7 @@ class ExpertCloning:
 
     def __init__(self, args: Args):
         self.args = args
+        self.bc_updates = 0  # the update count when cloning ended
         self.rng = np.random.default_rng(args.seed + 1)
 
     def warm_start(self, policy, env, run, dev: torch.device, obs: np.ndarray,
@@ -76,7 +89,8 @@ class ExpertCloning:
         → PPO's (obs, state), unchanged."""
         a, E, c = self.args, env.num_envs, run.counters
         c.setdefault("bc_done", 0)
-        if c["bc_done"] >= a.bc_env_steps:
+        if c["bc_done"] >= a.bc_env_steps:  # cloned already (a resumed run), or no cloning
+            self.bc_updates = c.get("bc_updates", 0)
             return obs, state
         # its own envs, with the field (PPO's envs then run without it, a third faster)
         demo = UavEnv(env.mission, num_envs=E, seed=a.seed + 1, with_force=True)
@@ -98,14 +112,20 @@ class ExpertCloning:
                 c["episodes"] += run.stats.record(rew, done, info)
                 run.advance(E)
                 c["bc_done"] += E
-                b = torch.from_numpy(self.rng.integers(0, size, a.bc_batch)).to(dev)
-                loss = ((policy.mean(x[b]) - y[b]) ** 2).sum(-1).mean()
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                opt.step()
+                for _ in range(a.bc_updates_per_step):
+                    b = torch.from_numpy(self.rng.integers(0, size, a.bc_batch)).to(dev)
+                    loss = ((policy.mean(x[b]) - y[b]) ** 2).sum(-1).mean()
+                    opt.zero_grad(set_to_none=True)
+                    loss.backward()
+                    opt.step()
                 run.maybe_log()
             c["updates"] += 1
+        self.bc_updates = c["bc_updates"] = c["updates"]
         return obs, state
+
+    def hold_actor(self, updates: int) -> bool:
+        """The first ``bc_value_rollouts`` PPO updates train the value net alone."""
+        return updates < self.bc_updates + self.args.bc_value_rollouts
 
 
 def train(args: Args, log=print) -> dict:

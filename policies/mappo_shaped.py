@@ -57,6 +57,9 @@ class FieldShaping:
 
     warm_start = None
 
+    def hold_actor(self, updates: int) -> bool:
+        return False
+
     def __init__(self, coef: float, anneal_steps: int):
         self.coef, self.anneal = coef, anneal_steps
         # a in the box [−1, 1]², a_F in the unit disc: ‖a − a_F‖ ≤ √2 + 1

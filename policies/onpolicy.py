@@ -163,12 +163,14 @@ class NoNorm(ValueNorm):
 # -- the PPO update ---------------------------------------------------------------------
 def ppo_update(policy: GaussianPolicy, critic: nn.Module, opt_a: torch.optim.Optimizer,
                opt_c: torch.optim.Optimizer, batch: dict[str, torch.Tensor], args,
-               gen: torch.Generator) -> dict[str, float]:
+               gen: torch.Generator, update_actor: bool = True) -> dict[str, float]:
     """``args.epochs`` passes over ``batch`` (flat tensors: ``obs``, ``vin`` (value net
     input), ``act``, ``logp``, ``val`` (old normalized values), ``adv``, ``target``
     (normalized returns)) in ``args.minibatches`` shuffled minibatches each. Uses ``clip``,
     ``clip_vloss``, ``ent_coef``, ``max_grad_norm``, ``target_kl`` (stop the epochs once the
-    approximate KL of a minibatch exceeds it; None: never) of ``args``. → mean statistics."""
+    approximate KL of a minibatch exceeds it; None: never) of ``args``.
+    ``update_actor=False``: the value net alone learns (the losses are still reported).
+    → mean statistics."""
     B = batch["obs"].shape[0]
     mb = max(1, B // args.minibatches)
     sums = {"pg_loss": 0.0, "v_loss": 0.0, "entropy": 0.0, "approx_kl": 0.0, "clipfrac": 0.0}
@@ -184,10 +186,11 @@ def ppo_update(policy: GaussianPolicy, critic: nn.Module, opt_a: torch.optim.Opt
             adv = batch["adv"][idx]
             pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - args.clip, 1 + args.clip)).mean()
             ent = policy.entropy()
-            opt_a.zero_grad(set_to_none=True)
-            (pg - args.ent_coef * ent).backward()
-            nn.utils.clip_grad_norm_(policy.parameters(), args.max_grad_norm)
-            opt_a.step()
+            if update_actor:
+                opt_a.zero_grad(set_to_none=True)
+                (pg - args.ent_coef * ent).backward()
+                nn.utils.clip_grad_norm_(policy.parameters(), args.max_grad_norm)
+                opt_a.step()
 
             v = critic(batch["vin"][idx]).squeeze(-1)
             tgt = batch["target"][idx]

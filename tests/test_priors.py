@@ -86,3 +86,17 @@ def test_cli_train_then_eval(tmp_path, algo, capsys):
                  "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["episodes"] == 4 and 0.0 <= d["success_rate"] <= 1.0
+
+
+def test_value_warmup_holds_the_actor(tmp_path):
+    """After cloning, the first bc_value_rollouts PPO updates leave the actor as cloned."""
+    kw = dict(bc_env_steps=128, bc_updates_per_step=2)
+    mappo_bc.train(small(mappo_bc, tmp_path / "bc", env_steps=128, **kw), log=lambda *x: None)
+    mappo_bc.train(small(mappo_bc, tmp_path / "held", bc_value_rollouts=1, **kw),
+                   log=lambda *x: None)
+    mappo_bc.train(small(mappo_bc, tmp_path / "free", bc_value_rollouts=0, **kw),
+                   log=lambda *x: None)
+    bc, held, free = (torch.load(tmp_path / x / "run" / "final_actor.pt", weights_only=True)
+                      for x in ("bc", "held", "free"))
+    assert all(torch.equal(bc[k], held[k]) for k in bc)
+    assert not all(torch.equal(bc[k], free[k]) for k in bc)
