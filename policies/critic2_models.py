@@ -115,11 +115,17 @@ class LstmQ(nn.Module):
         self.lstm = nn.LSTM(obs_dim, hidden, batch_first=True)
         self.head = mlp([hidden + 2, *head, 1])
 
-    def forward(self, hist: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        """``hist`` [..., k, O], ``act`` [..., 2] → [...]."""
-        lead = hist.shape[:-2]
+    def encode(self, hist: torch.Tensor) -> torch.Tensor:
+        """``hist`` [..., k, O] → the LSTM's last hidden state [..., hidden]."""
         _, (h, _) = self.lstm(hist.reshape(-1, *hist.shape[-2:]))
-        return self.head(torch.cat([h[-1].reshape(*lead, -1), act], -1)).squeeze(-1)
+        return h[-1].reshape(*hist.shape[:-2], -1)
+
+    def value(self, h: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """The MLP head on an encoded window ``h`` and ``act`` [..., 2] → [...]."""
+        return self.head(torch.cat([h, act], -1)).squeeze(-1)
+
+    def forward(self, hist: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        return self.value(self.encode(hist), act)
 
 
 def window(buf: ReplayBuffer, idx: np.ndarray, k: int) -> np.ndarray:
@@ -160,21 +166,26 @@ class LstmCritic:
         return now.transpose(1, 2), nxt.transpose(1, 2)
 
     def update(self, b: dict, now: torch.Tensor, nxt: torch.Tensor,
-               fail_value: float | None, tau: float, max_grad_norm: float) -> float:
-        """One TD step; → the weight-gradient norm of its loss (DDP's G₂)."""
+               fail_value: float | None, tau: float, max_grad_norm: float
+               ) -> tuple[float, torch.Tensor]:
+        """One TD step; → (the weight-gradient norm of its loss, DDP's G₂; the encoded
+        windows, detached, for :meth:`q`: the LSTM runs once per batch, not again for the
+        actor's action gradient, which needs only the head)."""
         with torch.no_grad():
             q_next = self.net_t(nxt, self.actor_t(b["next_obs"]))
             y = td_target(b, q_next, fail_value)
-        loss = ((self.net(now, b["act"]) - y) ** 2).mean()
+        h = self.net.encode(now)
+        loss = ((self.net.value(h, b["act"]) - y) ** 2).mean()
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         g = float(nn.utils.clip_grad_norm_(self.net.parameters(), max_grad_norm))
         self.opt.step()
         soft_update(self.net_t, self.net, tau)
-        return g if math.isfinite(g) else float("nan")
+        return (g if math.isfinite(g) else float("nan")), h.detach()
 
-    def q(self, now: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self.net(now, act)
+    def q(self, h: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """Q₂ of ``act`` on windows :meth:`update` encoded (the head after its step)."""
+        return self.net.value(h, act)
 
     def parts(self) -> dict:
         """What an exact resume saves."""

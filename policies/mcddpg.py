@@ -65,9 +65,9 @@ class Args(OffPolicyArgs):
     The paper's Fig. 12–13 ablation (policies/critic2_models.py): ``arima``, the velocity
     form on an ARIMA forecast of the nearest target instead of the field; ``lstm``, a
     second learned critic, recurrent over the UAV's last ``c2_window`` observations"""
-    c2_window: int = 8
+    c2_window: int = 4
     """``lstm``: observations in the recurrent critic's window"""
-    c2_lstm_hidden: int = 128
+    c2_lstm_hidden: int = 64
     """``lstm``: LSTM hidden size (its MLP head is ``critic_hidden``)"""
     arima_p: int = 3
     """``arima``: autoregressive order p of ARIMA(p, 1, 0)"""
@@ -336,8 +336,9 @@ def train(args: Args, log=print) -> dict:
         o, s, a, r = b["obs"], b["state"], b["act"], b["rew"]
         if lstm is not None:
             win, win_next = lstm.windows(buf, b)
-            last["g2"] = lstm.update(b, win, win_next, fail_v if args.fail_value else None,
-                                     args.tau, args.max_grad_norm)
+            last["g2"], win_h = lstm.update(b, win, win_next,
+                                            fail_v if args.fail_value else None, args.tau,
+                                            args.max_grad_norm)
         if use_c1:
             with torch.no_grad():
                 a2 = actor_t(b["next_obs"])
@@ -361,7 +362,7 @@ def train(args: Args, log=print) -> dict:
             (g1,) = torch.autograd.grad(q1.sum(), a_leaf)
             c["n1"] = _ema(c["n1"], float(g1.norm(dim=-1).mean()), args.scale_ema)
         if use_c2:
-            qf = lstm.q(win, a_leaf) if lstm is not None else critic2(b["force"], a_leaf)
+            qf = lstm.q(win_h, a_leaf) if lstm is not None else critic2(b["force"], a_leaf)
             if args.c2_obstacle_weight > 0:
                 qf = qf * obstacle_weight(o, args.c2_obstacle_weight, args.c2_obstacle_range)
             (g2,) = torch.autograd.grad(qf.sum(), a_leaf)

@@ -96,7 +96,7 @@ def test_bad_critic2_settings(tmp_path):
 def test_train_resume_exactly_then_eval(tmp_path, critic2, capsys):
     """256 + 256 env-steps with a resume in between == 512 straight (Critic2's state too),
     and the shipped actor is one `uavbridge eval` flies."""
-    kw = dict(critic2=critic2, nstep=3, c2_window=4, learning_starts=64)
+    kw = dict(critic2=critic2, nstep=3, learning_starts=64)
     out = train(small_args(tmp_path / "a", env_steps=512, **kw), log=lambda *x: None)
     assert out["updates"] > 0
     train(small_args(tmp_path / "b", env_steps=256, **kw), log=lambda *x: None)
