@@ -10,7 +10,8 @@ own unit tests (:class:`DDP`, :func:`actor_action_grad`) and a flat training loo
   (3 UAVs), 177 for s5 (9 UAVs) — the critic is mission-specific (only the actor ships).
   Target networks for actor and critic, soft updates with ``tau``.
 * **Critic2** Q_F: ``q_f(F(s), a)`` of ``sim/apf.py`` (Eq. 15), no parameters; we use its
-  one-step form (Eq. 16 with ``step = 1``), since F is given per state.
+  one-step form (Eq. 16 with ``step = 1``), since F is given per state. ``critic2=arima``
+  and ``lstm`` replace it for the paper's Fig. 12–13 ablation (``critic2_models.py``).
 * **Actor update** (Eq. 31/33): the action gradient ``g = β₁ ∇ₐQ_C1/n₁ + β₂ ∇ₐQ_F/n₂``
   back-propagated through μθ, with ``n_k`` a running mean of the per-sample norm of
   ``∇ₐQ_k`` so both critics speak on the same scale (see docs/mcddpg.md).
