@@ -26,6 +26,8 @@ ALGOS: dict[str, str] = {
     "maddpg": "MADDPG: DDPG with centralized per-agent critics (shared weights)",
     "masac": "MASAC: SAC with twin centralized per-agent critics, automatic entropy tuning",
     "isac": "ISAC: independent SAC learners (critics on own obs and action), shared weights",
+    "mappo_shaped": "MAPPO, reward shaped by MCDDPG's Critic2 term (baseline, same prior)",
+    "mappo_bc": "MAPPO from behaviour cloning of the apf expert (baseline, same prior)",
 }
 
 
