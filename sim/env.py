@@ -13,6 +13,10 @@ describes (MCDDPG's Critic2, the apf expert) — and ``final_force``. The force 
 a third of a step, so it is opt-in: ``UavEnv(..., with_force=True)``; without it both
 stay zero (same episodes, bit for bit).
 
+The safety shield (``sim/shield.py``, on unless ``shield=False``) filters every setpoint
+before the vehicles move; ``info["shield_active"]`` [E, N] says which it changed this step,
+``info["shield_dpsi"]`` / ``info["shield_dv"]`` [E, N] by how much (rad, u/s).
+
 Returned arrays are the env's own buffers, double-buffered for speed: the result of one
 call stays valid through the next call and is overwritten by the one after. ``.copy()``
 what you keep longer (a replay buffer copies anyway).
@@ -38,15 +42,16 @@ from uavbridge.mission import Mission, load_mission
 class UavEnv:
     """See the module docstring. ``seed`` defaults to the mission's. ``with_force=True``
     also computes the potential-field force (Critic2, the apf expert); otherwise it stays
-    zero and a step is about a third cheaper."""
+    zero and a step is about a third cheaper. ``shield=False`` turns the safety shield
+    (``sim/shield.py``) off."""
 
     def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
-                 with_force: bool = False):
+                 with_force: bool = False, shield: bool = True):
         if num_envs < 1:
             raise ValueError(f"num_envs must be ≥ 1, got {num_envs}")
         self.mission = load_mission(mission) if isinstance(mission, str) else mission
-        self.packed: Packed = pack(self.mission, with_force)
-        self.with_force = with_force
+        self.packed: Packed = pack(self.mission, with_force, shield)
+        self.with_force, self.shield = with_force, shield
         self.num_envs = num_envs
         self.seed = int(self.mission.seed if seed is None else seed)
         if not 0 <= self.seed < 2**64:
@@ -91,7 +96,9 @@ class UavEnv:
         self._step_k(a, *self._args, o)
         info = {"success": o.success, "collision": o.collision, "out_of_bounds": o.outside,
                 "truncated": o.truncated, "steps": o.ep_len, "force": o.force,
-                "final_obs": o.final_obs, "final_force": o.final_force}
+                "final_obs": o.final_obs, "final_force": o.final_force,
+                "shield_active": o.shield_active, "shield_dpsi": o.shield_dpsi,
+                "shield_dv": o.shield_dv}
         return o.obs, o.reward, o.done, info
 
     # -- views of the current state (read-only by convention) ----------------------------

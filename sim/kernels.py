@@ -23,6 +23,7 @@ from uavbridge.sim.params import (
     P_WITH_FORCE,
 )
 from uavbridge.sim.rng import episode_key
+from uavbridge.sim.shield import shield_world
 from uavbridge.sim.spawn import reset_world
 from uavbridge.sim.state import alloc
 from uavbridge.sim.targets import move_targets
@@ -103,13 +104,24 @@ def reset_serial(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
 
 
 @jit(inline="always")
+def _setpoints(e, actions, P, ulim, st, sc, out):
+    """Every UAV's setpoint of env ``e`` into ``sc.cmd[e]``, then through the shield."""
+    uav = st.uav[e]
+    for i in range(uav.shape[0]):
+        sc.cmd[e, i, 0], sc.cmd[e, i, 1] = action_to_setpoint(actions[e, i, 0], actions[e, i, 1],
+                                                              uav[i, S_PSI], ulim)
+    shield_world(uav, st.uav_ok, sc.age[e], st.obst[e], st.obst_ok[e], P, ulim, sc.cmd[e],
+                 out.shield_active[e], out.shield_dpsi[e], out.shield_dv[e])
+
+
+@jit(inline="always")
 def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
     dt = P[P_DT]
     N, T = st.uav.shape[1], st.tgt.shape[1]
     uav, tgt = st.uav[e], st.tgt[e]
+    _setpoints(e, actions, P, ulim, st, sc, out)
     for i in range(N):
-        psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[i, S_PSI], ulim)
-        step_one(uav[i], psi_c, v_c, P[P_UAV_ALT], ulim, dt)
+        step_one(uav[i], sc.cmd[e, i, 0], sc.cmd[e, i, 1], P[P_UAV_ALT], ulim, dt)
     move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, tgt,
                   st.wp[e], st.wp_idx[e])
     st.steps[e] += 1

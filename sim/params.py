@@ -27,11 +27,17 @@ from uavbridge.mission import Mission
     P_UAV_SX0, P_UAV_SX1, P_UAV_SY0, P_UAV_SY1, P_SPAWN_HEADING,
     P_ORND_N, P_ORND_RMIN, P_ORND_RMAX, P_ORND_X0, P_ORND_X1, P_ORND_Y0, P_ORND_Y1, P_ORND_CLEAR,
     P_SPAWN_SEP, P_WITH_FORCE, P_TGT_SEP,
-) = range(60)
-P_DIM = 60
+    P_SHIELD, P_SH_HORIZON, P_SH_MARGIN, P_SH_TURN,
+) = range(64)
+P_DIM = 64
 
 KIND_ENCIRCLE, KIND_REACH = 0, 1
 MODEL_STATIC, MODEL_ROUTE, MODEL_RANDOM = 0, 1, 2
+
+# The safety shield's settings (sim/shield.py), tuned on the validation seed 8.
+SHIELD_HORIZON_S = 3.0   # prediction horizon
+SHIELD_MARGIN = 0.01     # units added to every clearance
+SHIELD_TURN = 0.8        # predicted turn rate / limit: room for the real vehicle's roll lag
 
 
 @dataclass(frozen=True)
@@ -50,11 +56,14 @@ class Packed:
     n_obstacles: int
 
 
-def pack(m: Mission, with_force: bool = True) -> Packed:
+def pack(m: Mission, with_force: bool = True, shield: bool = True) -> Packed:
     """``with_force=False`` skips the potential-field force (only MCDDPG and the apf
-    expert read it), which saves about a third of a step."""
+    expert read it), which saves about a third of a step; ``shield=False`` passes the
+    policy's setpoints to the vehicles unfiltered."""
     P = np.zeros(P_DIM)
     P[P_WITH_FORCE] = float(with_force)
+    P[P_SHIELD] = float(shield)
+    P[P_SH_HORIZON], P[P_SH_MARGIN], P[P_SH_TURN] = SHIELD_HORIZON_S, SHIELD_MARGIN, SHIELD_TURN
     b = m.world.bounds
     P[P_XMIN], P[P_XMAX], P[P_YMIN], P[P_YMAX] = b.x.min, b.x.max, b.y.min, b.y.max
     P[P_CX], P[P_CY] = 0.5 * (b.x.min + b.x.max), 0.5 * (b.y.min + b.y.max)

@@ -7,7 +7,9 @@ give the same episodes and the same figures, whatever else ran before.
 Metrics: *success rate* with a 95 % Wilson interval; *average step cost* as the paper
 uses it — steps to complete, over successful episodes (``avg_step_cost``), and over all
 episodes with failures counted at their length (``mean_steps``); collision and
-out-of-bounds rates.
+out-of-bounds rates. With the safety shield on (the default): how often it changed a
+setpoint (``shield_rate``, fraction of UAV-decisions of the counted episodes) and by how
+much when it did (mean |Δψ| in degrees, mean |Δv| in m/s).
 """
 
 from __future__ import annotations
@@ -58,6 +60,10 @@ class EvalResult:
     collision_rate: float
     out_of_bounds_rate: float
     timeout_rate: float
+    shield: bool = True
+    shield_rate: float = 0.0
+    shield_dpsi_deg: float | None = None
+    shield_dv_mps: float | None = None
     trajectory: Trajectory | None = None
 
     def summary(self) -> dict:
@@ -73,7 +79,31 @@ class EvalResult:
                 f"  success rate   {self.success_rate:.3f}  (95% CI {lo:.3f}–{hi:.3f})\n"
                 f"  avg step cost  {cost}  (successful episodes; all: {self.mean_steps:.1f})\n"
                 f"  collisions     {self.collision_rate:.3f}   out of bounds "
-                f"{self.out_of_bounds_rate:.3f}   timeouts {self.timeout_rate:.3f}")
+                f"{self.out_of_bounds_rate:.3f}   timeouts {self.timeout_rate:.3f}\n"
+                f"  shield         {self.shield_text()}")
+
+    def shield_text(self) -> str:
+        return shield_line(self.shield, self.shield_rate, self.shield_dpsi_deg,
+                           self.shield_dv_mps)
+
+
+def shield_line(on: bool, rate: float, dpsi_deg: float | None, dv_mps: float | None) -> str:
+    """How often and how much the shield intervened, in words (eval, sim, fly reports)."""
+    if not on:
+        return "off"
+    if dpsi_deg is None or dv_mps is None:
+        return "on, never intervened"
+    return (f"on, intervened in {100 * rate:.2f}% of UAV-decisions; when it did, "
+            f"mean |Δψ| {dpsi_deg:.1f}°, mean |Δv| {dv_mps:.2f} m/s")
+
+
+def shield_figures(decisions: int, active: int, dpsi: float, dv: float,
+                   metres_per_unit: float) -> dict:
+    """The shield's fields of :class:`EvalResult` from its counts: UAV-decisions, those it
+    changed, and the sums of |Δψ| (rad) and |Δv| (u/s) over those."""
+    return {"shield_rate": active / decisions if decisions else 0.0,
+            "shield_dpsi_deg": math.degrees(dpsi / active) if active else None,
+            "shield_dv_mps": dv / active * metres_per_unit if active else None}
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -105,17 +135,20 @@ apf_policy.needs_force = True  # type: ignore[attr-defined]  # evaluate() turns 
 def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
              max_envs: int = MAX_ENVS, record: bool = False,
              progress: Callable[[int], None] | None = None,
-             with_force: bool | None = None) -> EvalResult:
+             with_force: bool | None = None, shield: bool = True) -> EvalResult:
     """``with_force``: compute ``env.force`` (default: when the policy has a true
-    ``needs_force`` attribute, as :func:`apf_policy` does; others step faster without)."""
+    ``needs_force`` attribute, as :func:`apf_policy` does; others step faster without).
+    ``shield``: the safety shield between policy and vehicles (``sim/shield.py``)."""
     if with_force is None:
         with_force = bool(getattr(policy, "needs_force", False))
     if episodes < 1:
         raise ValueError("episodes must be ≥ 1")
     E = min(episodes, max_envs)
     rounds = math.ceil(episodes / E)
-    env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force)
+    env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force, shield=shield)
     done_count = np.zeros(E, np.int64)
+    slot = np.arange(E)
+    decisions, active, dpsi, dv = 0, 0, 0.0, 0.0  # the shield's, over counted episodes
     # per (round, env): success, collision, out, truncated, steps
     res = np.zeros((rounds, E, 5), np.int64)
     obs = env.obs
@@ -131,7 +164,14 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
     finished = 0
     while finished < episodes:
         act = policy(obs, env)
+        counted = (done_count < rounds) & (done_count * E + slot < episodes)
         obs, _, done, info = env.step(act)
+        if shield:
+            on = info["shield_active"][counted]
+            decisions += on.size
+            active += int(on.sum())
+            dpsi += float(info["shield_dpsi"][counted].sum())
+            dv += float(info["shield_dv"][counted].sum())
         if cur is not None:
             if done[0]:
                 # the env reset already: the final positions are not observable any
@@ -161,4 +201,6 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
         avg_step_cost=float(flat[succ, 4].mean()) if k else None,
         mean_steps=float(flat[:, 4].mean()),
         collision_rate=float(flat[:, 1].mean()), out_of_bounds_rate=float(flat[:, 2].mean()),
-        timeout_rate=float(flat[:, 3].mean()), trajectory=traj)
+        timeout_rate=float(flat[:, 3].mean()), shield=shield,
+        **shield_figures(decisions, active, dpsi, dv, mission.world.metres_per_unit),
+        trajectory=traj)

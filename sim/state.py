@@ -46,6 +46,8 @@ class Scratch(NamedTuple):
     pair_k: np.ndarray
     collided: np.ndarray
     outside: np.ndarray
+    cmd: np.ndarray        # [E, N, 2] this step's setpoints (heading, speed), shield-filtered
+    age: np.ndarray        # [E, N] data age of each UAV's state as the shield sees it, s
 
 
 class Out(NamedTuple):
@@ -62,6 +64,9 @@ class Out(NamedTuple):
     ep_len: np.ndarray
     final_obs: np.ndarray
     final_force: np.ndarray
+    shield_active: np.ndarray  # [E, N] the shield changed this step's setpoint
+    shield_dpsi: np.ndarray    # [E, N] |Δ heading| it applied, rad
+    shield_dv: np.ndarray      # [E, N] |Δ speed| it applied, u/s
 
 
 def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Out]]:
@@ -75,11 +80,12 @@ def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Ou
                  np.zeros((E, T, 2)), np.zeros((E, 8), i), np.zeros((E, 8)), np.full((E, N), -1, i),
                  np.zeros((E, N), f), np.zeros((E, N), i), np.zeros((E, T), i),
                  np.zeros((E, N * T)), np.zeros((E, N * T), i), np.zeros((E, N), b),
-                 np.zeros((E, N), b))
+                 np.zeros((E, N), b), np.zeros((E, N, 2)), np.zeros((E, N)))
 
     def out() -> Out:
         f32 = np.float32
         return Out(np.zeros((E, N, OBS_DIM), f32), np.zeros((E, N, 2), f32), np.zeros((E, N), f32),
                    np.zeros(E, b), np.zeros(E, b), np.zeros(E, b), np.zeros(E, b), np.zeros(E, b),
-                   np.zeros(E, i), np.zeros((E, N, OBS_DIM), f32), np.zeros((E, N, 2), f32))
+                   np.zeros(E, i), np.zeros((E, N, OBS_DIM), f32), np.zeros((E, N, 2), f32),
+                   np.zeros((E, N), b), np.zeros((E, N)), np.zeros((E, N)))
     return st, sc, (out(), out())

@@ -6,7 +6,8 @@ instant has arrived (with lockstep: once the SITL's snapshot of that instant is 
 Between decisions the current setpoints are re-sent at ``rate`` Hz (wall clock: the
 autopilots' setpoint timeouts are wall-clock). Step ``k`` is checked like the env checks
 it: hazards and the formation on the world at ``t0 + k·dt``, the hold counter, and
-:func:`~uavbridge.sim.outcome.episode_outcome`.
+:func:`~uavbridge.sim.outcome.episode_outcome`. The setpoints pass the env's safety shield
+(``sim/shield.py``, unless ``shield=False``) on that world, with each vehicle's data age.
 """
 
 from __future__ import annotations
@@ -24,12 +25,14 @@ from uavbridge.bridge.sitl_control import Lockstep
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.mission import Mission
 from uavbridge.sim.outcome import OUTCOME_NAMES, episode_outcome
+from uavbridge.sim.rollout import shield_figures
 from uavbridge.sim.vehicle import S_PSI, action_to_setpoint
 
 
 class ControlLoop:
     def __init__(self, cmd: Commander, view: WorldView, mission: Mission, act, lim,
-                 stream: SetpointStream, lockstep: Lockstep, *, rate_hz: float, max_steps: int,
+                 stream: SetpointStream, lockstep: Lockstep, *, shield: bool = True,
+                 rate_hz: float, max_steps: int,
                  lost_after_s: float, end_on_outcome: bool, kill_after_steps: int | None,
                  log_step: Callable, progress: Callable | None, notes: list[str]) -> None:
         self.cmd, self.view, self.m, self.act, self.lim = cmd, view, mission, act, lim
@@ -41,6 +44,10 @@ class ControlLoop:
         self.t0 = 0.0
         self.steps = 0
         self.ack_failures = 0
+        self.shield_on = shield
+        self.cmd_sp = np.zeros((view.N, 2))  # this decision's setpoints (heading, speed)
+        # the shield's tally: UAV-decisions, interventions, Σ|Δψ|, Σ|Δv|
+        self.shield_n, self.shield_k, self.shield_dpsi, self.shield_dv = 0, 0, 0.0, 0.0
 
     def run(self) -> dict:
         cmd, v, m, stream, ls = self.cmd, self.view, self.m, self.stream, self.lockstep
@@ -93,11 +100,7 @@ class ControlLoop:
                     outcome = "killed"
                     break
                 act = np.asarray(self.act(v), dtype=np.float32)
-                for i in range(v.N):
-                    if v.uav_ok[i]:
-                        psi, spd = action_to_setpoint(float(act[i, 0]), float(act[i, 1]),
-                                                      v.uav[i, S_PSI], self.lim)
-                        stream.sp[i] = psi, spd, m.world.altitude
+                self.setpoints(act, f.ages(t_k)[0])
                 stream.send_all()
                 if ls.active:
                     ls.grant(t_k + dt)
@@ -114,4 +117,25 @@ class ControlLoop:
         return dict(outcome=outcome, steps=k, handover_t=round(t0, 3), collisions=collisions,
                     min_separation_m=None if not math.isfinite(min_sep) else min_sep * mpu,
                     min_obstacle_gap_m=None if not math.isfinite(min_gap) else min_gap * mpu,
-                    lost=sorted(i + 1 for i in lost_seen), setpoint_nacks=self.ack_failures)
+                    lost=sorted(i + 1 for i in lost_seen), setpoint_nacks=self.ack_failures,
+                    shield=self.shield_on, shield_decisions=self.shield_n,
+                    shield_interventions=self.shield_k, shield_dpsi_sum=self.shield_dpsi,
+                    shield_dv_sum=self.shield_dv,
+                    **shield_figures(self.shield_n, self.shield_k, self.shield_dpsi,
+                                     self.shield_dv, mpu))
+
+    def setpoints(self, act: np.ndarray, age: np.ndarray) -> None:
+        """The policy's actions → every present vehicle's setpoint, through the shield."""
+        v, sp = self.view, self.cmd_sp
+        for i in range(v.N):
+            sp[i] = action_to_setpoint(float(act[i, 0]), float(act[i, 1]), v.uav[i, S_PSI],
+                                       self.lim) if v.uav_ok[i] else (0.0, 0.0)
+        if self.shield_on:
+            on = v.shield(sp, age)[v.uav_ok]
+            self.shield_n += on.size
+            self.shield_k += int(on.sum())
+            self.shield_dpsi += float(v.shield_dpsi[v.uav_ok].sum())
+            self.shield_dv += float(v.shield_dv[v.uav_ok].sum())
+        for i in range(v.N):
+            if v.uav_ok[i]:
+                self.stream.sp[i] = sp[i, 0], sp[i, 1], self.m.world.altitude

@@ -53,6 +53,7 @@ class FlyOptions:
     end_on_outcome: bool = True      # False (benchmarks): fly to the step limit regardless
     scenario: tuple[int, int, int] | None = None  # (episode i, of, seed): SITL scenario reset
     lockstep: bool = True            # with a scenario: hold the SITL's time at every decision
+    shield: bool = True              # the safety shield between policy and setpoints
 
 
 class Flight:
@@ -229,7 +230,7 @@ class Flight:
     def control(self) -> dict:
         o = self.opt
         loop = ControlLoop(self.cmd, self.view, self.m, self.act, self.lim, self.stream,
-                           self.lockstep, rate_hz=o.rate_hz,
+                           self.lockstep, shield=o.shield, rate_hz=o.rate_hz,
                            max_steps=o.max_steps or self.m.world.max_steps,
                            lost_after_s=o.lost_after_s, end_on_outcome=o.end_on_outcome,
                            kill_after_steps=o.kill_after_steps,
@@ -253,7 +254,8 @@ class Flight:
         if self._steplog is None or self._steplog.log is not self.log:
             self._steplog = StepLog(self.log, self.m, self.view, self.fleet, self.geo)
         self._steplog.obstacles = self.obstacles
-        self._steplog.write(k, t, self._loop.t0, obs, act, hold, lat, outcome, self.stream.sp)
+        self._steplog.write(k, t, self._loop.t0, obs, act, hold, lat, outcome, self.stream.sp,
+                            self.view.shield_active if self._loop.shield_on else None)
 
     _steplog: StepLog | None = None
     _loop: ControlLoop | None = None

@@ -6,6 +6,8 @@ import time
 
 import numpy as np
 
+from uavbridge.sim.rollout import shield_line
+
 
 def format_report(r: dict) -> str:
     def f(x, nd=1, unit=""):
@@ -17,6 +19,10 @@ def format_report(r: dict) -> str:
              f"  collisions     {r.get('collisions', 0)}",
              f"  min separation {f(r.get('min_separation_m'), 1, ' m')} UAV–UAV, "
              f"{f(r.get('min_obstacle_gap_m'), 1, ' m')} to obstacles"]
+    if "shield" in r:
+        line = shield_line(r["shield"], r.get("shield_rate", 0.0), r.get("shield_dpsi_deg"),
+                           r.get("shield_dv_mps"))
+        lines.append(f"  shield         {line}")
     lat = r.get("latency_ms")
     if lat:
         lines.append(f"  latency        p50 {lat['p50']:.2f} ms · p99 {lat['p99']:.2f} ms "

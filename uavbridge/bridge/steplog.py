@@ -25,7 +25,8 @@ class StepLog:
         self.log, self.m, self.view, self.fleet, self.geo = log, mission, view, fleet, geo
         self.obstacles: list = []
 
-    def write(self, k, t, t0, obs, act, hold, lat, outcome, sp) -> None:
+    def write(self, k, t, t0, obs, act, hold, lat, outcome, sp, shield=None) -> None:
+        """``shield``: which setpoints the safety shield changed (None: it is off)."""
         v, wall, log, n = self.view, time.monotonic(), self.log, self.view.N
         ua, ta = self.fleet.ages(t)
         log.write("/bridge/step", {
@@ -37,7 +38,10 @@ class StepLog:
             "obs": obs.round(6).tolist(), "force": v.force.round(5).tolist(),
             "action": None if act is None else act.round(6).tolist(),
             "setpoint": [[round(psi_to_yaw_deg(s[0]), 3), round(s[1] * self.geo.mpu, 3)] for s in sp],
-            "latency_ms": lat}, wall)
+            "latency_ms": lat,
+            "shield_active": None if shield is None or act is None else shield.tolist(),
+            "shield_dpsi_deg": None if shield is None or act is None else
+            [round(math.degrees(x), 3) for x in v.shield_dpsi]}, wall)
         if act is not None:  # Critic2 of the action sent, on the APF force of this world
             q = critic2(v.force, act)
             ok = v.uav_ok

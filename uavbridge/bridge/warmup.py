@@ -6,6 +6,7 @@ from __future__ import annotations
 
 
 def main() -> None:
+    import numpy as np
     from uavbridge.bridge.worldview import WorldView
     from uavbridge.mission import load_mission
     from uavbridge.sim.outcome import episode_outcome
@@ -13,6 +14,7 @@ def main() -> None:
     wv.geometry()
     wv.check()
     wv.observe(0)
+    wv.shield(np.zeros((wv.N, 2)), np.zeros(wv.N))
     episode_outcome(0, 1, False, False, 0, 1)
 
 

@@ -1,4 +1,5 @@
-"""The episode-set options shared by ``sim`` and ``eval`` (see ``sim/rollout.py``)."""
+"""The episode-set options shared by ``sim`` and ``eval`` (see ``sim/rollout.py``), and the
+``--shield`` switch they share with ``fly``."""
 
 from __future__ import annotations
 
@@ -11,6 +12,18 @@ def add_episode_args(p: argparse.ArgumentParser, episodes: int, seed: int) -> No
     p.add_argument("--episodes", type=int, default=episodes)
     p.add_argument("--seed", type=int, default=seed, help="env seed of the episode set")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_shield_arg(p)
+
+
+def add_shield_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--shield", default="on", help="on|off: the safety shield between the "
+                   "policy and the vehicles (sim/shield.py; default on)")
+
+
+def shield_on(args: argparse.Namespace) -> bool:
+    if args.shield not in ("on", "off"):
+        raise UserError(f"--shield must be on or off, got {args.shield!r}")
+    return args.shield == "on"
 
 
 def check_episode_args(args: argparse.Namespace) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.commands.episodes import add_episode_args, check_episode_args, shield_on
 from uavbridge.errors import UserError
 from uavbridge.seeds import HELD_OUT_SEED
 
@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from uavbridge.sim.rollout import evaluate
 
     check_episode_args(args)
+    shield = shield_on(args)
     builtin = is_builtin(args.policy)
     if not builtin:
         import torch
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--png-episodes must be in 1…64, got {args.png_episodes}")
     mission = load_mission(args.mission or ("s4" if builtin else checkpoint_mission(args.policy)))
     policy, meta = env_policy(args.policy, mission, seed=args.seed, device=args.device)
-    res = evaluate(mission, policy, args.episodes, args.seed)
+    res = evaluate(mission, policy, args.episodes, args.seed, shield=shield)
     if args.png:
         draw_samples(args, mission, policy)
     if args.json:

@@ -14,6 +14,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf") -> None:
+    from uavbridge.commands.episodes import add_shield_arg
     p.add_argument("--policy", default=policy_default,
                    help="a checkpoint (s4.pt: packaged policies/) or 'apf' (the potential-field expert)")
     p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
@@ -38,6 +39,7 @@ def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf")
     p.add_argument("--any-mission", action="store_true",
                    help="fly a checkpoint on a mission other than the one it was trained for")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    add_shield_arg(p)
     p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the flight live over the Foxglove WebSocket protocol (default "
                         "port 8765, on --live-host)")
@@ -52,6 +54,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     policy loaded, kernels compiled — so no vehicle time passes while the bridge warms up
     (``connect`` is then read from it)."""
     from uavbridge.bridge.policy import make_policy
+    from uavbridge.commands.episodes import shield_on
     from uavbridge.errors import UserError
     from uavbridge.mission import load_mission
     from uavbridge.seeds import HELD_OUT_SEED
@@ -65,6 +68,9 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         raise UserError(f"--episodes must be below 16777216, got {args.episodes}")
     if not 0.5 <= args.rate <= 200:
         raise UserError(f"--rate must be in 0.5…200 Hz, got {args.rate}")
+    if not hasattr(args, "shield"):
+        args.shield = "on"
+    shield = shield_on(args)
     mission = load_mission(args.mission)
     key = None
     if args.signing_key_file:
@@ -82,7 +88,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         opt = FlyOptions(connect=connect, profile=args.profile, rate_hz=args.rate,
                          end_mode=args.end, signing_key=key, heartbeat_timeout_s=args.heartbeat_timeout,
                          scenario=(i, args.episodes, seed) if many else None,
-                         lockstep=not getattr(args, "no_lockstep", False))
+                         lockstep=not getattr(args, "no_lockstep", False), shield=shield)
         fl = Flight(mission, act, label, opt, stop=stop)
         fl.on_handover = on_handover
         if note:
@@ -126,7 +132,8 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
             live.close()
     if not many:
         return reports[0]
-    return {"summary": summarize(reports, mission.name, label, seed, args.episodes),
+    return {"summary": summarize(reports, mission.name, label, seed, args.episodes,
+                                 mission.world.metres_per_unit),
             "reports": reports}
 
 
@@ -139,9 +146,14 @@ def episode_log_path(log: str | None, i: int, episodes: int) -> str | None:
     return str(p.with_name(f"{p.stem}.ep{i}{p.suffix or '.mcap'}"))
 
 
-def summarize(reports: list[dict], mission: str, label: str, seed: int, episodes: int) -> dict:
+# a flight report's shield counts (control_loop.ControlLoop), summed over episodes
+_SHIELD_SUMS = ("shield_decisions", "shield_interventions", "shield_dpsi_sum", "shield_dv_sum")
+
+
+def summarize(reports: list[dict], mission: str, label: str, seed: int, episodes: int,
+              metres_per_unit: float) -> dict:
     """The ``eval`` figures (``EvalResult``) over the episodes flown."""
-    from uavbridge.sim.rollout import EvalResult, wilson
+    from uavbridge.sim.rollout import EvalResult, shield_figures, wilson
     n = len(reports)
     outs = [r.get("outcome") for r in reports]
     k = outs.count("success")
@@ -150,7 +162,10 @@ def summarize(reports: list[dict], mission: str, label: str, seed: int, episodes
         episodes=n, success_rate=k / n, success_ci95=wilson(k, n),
         avg_step_cost=(sum(s for s, o in zip(steps, outs) if o == "success") / k) if k else None,
         mean_steps=sum(steps) / n, collision_rate=outs.count("collision") / n,
-        out_of_bounds_rate=outs.count("out_of_bounds") / n, timeout_rate=outs.count("timeout") / n)
+        out_of_bounds_rate=outs.count("out_of_bounds") / n, timeout_rate=outs.count("timeout") / n,
+        shield=all(r.get("shield", True) for r in reports),
+        **shield_figures(*(sum(r.get(f, 0) for r in reports) for f in _SHIELD_SUMS),
+                         metres_per_unit))
     return {"mission": mission, "policy": label, "seed": seed, "episodes_asked": episodes,
             "outcomes": outs, **res.summary()}
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.commands.episodes import add_episode_args, check_episode_args, shield_on
 from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
 
@@ -25,9 +25,11 @@ def run(args: argparse.Namespace) -> int:
     from uavbridge.sim.rollout import evaluate
 
     check_episode_args(args)
+    shield = shield_on(args)
     mission = load_mission(args.mission)
     policy, _ = env_policy(args.policy, mission, seed=args.seed)
-    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png))
+    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png),
+                   shield=shield)
     if args.png:
         from uavbridge.sim.render import draw_episode
         try:
