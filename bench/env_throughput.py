@@ -5,9 +5,11 @@
 One *env-step* advances one environment (all its agents) by one step; a batch of E envs
 stepped once counts E. Our env is driven by a plain Python loop calling ``step`` with
 uniform random actions (the hardest case for us: random flying crashes often, so about
-one env in ten resets every step). Each mission runs twice: the default env, and with
-``with_force=True`` (the potential-field force MCDDPG's Critic2 reads — an extra the peers
-do not compute, so the plain row is the like-for-like one). Peers, when installed, run in this same process:
+one env in ten resets every step). Each mission runs three times: the plain env (safety
+shield off), with the shield (``sim/shield.py``; random actions make it search for a
+safe setpoint far more often than a policy does, so this row is its worst case), and with
+``with_force=True`` (the potential-field force MCDDPG's Critic2 reads). The peers compute
+neither, so the plain row is the like-for-like one. Peers, when installed, run in this same process:
 VMAS ``simple_spread`` (6 agents, torch CPU), JaxMARL ``MPE_simple_facmac_6a_v1`` and
 ``MPE_simple_spread_v3`` (6 agents; jitted, vmapped ``step`` in a Python loop) and
 PettingZoo ``mpe2`` ``simple_spread_v4`` (6 agents, one env). Prints a table and the ratio
@@ -35,9 +37,9 @@ def timed(step: Callable[[], None], batch: int, seconds: float) -> float:
             return n * batch / dt
 
 
-def ours(mission: str, E: int, seconds: float, with_force: bool) -> float:
+def ours(mission: str, E: int, seconds: float, with_force: bool, shield: bool) -> float:
     from uavbridge.sim.env import UavEnv
-    env = UavEnv(mission, num_envs=E, seed=0, with_force=with_force)
+    env = UavEnv(mission, num_envs=E, seed=0, with_force=with_force, shield=shield)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (16, E, env.num_uavs, 2)).astype(np.float32)
     i = [0]
@@ -101,9 +103,10 @@ def main() -> None:
     rows: dict[str, dict[int, float]] = {}
     print(f"cpu cores: {os.cpu_count()}; {a.seconds:.1f} s per cell", flush=True)
     for m in a.missions.split(","):
-        for wf in (False, True):  # the default env, then with MCDDPG's APF force
-            name = f"uavbridge {m}" + (" + APF force" if wf else "")
-            rows[name] = {E: ours(m, E, a.seconds, wf) for E in batches}
+        for wf, sh, extra in ((False, False, ""), (False, True, " + shield"),
+                              (True, False, " + APF force")):
+            name = f"uavbridge {m}{extra}"
+            rows[name] = {E: ours(m, E, a.seconds, wf, sh) for E in batches}
             print(f"  {name:34s}" + "".join(f"{rows[name][E]:>12,.0f}" for E in batches), flush=True)
     if not a.no_peers:
         peers = {

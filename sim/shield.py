@@ -43,7 +43,9 @@ from uavbridge.sim.params import (
     P_YMAX,
     P_YMIN,
 )
-from uavbridge.sim.vehicle import L_AMAX, L_VMAX, L_VMIN, S_PSI, S_V, S_X, S_Y, max_turn_rate, wrap_angle
+from uavbridge.sim.vehicle import (
+    L_AMAX, L_VMAX, L_VMIN, S_PSI, S_V, S_X, S_Y, max_turn_rate, wrap_angle,
+)
 
 HEADING_STEP = math.radians(15.0)
 HEADING_STEPS = 12     # each side: 12 × 15° = 180°

@@ -28,6 +28,10 @@ def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
     topics = {t for t, _, _ in read(str(tmp_path / "f.mcap"))}
     assert {"/bridge/meta", "/bridge/step", "/bridge/report", "/mavlink/in", "/mavlink/out",
             "/vehicle/1/fix", "/target/0/fix", "/scene"} <= topics
+    assert r["shield"] and r["shield_decisions"] == 3 * r["steps"]  # the default: on
+    steps = [d for _, _, d in read(str(tmp_path / "f.mcap"), {"/bridge/step"}) if d["action"]]
+    assert all(len(d["shield_active"]) == 3 and len(d["shield_dpsi_deg"]) == 3 for d in steps)
+    assert sum(sum(d["shield_active"]) for d in steps) == r["shield_interventions"]
     fl = render(str(tmp_path / "f.mcap"), str(tmp_path / "f.png"))
     assert (tmp_path / "f.png").stat().st_size > 1000 and len(fl["steps"]) == r["steps"] + 1
 
@@ -63,9 +67,11 @@ def test_user_errors(args, needle, capsys):
 
 def test_json_report(sitl_env, capsys):
     sitl, connect, _ = sitl_env(start="air", speedup=20.0)
-    rc = main(["fly", "--mission", "s3", "--connect", connect, "--json", "--end", "rtl"])
+    rc = main(["fly", "--mission", "s3", "--connect", connect, "--json", "--end", "rtl",
+               "--shield", "off"])
     rep = json.loads(capsys.readouterr().out)
     assert rc == (0 if rep["success"] else 1)
+    assert rep["shield"] is False and rep["shield_decisions"] == 0 and rep["shield_rate"] == 0
     assert rep["end_mode"] == "rtl" and all(ap.mode is Mode.RTL for ap in sitl.aps)
 
 

@@ -23,11 +23,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def draw_samples(args: argparse.Namespace, mission, policy) -> None:
+def draw_samples(args: argparse.Namespace, mission, policy, shield: bool) -> None:
     from uavbridge.sim.episode_grid import draw_grid, sample_episodes
     k = min(args.png_episodes, args.episodes)
     try:
-        draw_grid(sample_episodes(mission, policy, args.seed, k), args.png,
+        draw_grid(sample_episodes(mission, policy, args.seed, k, shield), args.png,
                   f"{mission.name} · {args.policy} · seed {args.seed}")
     except OSError as e:
         raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     policy, meta = env_policy(args.policy, mission, seed=args.seed, device=args.device)
     res = evaluate(mission, policy, args.episodes, args.seed, shield=shield)
     if args.png:
-        draw_samples(args, mission, policy)
+        draw_samples(args, mission, policy, shield)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
                **res.summary()}

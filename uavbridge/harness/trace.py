@@ -14,7 +14,7 @@ target states, the setpoint guidance applied). :func:`compare` lines them up per
 * ``apply_ms``: sim time from ``t_k`` until the SITL's guidance flew decision ``k``'s
   setpoint (per vehicle, max; the env applies it at ``t_k``);
 * ``model_m`` / ``model_deg``: SITL truth at ``t_{k+1}`` vs one env step (``step_one``,
-  ``dt``) from the SITL truth at ``t_k`` with the action the bridge sent — the wire's
+  ``dt``) from the SITL truth at ``t_k`` with the setpoint the bridge sent — the wire's
   transition error for the same state and action (timing + dynamics);
 * ``act_diff``: the bridge's action vs the env's at the same step;
 * ``gap_env_m`` / ``gap_wire_m``: smallest UAV–obstacle surface gap.
@@ -33,7 +33,7 @@ import numpy as np
 
 from uavbridge.mission import Mission, load_mission
 from uavbridge.sim.vehicle import (
-    S_PSI, S_V, S_X, S_Y, action_to_setpoint, pack_limits, step_one, wrap_angle,
+    S_PSI, S_V, S_X, S_Y, pack_limits, step_one, wrap_angle,
 )
 
 
@@ -221,10 +221,8 @@ def compare(mission: Mission, env: dict, wire: dict) -> list[dict]:
         j1 = at(t + dt)
         if j1 is not None:
             pred = truth.copy()
-            for i in range(n):
-                psi_c, v_c = action_to_setpoint(float(s["act"][i, 0]), float(s["act"][i, 1]),
-                                                pred[i, S_PSI], lim)
-                step_one(pred[i], psi_c, v_c, mission.world.altitude, lim, dt)
+            for i in range(n):  # the setpoint sent: the action through the shield
+                step_one(pred[i], s["sp"][i, 0], s["sp"][i, 1], mission.world.altitude, lim, dt)
             row["model_m"] = _pos_err_m(tk["uav"][j1], pred, mpu)
             row["model_deg"] = _psi_err_deg(tk["uav"][j1], pred)
         rows.append(row)
