@@ -84,7 +84,7 @@ def test_bad_actions_rejected():
 
 
 def test_auto_reset_and_final_obs():
-    env = UavEnv("s3", num_envs=1, seed=0)
+    env = UavEnv("s3", num_envs=1, seed=0, shield=False)  # the shield would turn them back
     a = np.zeros((1, 3, 2), np.float32)
     a[..., 1] = -1.0  # full speed south: out of bounds soon
     for _ in range(200):
