@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.commands.episodes import add_episode_args, check_episode_args, shield_on
 from uavbridge.errors import UserError
 from uavbridge.seeds import HELD_OUT_SEED
 
@@ -23,11 +23,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return p
 
 
-def draw_samples(args: argparse.Namespace, mission, policy) -> None:
+def draw_samples(args: argparse.Namespace, mission, policy, shield: bool) -> None:
     from uavbridge.sim.episode_grid import draw_grid, sample_episodes
     k = min(args.png_episodes, args.episodes)
     try:
-        draw_grid(sample_episodes(mission, policy, args.seed, k), args.png,
+        draw_grid(sample_episodes(mission, policy, args.seed, k, shield), args.png,
                   f"{mission.name} · {args.policy} · seed {args.seed}")
     except OSError as e:
         raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from uavbridge.sim.rollout import evaluate
 
     check_episode_args(args)
+    shield = shield_on(args)
     builtin = is_builtin(args.policy)
     if not builtin:
         import torch
@@ -47,9 +48,9 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--png-episodes must be in 1…64, got {args.png_episodes}")
     mission = load_mission(args.mission or ("s4" if builtin else checkpoint_mission(args.policy)))
     policy, meta = env_policy(args.policy, mission, seed=args.seed, device=args.device)
-    res = evaluate(mission, policy, args.episodes, args.seed)
+    res = evaluate(mission, policy, args.episodes, args.seed, shield=shield)
     if args.png:
-        draw_samples(args, mission, policy)
+        draw_samples(args, mission, policy, shield)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
                **res.summary()}
