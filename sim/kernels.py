@@ -7,14 +7,23 @@ import math
 from numba import prange
 from uavbridge.sim.apf import apf_force
 from uavbridge.sim.jit import jit
-from uavbridge.sim.outcome import SUCCESS, TIMEOUT, episode_outcome
+from uavbridge.sim.outcome import (
+    COLLISION,
+    OUT_OF_BOUNDS,
+    RUNNING,
+    SUCCESS,
+    TIMEOUT,
+    episode_outcome,
+)
 from uavbridge.sim.params import (
     P_DET_R,
     P_DT,
+    P_FAIL_CONTINUES,
     P_HOLD,
     P_MAX_STEPS,
     P_R_COL,
     P_R_DET,
+    P_R_FAIL,
     P_R_OOB,
     P_R_STEP,
     P_R_TASK,
@@ -26,7 +35,7 @@ from uavbridge.sim.rng import episode_key
 from uavbridge.sim.spawn import reset_world
 from uavbridge.sim.state import alloc
 from uavbridge.sim.targets import move_targets
-from uavbridge.sim.vehicle import S_PSI, S_X, S_Y, action_to_setpoint, step_one, wrap_angle
+from uavbridge.sim.vehicle import S_PSI, S_X, S_Y, action_to_setpoint, step_vehicle, wrap_angle
 from uavbridge.sim.world import build_obs, formation_holds, geometry, hazards
 
 # Imported from here by the SITL's world and the bridge's world view.
@@ -103,19 +112,20 @@ def reset_serial(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
 
 
 @jit(inline="always")
-def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    dt = P[P_DT]
+def _move_uavs(e, actions, P, ulim, uav):
+    """Every UAV of env ``e`` one step on its action, by the mission's vehicle model."""
+    for i in range(uav.shape[0]):
+        psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[i, S_PSI], ulim)
+        step_vehicle(uav[i], psi_c, v_c, P[P_UAV_ALT], ulim, P[P_DT])
+
+
+@jit(inline="always")
+def _rewards_and_end(e, P, st, sc, out):
+    """Rewards of env ``e``'s step, and how the step ends its episode (``rewards:``
+    ``on_failure`` and ``failure_penalty``, docs/design.md "Failure semantics");
+    :func:`_geometry` and :func:`hazards` must be current. → done."""
     N, T = st.uav.shape[1], st.tgt.shape[1]
     uav, tgt = st.uav[e], st.tgt[e]
-    for i in range(N):
-        psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[i, S_PSI], ulim)
-        step_one(uav[i], psi_c, v_c, P[P_UAV_ALT], ulim, dt)
-    move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, tgt,
-                  st.wp[e], st.wp_idx[e])
-    st.steps[e] += 1
-    _geometry(e, P, st, sc)
-    hazards(uav, st.uav_ok, st.obst_ok[e], P, sc.d_uu[e], sc.g_uo[e], sc.collided[e],
-            sc.outside[e])
     any_col, any_out = False, False
     for i in range(N):
         any_col |= sc.collided[e, i]
@@ -125,8 +135,11 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
         st.hold[e] += 1
     else:
         st.hold[e] = 0
-    outcome = episode_outcome(st.hold[e], P[P_HOLD], any_col, any_out, st.steps[e], P[P_MAX_STEPS])
+    ends = P[P_FAIL_CONTINUES] == 0.0  # does a failure end the episode?
+    outcome = episode_outcome(st.hold[e], P[P_HOLD], any_col and ends, any_out and ends,
+                              st.steps[e], P[P_MAX_STEPS])
     ok = outcome == SUCCESS
+    failed = outcome == COLLISION or outcome == OUT_OF_BOUNDS
     for i in range(N):
         r = P[P_R_STEP]
         for j in range(T):
@@ -142,14 +155,29 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
             r += P[P_R_OOB]
         if ok:
             r += P[P_R_TASK]
+        if failed:
+            r += P[P_R_FAIL]  # the team's episode ends: every UAV pays the escaped cost
         out.reward[e, i] = r
     trunc = outcome == TIMEOUT
     out.success[e] = ok
     out.collision[e] = any_col
     out.outside[e] = any_out
     out.truncated[e] = trunc
-    done = ok or any_col or any_out or trunc
+    done = outcome != RUNNING
     out.done[e] = done
+    return done
+
+
+@jit(inline="always")
+def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+    _move_uavs(e, actions, P, ulim, st.uav[e])
+    move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, st.tgt[e],
+                 st.wp[e], st.wp_idx[e])
+    st.steps[e] += 1
+    _geometry(e, P, st, sc)
+    hazards(st.uav[e], st.uav_ok, st.obst_ok[e], P, sc.d_uu[e], sc.g_uo[e], sc.collided[e],
+            sc.outside[e])
+    done = _rewards_and_end(e, P, st, sc, out)
     out.ep_len[e] = st.steps[e]
     _observe(e, P, st, sc, out.obs, out.force)
     if done:

@@ -26,9 +26,9 @@ from uavbridge.mission import Mission
     P_TGT_SX0, P_TGT_SX1, P_TGT_SY0, P_TGT_SY1,
     P_UAV_SX0, P_UAV_SX1, P_UAV_SY0, P_UAV_SY1, P_SPAWN_HEADING,
     P_ORND_N, P_ORND_RMIN, P_ORND_RMAX, P_ORND_X0, P_ORND_X1, P_ORND_Y0, P_ORND_Y1, P_ORND_CLEAR,
-    P_SPAWN_SEP, P_WITH_FORCE, P_TGT_SEP,
-) = range(60)
-P_DIM = 60
+    P_SPAWN_SEP, P_WITH_FORCE, P_TGT_SEP, P_FAIL_CONTINUES, P_R_FAIL,
+) = range(62)
+P_DIM = 62
 
 KIND_ENCIRCLE, KIND_REACH = 0, 1
 MODEL_STATIC, MODEL_ROUTE, MODEL_RANDOM = 0, 1, 2
@@ -74,6 +74,8 @@ def pack(m: Mission, with_force: bool = True) -> Packed:
     r = m.rewards
     P[P_R_TASK], P[P_R_DET], P[P_R_STEP] = r.task_completion, r.target_detection, r.step
     P[P_R_COL], P[P_R_OOB] = r.collision, r.out_of_bounds
+    P[P_FAIL_CONTINUES] = float(r.on_failure == "continue")
+    P[P_R_FAIL] = r.failure_penalty
     a = m.apf
     P[P_APF_EPS], P[P_APF_ETA] = a.attraction, a.repulsion
     P[P_APF_D0_OBS], P[P_APF_D0_UAV], P[P_APF_D0_B] = a.d0_obstacle, a.d0_uav, a.d0_bounds

@@ -7,7 +7,8 @@ give the same episodes and the same figures, whatever else ran before.
 Metrics: *success rate* with a 95 % Wilson interval; *average step cost* as the paper
 uses it — steps to complete, over successful episodes (``avg_step_cost``), and over all
 episodes with failures counted at their length (``mean_steps``); collision and
-out-of-bounds rates.
+out-of-bounds rates: the share of episodes with a collision / a UAV out of bounds (under
+``rewards.on_failure: end`` that is the share ending in one).
 """
 
 from __future__ import annotations
@@ -116,6 +117,7 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
     rounds = math.ceil(episodes / E)
     env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force)
     done_count = np.zeros(E, np.int64)
+    hit = np.zeros((E, 2), bool)  # a collision / out of bounds so far in env e's episode
     # per (round, env): success, collision, out, truncated, steps
     res = np.zeros((rounds, E, 5), np.int64)
     obs = env.obs
@@ -132,6 +134,8 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
     while finished < episodes:
         act = policy(obs, env)
         obs, _, done, info = env.step(act)
+        hit[:, 0] |= info["collision"]
+        hit[:, 1] |= info["out_of_bounds"]
         if cur is not None:
             if done[0]:
                 # the env reset already: the final positions are not observable any
@@ -146,12 +150,13 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
         for e in np.flatnonzero(done):
             r = done_count[e]
             if r < rounds and r * E + e < episodes:
-                res[r, e] = (info["success"][e], info["collision"][e],
-                             info["out_of_bounds"][e], info["truncated"][e], info["steps"][e])
+                res[r, e] = (info["success"][e], hit[e, 0], hit[e, 1], info["truncated"][e],
+                             info["steps"][e])
                 finished += 1
                 if progress is not None:
                     progress(1)
             done_count[e] += 1
+            hit[e] = False
     flat = res.reshape(-1, 5)[:episodes]
     n = len(flat)
     succ = flat[:, 0].astype(bool)

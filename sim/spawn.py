@@ -35,8 +35,10 @@ from uavbridge.sim.params import (
 from uavbridge.sim.rng import uniform
 from uavbridge.sim.targets import draw_waypoint
 from uavbridge.sim.vehicle import (
+    L_MODEL,
     L_VMAX,
     L_VMIN,
+    MODEL_POINT_MASS,
     S_ALT,
     S_PSI,
     S_V,
@@ -157,5 +159,6 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
         uav[i, S_PSI] = uniform(key, c, -math.pi, math.pi) if math.isnan(h) else wrap_angle(h)
         c += 1
         uav[i, S_ALT] = P[P_UAV_ALT]
-        uav[i, S_V] = 0.5 * (ulim[L_VMIN] + ulim[L_VMAX])
+        # a fixed wing is flying at spawn; a point mass starts at rest, as MPE's agents do
+        uav[i, S_V] = 0.0 if ulim[L_MODEL] == MODEL_POINT_MASS else 0.5 * (ulim[L_VMIN] + ulim[L_VMAX])
         uav[i, S_W] = 0.0

@@ -1,4 +1,6 @@
-"""The one vehicle model: fixed-wing-like kinematics after the paper's Eq. 5–6.
+"""The vehicle models: fixed-wing-like kinematics after the paper's Eq. 5–6
+(:func:`step_one`), and the holonomic point mass of the paper's MPE world
+(:func:`step_point_mass`, ``uav.model: point_mass``); :func:`step_vehicle` picks one.
 
 Stepped by the training env (batched over envs × vehicles, inside the compiled env
 kernel) and by the SITL (one batch of N vehicles per tick) — the same function.
@@ -19,6 +21,11 @@ The policy action is a commanded horizontal velocity vector ``a ∈ [-1, 1]²``:
 direction = commanded heading, ``|a|`` (clipped to 1) maps linearly onto
 ``[min_speed, max_speed]``. :func:`action_to_setpoint` is that mapping, used by env and
 bridge alike, so "the bridge sends what the policy outputs" holds by construction.
+
+A point mass takes the same setpoint as a commanded velocity (heading = its direction,
+speed = its length, ``min_speed`` 0): its velocity vector moves toward it by at most
+``max_accel·dt`` per step, with no turn-rate limit. Its heading is the direction of its
+velocity (kept while it stands still), so the observation layout is the fixed wing's.
 """
 
 from __future__ import annotations
@@ -34,8 +41,10 @@ S_X, S_Y, S_ALT, S_PSI, S_V, S_W = range(6)
 STATE_DIM = 6
 
 # Packed limits (a float64 array, so compiled kernels take them as one argument).
-L_VMIN, L_VMAX, L_AMAX, L_WMAX, L_TANBANK, L_G, L_CLIMB = range(7)
-LIMITS_DIM = 7
+L_VMIN, L_VMAX, L_AMAX, L_WMAX, L_TANBANK, L_G, L_CLIMB, L_MODEL = range(8)
+LIMITS_DIM = 8
+MODEL_FIXED_WING, MODEL_POINT_MASS = 0.0, 1.0
+VEHICLE_MODELS = {"fixed_wing": MODEL_FIXED_WING, "point_mass": MODEL_POINT_MASS}
 
 ACTION_DIM = 2
 G = 9.80665
@@ -51,6 +60,7 @@ def pack_limits(lim: Limits, metres_per_unit: float) -> np.ndarray:
     out[L_TANBANK] = math.tan(math.radians(lim.max_bank_deg))
     out[L_G] = G / metres_per_unit  # gravity in env units / s²
     out[L_CLIMB] = lim.max_climb_rate
+    out[L_MODEL] = VEHICLE_MODELS[getattr(lim, "model", "fixed_wing")]  # targets: fixed wing
     return out
 
 
@@ -98,10 +108,41 @@ def step_one(s: np.ndarray, psi_cmd: float, v_cmd: float, alt_cmd: float,
 
 
 @jit
+def step_point_mass(s: np.ndarray, psi_cmd: float, v_cmd: float, alt_cmd: float,
+                    lim: np.ndarray, dt: float) -> None:
+    """:func:`step_one` for a holonomic point mass: the setpoint is a commanded velocity."""
+    vc = min(max(v_cmd, lim[L_VMIN]), lim[L_VMAX])
+    vx0, vy0 = s[S_V] * math.cos(s[S_PSI]), s[S_V] * math.sin(s[S_PSI])
+    dx, dy = vc * math.cos(psi_cmd) - vx0, vc * math.sin(psi_cmd) - vy0
+    d = norm2(dx, dy)
+    k = min(1.0, lim[L_AMAX] * dt / d) if d > 1e-12 else 0.0
+    vx1, vy1 = vx0 + k * dx, vy0 + k * dy  # |v1| ≤ max(|v0|, vc): never above max_speed
+    s[S_X] += 0.5 * (vx0 + vx1) * dt
+    s[S_Y] += 0.5 * (vy0 + vy1) * dt
+    v1 = norm2(vx1, vy1)
+    if v1 > 1e-9:
+        s[S_PSI] = math.atan2(vy1, vx1)
+    s[S_V] = v1
+    s[S_W] = 0.0  # no bank: telemetry shows it level
+    climb = lim[L_CLIMB] * dt
+    s[S_ALT] += min(max(alt_cmd - s[S_ALT], -climb), climb)
+
+
+@jit(inline="always")
+def step_vehicle(s: np.ndarray, psi_cmd: float, v_cmd: float, alt_cmd: float,
+                 lim: np.ndarray, dt: float) -> None:
+    """The step of the vehicle model in ``lim`` (:data:`L_MODEL`)."""
+    if lim[L_MODEL] == MODEL_POINT_MASS:
+        step_point_mass(s, psi_cmd, v_cmd, alt_cmd, lim, dt)
+    else:
+        step_one(s, psi_cmd, v_cmd, alt_cmd, lim, dt)
+
+
+@jit
 def step_batch(states: np.ndarray, setpoints: np.ndarray, lim: np.ndarray, dt: float) -> None:
     """Advance ``states[N, STATE_DIM]`` in place; ``setpoints[N, 3]`` = heading, speed, alt."""
     for i in range(states.shape[0]):
-        step_one(states[i], setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], lim, dt)
+        step_vehicle(states[i], setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], lim, dt)
 
 
 @jit

@@ -98,6 +98,9 @@ class UavSpec(Limits):
     """Initial heading (0 = +x, counter-clockwise); None draws it at random."""
     response: Response | None = None
     """Airframe response (``uavbridge/mission_realism.py``); absent: ArduPlane's defaults."""
+    model: Literal["fixed_wing", "point_mass"] = "fixed_wing"
+    """``point_mass``: the holonomic point mass of the paper's MPE world (``sim/vehicle.py``;
+    ``max_turn_rate_deg`` and ``max_bank_deg`` unused); env only, the SITL flies fixed wings."""
 
 
 class Motion(_Float):
@@ -180,6 +183,21 @@ class Rewards(_Float):
     step: Pos = -0.1
     collision: Pos = -1.0
     out_of_bounds: Pos = -1.0
+    on_failure: Literal["end", "continue"] = "end"
+    """``end``: a collision or leaving the bounds ends the episode; ``continue``: it is
+    penalized (``collision``, ``out_of_bounds``) every step it lasts and the episode goes
+    on, as in the paper's MPE world (docs/design.md, "Failure semantics")."""
+    failure_penalty: Annotated[float, Field(le=0, allow_inf_nan=False)] = 0.0
+    """Added to every UAV's reward at the step an episode ends in a failure (``end`` only):
+    the step cost the failure escapes. ``step·γ/(1 − γ)`` (−9.9 for −0.1 at γ 0.99) makes
+    failing never better than flying on, for every learner with a discount ≤ γ."""
+
+    @model_validator(mode="after")
+    def _penalty_needs_end(self) -> Rewards:
+        if self.on_failure == "continue" and self.failure_penalty != 0:
+            raise ValueError("failure_penalty: only an episode that ends on a failure "
+                             "(on_failure: end) pays it")
+        return self
 
 
 class Apf(_Float):
@@ -264,11 +282,14 @@ class Mission(_Strict):
         field is training-only (Critic2 and the apf expert read it; an actor does not), and
         wind, airframe response and sensors change the world an actor flies, not what it
         sees or commands; so a policy checkpoint checks this hash: tuning the field or the
-        weather leaves trained actors loadable. Resuming a run still checks
+        weather leaves trained actors loadable. The failure semantics (``rewards.on_failure``,
+        ``rewards.failure_penalty``) are left out too: they price and end training episodes,
+        an actor never sees them. Resuming a run still checks
         :attr:`content_hash`, since the run's world would change."""
-        return self._hash(exclude={"apf"}, realism=False)
+        return self._hash(exclude={"apf"}, realism=False, failure=False)
 
-    def _hash(self, exclude: set[str] | None = None, realism: bool = True) -> str:
+    def _hash(self, exclude: set[str] | None = None, realism: bool = True,
+              failure: bool = True) -> str:
         ex: dict = {k: True for k in exclude or ()}
         # Fields added after a mission format shipped are left out while unset, so the
         # missions (and checkpoints) that predate them keep their hashes.
@@ -280,6 +301,13 @@ class Mission(_Strict):
             ex["uav"] = {"response"}
         if self.sensors is None or not realism:
             ex["sensors"] = True
+        if self.uav.model == "fixed_wing":
+            ex.setdefault("uav", set()).add("model")
+        r = self.rewards
+        fail = {k for k, d in (("on_failure", "end"), ("failure_penalty", 0.0))
+                if not failure or getattr(r, k) == d}
+        if fail:
+            ex["rewards"] = fail
         blob = json.dumps(self.model_dump(mode="json", exclude=ex), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()
 
