@@ -53,6 +53,8 @@ rewards:            # paper Table II
   step: -0.1
   collision: -1.0
   out_of_bounds: -1.0
+  on_failure: end       # a fixed wing that hits something is lost (docs/design.md)
+  failure_penalty: -9.9 # step·γ/(1−γ) at γ 0.99: failing never beats flying on
 apf:                # the potential field (sim/apf.py), Critic2 and the apf expert
   # defaults 0.024 / 0.3 (the fields s1–s3 were trained with). Ring-mates 120° apart are
   # 0.35 u apart, and UAVs of the other ring pass close: a steep repulsion throws them out

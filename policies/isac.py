@@ -7,7 +7,7 @@ reward), tanh-squashed Gaussian actor exported as the deterministic tanh(μ) ``a
 automatic entropy tuning (target −2 per agent), ``nstep`` / ``fail_value``, logging,
 evaluation, checkpoint selection and exact resume.
 
-Recommended: ``--set nstep=5 --set fail_value=true`` (as MASAC).
+Recommended: as MASAC.
 """
 
 from __future__ import annotations

@@ -68,7 +68,8 @@ class LearnerArgs:
     fail_value: bool = False
     """value a failed episode's end (collision, out of bounds) as paying the step reward
     forever, r_step / (1 − γ), instead of 0, so crashing never beats flying on
-    (docs/mcddpg.md, "fail_value")"""
+    (docs/mcddpg.md, "fail_value"); only for a mission whose env does not price a failure
+    itself (``rewards.failure_penalty``, docs/design.md "Failure semantics")"""
     eval_every_s: float = 60.0
     """seconds of training between deterministic evaluations"""
     eval_episodes: int = 200
@@ -101,8 +102,20 @@ class LearnerArgs:
         if dev.type == "cuda" and not torch.cuda.is_available():
             raise UserError("--device cuda: no CUDA device available")
         mission = load_mission(self.mission)
+        r = mission.rewards
+        if self.fail_value and (r.on_failure == "continue" or r.failure_penalty != 0):
+            why = ("no episode ends on a failure (rewards.on_failure: continue)"
+                   if r.on_failure == "continue" else
+                   f"its env already prices a failure (rewards.failure_penalty "
+                   f"{r.failure_penalty:g})")
+            raise UserError(f"--set fail_value=true: mission '{mission.name}': {why}; drop it")
         torch.manual_seed(self.seed)
         return dev, mission, np.random.default_rng(self.seed)
+
+    def fail_bootstrap(self, mission: Mission) -> float | None:
+        """What a failed episode's end bootstraps from: ``r_step / (1 − γ)`` with
+        ``fail_value``, else None (0)."""
+        return mission.rewards.step / (1.0 - self.gamma) if self.fail_value else None
 
 
 @dataclass

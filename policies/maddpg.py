@@ -20,8 +20,9 @@ logging / evaluation / checkpoint selection from ``runlog.py`` — exactly as MC
 * Exploration: Gaussian noise on the actions, σ decaying linearly (MCDDPG's schedule).
 * ``act_reg``: the original MADDPG code's penalty on the actor's pre-tanh output (1e-3).
 
-Recommended: ``--set nstep=5 --set fail_value=true`` (``act_reg`` 1e-3 is the default):
-without them the UAVs learn to crash.
+Recommended: ``--set nstep=5`` (``act_reg`` 1e-3 is the default); on a mission whose env
+does not price a failure (``rewards.failure_penalty``) also ``--set fail_value=true``, or
+the UAVs learn to crash.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def train(args: Args, log=print) -> dict:
     opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic)
     buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S, block=E)
     batch_env = max(1, args.batch_size // N)
-    fail_v = mission.rewards.step / (1.0 - args.gamma) if args.fail_value else None
+    fail_v = args.fail_bootstrap(mission)
     parts = {"actor": actor, "actor_t": actor_t, "critic": critic, "critic_t": critic_t,
              "opt_a": opt_a, "opt_c": opt_c}
 

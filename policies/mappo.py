@@ -18,13 +18,15 @@ which is this loop with a decentralized value net V(o_i)).
   ``minibatches`` updates per rollout, optional linear learning-rate decay.
 * **Episode ends**: a timeout is bootstrapped with V(final_obs, s) — the env exposes no
   final global state, so the pre-step state ``s_t`` stands in (as in mcddpg.py's replay);
-  a collision / out of bounds / success is terminal (bootstrap 0, or ``fail_value``).
+  a collision / out of bounds / success is terminal (bootstrap 0, or ``fail_value``
+  on a mission whose env does not price a failure itself).
 * **Budget and resume**: the budget is checked between rollouts (a run may pass it by
   less than ``envs × rollout`` env-steps); ``resume.pt`` is written between rollouts only,
   so ``train --resume`` continues bit for bit.
 
-Defaults: the references' (MAPPO, CleanRL) except ``lr`` 1e-3, 5 epochs and ``fail_value``
-on, chosen by short s3 runs; without ``fail_value`` PPO learns to crash.
+Defaults: the references' (MAPPO, CleanRL) except ``lr`` 1e-3 and 5 epochs, chosen by short
+s3 runs. PPO learns to crash where crashing pays: s1–s5 price a failure in the env
+(``rewards.failure_penalty``), which ``fail_value`` did before.
 """
 
 from __future__ import annotations
@@ -83,11 +85,6 @@ class Args(LearnerArgs):
     """normalize advantages over each rollout's batch"""
     ortho_init: bool = True
     """orthogonal init (gain √2; actor output 0.01, value output 1), as CleanRL and MAPPO"""
-    fail_value: bool = True
-    """value a failed episode's end (collision, out of bounds) as paying the step reward
-    forever, r_step / (1 − γ), instead of 0 (MCDDPG's option of the same name). The env's
-    reward is unchanged; off, PPO learns to leave the bounds within ~12 steps (crashing
-    beats the step penalty while success is rare)"""
 
     def check(self) -> None:
         for k in ("rollout", "epochs", "minibatches"):
@@ -126,7 +123,7 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
     opt_c = torch.optim.Adam(critic.parameters(), lr=args.lr_critic, eps=1e-5)
     vnorm = ValueNorm(args.value_norm_beta) if args.value_norm else NoNorm()
     buf = Rollout(T, E, N, OBS_DIM, S, dev)
-    fail_v = mission.rewards.step / (1.0 - args.gamma)
+    fail_v = args.fail_bootstrap(mission)
 
     run = Run(algo, args, mission, E, log=log, extra_prog_cols=(
         "pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac", "explained_var", "std",
@@ -162,7 +159,7 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
                 v = critic(value_input(o, s, centralized)).squeeze(-1)
             nobs, rew, done, info = env.step(act.clamp(-1.0, 1.0).cpu().numpy())
             boot = np.zeros((E, N), np.float32)
-            if args.fail_value:
+            if fail_v is not None:
                 boot[done & (info["collision"] | info["out_of_bounds"])] = fail_v
             tr = np.flatnonzero(info["truncated"])
             if len(tr):  # timeouts: V(final_obs), the pre-step global state standing in

@@ -22,8 +22,9 @@ selection from ``runlog.py``.
 * **Automatic entropy tuning**: learned log α, loss ``−log α · (log π + H̄)`` with target
   entropy H̄ = −2 per agent (−dim A); α starts at ``alpha_init``.
 
-Recommended: ``--set nstep=5 --set fail_value=true`` with the defaults (α₀ 0.1): without
-them the UAVs learn to crash.
+Recommended: ``--set nstep=5`` with the defaults (α₀ 0.1); on a mission whose env does not
+price a failure (``rewards.failure_penalty``) also ``--set fail_value=true``, or the UAVs
+learn to crash.
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ def train(args: Args, log=print, centralized: bool = True) -> dict:
     gen.manual_seed(args.seed)
     buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S, block=E)
     batch_env = max(1, args.batch_size // N)
-    fail_v = mission.rewards.step / (1.0 - args.gamma) if args.fail_value else None
+    fail_v = args.fail_bootstrap(mission)
     parts = {"actor": actor, "critics": critics, "critics_t": critics_t, "log_alpha": log_alpha,
              "opt_a": opt_a, "opt_c": opt_c, "opt_alpha": opt_al, "policy_rng": gen}
 

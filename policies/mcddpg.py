@@ -252,7 +252,7 @@ def train(args: Args, log=print) -> dict:
     ddp = DDP(args.ddp_fast, args.ddp_slow, args.ddp_smooth, args.beta_min)
     buf = ReplayBuffer(max(args.buffer_size // N, 4 * E), N, OBS_DIM, S, block=E)
     batch_env = max(1, args.batch_size // N)
-    fail_v = mission.rewards.step / (1.0 - args.gamma)
+    fail_v = args.fail_bootstrap(mission)
 
     run = Run("mcddpg", args, mission, E, tag=str(args.beta), log=log,
               extra_prog_cols=("beta1", "ddp_beta1", "critic_loss", "q_mean", "grad_c1",
@@ -307,7 +307,7 @@ def train(args: Args, log=print) -> dict:
                 a2 = actor_t(b["next_obs"])
                 qt = critic_t(critic_input(b["next_obs"], b["next_state"], a2, perm)).squeeze(-1)
                 y = r + disc * (1.0 - b["term"])[:, None] * qt
-                if args.fail_value:
+                if fail_v is not None:
                     y = y + disc * fail_v * b["fail"][:, None]
             q = critic(critic_input(o, s, a, perm)).squeeze(-1)
             loss_c = ((q - y) ** 2).mean()

@@ -55,3 +55,5 @@ rewards:            # paper Table II
   step: -0.1
   collision: -1.0
   out_of_bounds: -1.0
+  on_failure: end       # a fixed wing that hits something is lost (docs/design.md)
+  failure_penalty: -9.9 # step·γ/(1−γ) at γ 0.99: failing never beats flying on

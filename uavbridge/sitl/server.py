@@ -20,6 +20,7 @@ from collections import Counter, deque
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from uavbridge.errors import MissionError
 from uavbridge.mission import load_mission
 from uavbridge.sim.vehicle import L_VMIN, S_ALT, S_V, S_X, S_Y, pack_limits
 from uavbridge.sitl import telemetry as tm
@@ -57,6 +58,9 @@ class Sitl:
         check_options(opt)
         self.opt = opt
         self.mission = mission = load_mission(opt.mission)
+        if mission.uav.model != "fixed_wing":
+            raise MissionError(f"{mission.name}: uav.model {mission.uav.model} missions are env "
+                               "only (the SITL flies fixed wings); use sim, train or eval")
         seed = mission.seed if opt.seed is None else opt.seed
         n = self.n = opt.n
         w = mission.world
