@@ -151,8 +151,8 @@ def store_step(env, buf: ReplayBuffer, obs: np.ndarray, state: np.ndarray, act: 
     reward, done, info), the arrays copied. A finished env's stored next obs is its final
     one (the env has already reset it); its next global state is the pre-step one, as the
     env exposes no final state (it only enters truncated transitions' targets: terminal
-    ones do not bootstrap). ``term`` = done ∧ ¬truncated, ``fail`` = collision or out of
-    bounds."""
+    ones do not bootstrap). ``term`` = done ∧ ¬truncated, ``fail`` = an end that is neither a
+    timeout nor a success (a collision or out of bounds)."""
     nobs, rew, done, info = env.step(act)
     nstate = env.state()
     next_obs, next_state = nobs.copy(), nstate.copy()
@@ -161,7 +161,7 @@ def store_step(env, buf: ReplayBuffer, obs: np.ndarray, state: np.ndarray, act: 
         next_state[done] = state[done]
     buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs, next_state=next_state,
             term=(done & ~info["truncated"]).astype(np.float32),
-            fail=(done & (info["collision"] | info["out_of_bounds"])).astype(np.float32),
+            fail=(done & ~info["truncated"] & ~info["success"]).astype(np.float32),
             done=done.astype(np.float32), **extra)
     return nobs.copy(), nstate.copy(), rew, done, info
 

@@ -160,7 +160,7 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
             nobs, rew, done, info = env.step(act.clamp(-1.0, 1.0).cpu().numpy())
             boot = np.zeros((E, N), np.float32)
             if fail_v is not None:
-                boot[done & (info["collision"] | info["out_of_bounds"])] = fail_v
+                boot[done & ~info["truncated"] & ~info["success"]] = fail_v
             tr = np.flatnonzero(info["truncated"])
             if len(tr):  # timeouts: V(final_obs), the pre-step global state standing in
                 boot[tr] = value(info["final_obs"][tr], state[tr]).cpu().numpy()

@@ -12,3 +12,14 @@ def small_args(tmp_path, **kw):
     for k, v in kw.items():
         setattr(a, k, v)
     return a
+
+
+def unpriced_s3(tmp_path) -> str:
+    """s3 without its env's failure price (``rewards.failure_penalty`` 0): the kind of
+    mission ``fail_value`` is for. Same name and flight hash as s3."""
+    from uavbridge.mission import MISSIONS_DIR
+    text = (MISSIONS_DIR / "s3.yaml").read_text()
+    assert "failure_penalty: -9.9" in text
+    path = tmp_path / "s3_unpriced.yaml"
+    path.write_text(text.replace("failure_penalty: -9.9", "failure_penalty: 0"))
+    return str(path)

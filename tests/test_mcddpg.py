@@ -6,7 +6,7 @@ import math
 import pytest
 import torch
 
-from mcddpg_args import small_args
+from mcddpg_args import small_args, unpriced_s3
 from uavbridge.policies.nets import actor_net
 from uavbridge.policies.mcddpg import (
     DDP, actor_action_grad, critic_input, cyclic_perm, train,
@@ -172,14 +172,15 @@ def test_critic_input_layout_and_own_gradient():
 
 
 def test_smoke_fail_value(tmp_path):
-    out = train(small_args(tmp_path, fail_value=True))
+    out = train(small_args(tmp_path, fail_value=True, mission=unpriced_s3(tmp_path)))
     assert out["updates"] > 0
     rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
     assert math.isfinite(float(rows[-1]["critic_loss"]))
 
 
 def test_smoke_nstep(tmp_path):
-    out = train(small_args(tmp_path, nstep=5, fail_value=True))
+    out = train(small_args(tmp_path, nstep=5, fail_value=True,
+                           mission=unpriced_s3(tmp_path)))
     assert out["updates"] > 0
     rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
     assert math.isfinite(float(rows[-1]["critic_loss"]))

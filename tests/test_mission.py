@@ -10,8 +10,9 @@ from uavbridge.mission import MISSIONS_DIR, load_mission, parse_mission, resolve
 BAD = sorted((Path(__file__).parent / "data" / "bad_missions").glob("*.yaml"))
 
 
-def test_packaged_missions_are_the_papers_five():
-    assert sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml")) == ["s1", "s2", "s3", "s4", "s5"]
+def test_packaged_missions_are_the_papers_five_and_their_point_mass_worlds():
+    assert sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml")) == [
+        "p3", "p4", "p5", "s1", "s2", "s3", "s4", "s5"]
 
 
 def test_counts_match_the_paper():
@@ -44,7 +45,7 @@ def test_unset_separation_leaves_the_hash_alone():
         meta = torch.load(Path(__file__).parents[1] / "policies" / f"{name}.pt",
                           weights_only=True)["meta"]
         assert load_mission(name).targets.motion.separation is None
-        assert meta["mission_hash"] == load_mission(name).content_hash, name
+        assert meta["mission_hash"] == load_mission(name).legacy_content_hash, name
     text = (MISSIONS_DIR / "s4.yaml").read_text()
     assert "separation: 0.75" in text
     assert (parse_mission(text).content_hash

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import torch
 
+from mcddpg_args import unpriced_s3
+
 from uavbridge.cli import main
 from uavbridge.errors import CheckpointError
 from uavbridge.mission import load_mission
@@ -32,7 +34,7 @@ def small_args(algo, tmp_path, **kw):
     mod = importlib.import_module(f"uavbridge.policies.{algo}")
     a = mod.Args(mission="s3", seed=0, envs=8, env_steps=512, threads=1,
                  actor_hidden=[32, 32], critic_hidden=[32, 32], buffer_size=3000,
-                 batch_size=48, learning_starts=64, nstep=5, fail_value=True,
+                 batch_size=48, learning_starts=64, nstep=5,
                  eval_every_s=1e9, eval_episodes=8, checkpoint_every_s=1e9, log_every_s=0.0,
                  out=str(tmp_path / "p.pt"), run_dir=str(tmp_path / "run"), progress=False)
     for k, v in kw.items():
@@ -51,7 +53,9 @@ def _initial_actor(algo):
 @pytest.mark.parametrize("algo", ALGOS)
 @pytest.mark.parametrize("nstep", [1, 5])
 def test_smoke(tmp_path, algo, nstep):
-    mod, a = small_args(algo, tmp_path, nstep=nstep, fail_value=nstep > 1)
+    mod, a = small_args(algo, tmp_path, nstep=nstep)
+    if nstep > 1:  # the fail_value path, on a mission that does not price failure itself
+        a.fail_value, a.mission = True, unpriced_s3(tmp_path)
     if algo == "maddpg" and nstep == 1:
         a.act_reg = 0.0  # both paths of the pre-tanh penalty
     out = mod.train(a, log=lambda *x: None)
@@ -174,7 +178,7 @@ def test_cli_train_and_resume(tmp_path, algo, capsys):
     common = ["--envs", "8", "--no-progress", "--json", "--eval-episodes", "4"]
     sets = ["--set", "actor_hidden=32,32", "--set", "critic_hidden=32,32", "--set",
             "learning_starts=64", "--set", "batch_size=48", "--set", "buffer_size=3000",
-            "--set", "nstep=3", "--set", "fail_value=true"]
+            "--set", "nstep=3"]
     run_dir = tmp_path / "run"
     assert main(["train", "--algo", algo, "--mission", "s3", "--env-steps", "256",
                  "--out", str(tmp_path / "p.pt"), "--run-dir", str(run_dir), *common,

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 
 import pytest
 import torch
+from mcddpg_args import unpriced_s3
 
 from uavbridge.mission import MISSIONS_DIR, load_mission
 from uavbridge.policies import ippo, mappo
@@ -40,7 +41,8 @@ def _resume(path):
 def test_smoke(tmp_path, algo):
     mod = ALGOS[algo]
     mod.train(small(mod, tmp_path / "init", env_steps=0), log=lambda *x: None)
-    out = mod.train(small(mod, tmp_path / "t", fail_value=True), log=lambda *x: None)
+    out = mod.train(small(mod, tmp_path / "t", fail_value=True, mission=unpriced_s3(tmp_path)),
+                    log=lambda *x: None)
     assert out["algo"] == algo and out["env_steps"] == 512 and out["updates"] == 4
     rows = list(csv.DictReader(open(tmp_path / "t" / "run" / "progress.csv")))
     assert rows

@@ -192,13 +192,6 @@ class Rewards(_Float):
     the step cost the failure escapes. ``step·γ/(1 − γ)`` (−9.9 for −0.1 at γ 0.99) makes
     failing never better than flying on, for every learner with a discount ≤ γ."""
 
-    @model_validator(mode="after")
-    def _penalty_needs_end(self) -> Rewards:
-        if self.on_failure == "continue" and self.failure_penalty != 0:
-            raise ValueError("failure_penalty: only an episode that ends on a failure "
-                             "(on_failure: end) pays it")
-        return self
-
 
 class Apf(_Float):
     """The potential-field model of Eq. 12–15 (``sim/apf.py``): Critic2 and the apf expert.
@@ -265,6 +258,9 @@ class Mission(_Strict):
             raise ValueError("targets.min_speed: must be 0 for motion model 'static'")
         if m.model != "static" and self.targets.max_speed <= 0:
             raise ValueError(f"targets.max_speed: must be > 0 for motion model '{m.model}'")
+        if self.rewards.on_failure == "continue" and self.rewards.failure_penalty != 0:
+            raise ValueError("rewards.failure_penalty: only an episode that ends on a failure "
+                             "(on_failure: end) pays it")
         if self.targets.max_speed >= self.uav.max_speed:
             raise ValueError("targets.max_speed: must be below uav.max_speed (or no UAV can "
                              "catch up)")
@@ -287,6 +283,13 @@ class Mission(_Strict):
         an actor never sees them. Resuming a run still checks
         :attr:`content_hash`, since the run's world would change."""
         return self._hash(exclude={"apf"}, realism=False, failure=False)
+
+    @property
+    def legacy_content_hash(self) -> str:
+        """:attr:`content_hash` without the failure semantics: what a checkpoint written
+        before ``flight_hash`` existed recorded (the failure fields did not exist then
+        either; they are training-only, see :attr:`flight_hash`)."""
+        return self._hash(failure=False)
 
     def _hash(self, exclude: set[str] | None = None, realism: bool = True,
               failure: bool = True) -> str:

@@ -21,7 +21,8 @@ from uavbridge.envs.episodes import Episodes
 from uavbridge.envs.spaces import action_box, observation_box, state_box
 from uavbridge.mission import Mission
 
-_OUTCOMES = ("success", "collision", "out_of_bounds", "truncated")
+# a timeout before a collision: under rewards.on_failure continue a step may be both
+_OUTCOMES = ("success", "truncated", "collision", "out_of_bounds")
 
 
 class UavParallelEnv(ParallelEnv):
