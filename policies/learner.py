@@ -39,7 +39,7 @@ class LearnerArgs:
     extends it; a training recipe (``policies/recipes.yaml``) sets any of them."""
 
     mission: str = "s3"
-    """packaged mission name (s1…s5) or a YAML path"""
+    """packaged mission name (s1…s5, p3…p5) or a YAML path"""
     seed: int = 0
     """training seed: torch init, exploration, replay sampling / minibatch order and the
     training envs' seed"""

@@ -160,5 +160,6 @@ def reset_world(key, P, ulim, tlim, route, fixed, uav, tgt, wp, wp_idx, obst, ob
         c += 1
         uav[i, S_ALT] = P[P_UAV_ALT]
         # a fixed wing is flying at spawn; a point mass starts at rest, as MPE's agents do
-        uav[i, S_V] = 0.0 if ulim[L_MODEL] == MODEL_POINT_MASS else 0.5 * (ulim[L_VMIN] + ulim[L_VMAX])
+        cruise = 0.5 * (ulim[L_VMIN] + ulim[L_VMAX])
+        uav[i, S_V] = 0.0 if ulim[L_MODEL] == MODEL_POINT_MASS else cruise
         uav[i, S_W] = 0.0

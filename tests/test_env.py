@@ -108,8 +108,10 @@ def test_collision_ends_episode_with_penalty():
     obs, r, d, info = env.step(a)
     assert d[0] and info["collision"][0] and not info["success"][0]
     p = env.mission.rewards
-    assert math.isclose(r[0, 0], p.step + p.collision, rel_tol=1e-6)
-    assert math.isclose(r[0, 2], p.step, rel_tol=1e-6) or r[0, 2] > p.step  # bystander
+    assert p.failure_penalty < 0  # the team's episode ends: every UAV pays it
+    assert math.isclose(r[0, 0], p.step + p.collision + p.failure_penalty, rel_tol=1e-6)
+    bystander = p.step + p.failure_penalty
+    assert math.isclose(r[0, 2], bystander, rel_tol=1e-6) or r[0, 2] > bystander
 
 
 def _one_world(mission, uav_xy, tgt_xy, obst=()):

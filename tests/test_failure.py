@@ -22,8 +22,9 @@ from uavbridge.sim.vehicle import (
 )
 
 S3 = (MISSIONS_DIR / "s3.yaml").read_text()
-FAIL_LINES = ("  on_failure: end       # a fixed wing that hits something is lost (docs/design.md)\n"
-              "  failure_penalty: -9.9 # step·γ/(1−γ) at γ 0.99: failing never beats flying on\n")
+FAIL_LINES = (
+    "  on_failure: end       # a fixed wing that hits something is lost (docs/design.md)\n"
+    "  failure_penalty: -9.9 # step·γ/(1−γ) at γ 0.99: failing never beats flying on\n")
 
 
 def test_failure_fields_at_their_defaults_leave_both_hashes_alone():
@@ -91,13 +92,13 @@ def test_the_penalty_is_the_fail_value_target():
 def test_continue_runs_through_failures_to_the_step_limit(tmp_path):
     path = tmp_path / "s3c.yaml"
     path.write_text(S3.replace(FAIL_LINES, "  on_failure: continue\n"))
-    steps, hits = _rollout(str(path)), 0
+    steps, hits, paid = _rollout(str(path)), 0, 0
     for r, d, info in steps:
         assert not (d & ~info["truncated"] & ~info["success"]).any()
-        hit = info["collision"] & ~d
+        hit = info["collision"] & ~d  # a collision, and the episode goes on
         hits += int(hit.sum())
-        assert (r[hit] <= -0.1 - 1.0 + 1e-5).any(axis=None) or not hit.any()
-    assert hits > 0
+        paid += int((r[hit].min(axis=1) <= -0.1 - 1.0 + 1e-5).sum())  # step + collision
+    assert hits > 0 and paid > 0.5 * hits  # (a first detection's +1 may offset one)
     assert all(s == 200 for r, d, info in steps for s in info["steps"][d & info["truncated"]])
 
 

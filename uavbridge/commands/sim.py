@@ -12,7 +12,7 @@ from uavbridge.mission import load_mission
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("sim", help="run episodes with the apf expert or a random policy")
-    p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
+    p.add_argument("--mission", default="s4", help="packaged name (s1…s5, p3…p5) or a YAML path")
     from uavbridge.policies.registry import BUILTIN
     p.add_argument("--policy", default="apf", choices=list(BUILTIN))
     add_episode_args(p, episodes=10, seed=0)

@@ -17,7 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     d = Args()
     p = sub.add_parser("train", help="train a policy (MCDDPG or a baseline) and write a .pt "
                        "checkpoint")
-    p.add_argument("--mission", default=d.mission, help="packaged name (s1…s5) or a YAML path")
+    p.add_argument("--mission", default=d.mission,
+                   help="packaged name (s1…s5, p3…p5) or a YAML path")
     p.add_argument("--algo", default="mcddpg", choices=list(ALGOS),
                    help="; ".join(f"{k}: {v}" for k, v in ALGOS.items()))
     p.add_argument("--out", default=None, help="policy checkpoint to write (default: "
