@@ -47,10 +47,11 @@ def check_compatible(path: str | Path, meta: dict, mission: Mission, strict_miss
         if meta["mission"] != mission.name:
             raise CheckpointError(f"{path}: trained for mission '{meta['mission']}', not "
                                   f"'{mission.name}' (pass --mission {meta['mission']})")
-        # Checkpoints before flight_hash existed recorded only the whole mission's hash
-        # (of a mission that had no failure fields yet).
-        key, now = (("flight_hash", mission.flight_hash) if "flight_hash" in meta
-                    else ("mission_hash", mission.legacy_content_hash))
-        if meta[key] != now:
+        # Checkpoints before flight_hash existed recorded only the whole mission's hash,
+        # of a mission that had no failure fields yet (training-only, as apf).
+        key, now, also = (("flight_hash", mission.flight_hash, None) if "flight_hash" in meta
+                          else ("mission_hash", mission.content_hash,
+                                mission.legacy_content_hash))
+        if meta[key] != now and meta[key] != also:
             raise CheckpointError(f"{path}: mission '{mission.name}' changed since training "
                                   f"(content hash {str(meta[key])[:12]} vs {now[:12]})")

@@ -6,8 +6,8 @@
         obs, rew, term, trunc, infos = env.step({a: policy(obs[a]) for a in env.agents})
 
 Agents are ``uav_0 … uav_{N-1}``; all act at once and the episode ends for all of them
-together (success, a collision or a UAV out of bounds: terminated; the step limit:
-truncated; ``infos[agent]["outcome"]`` says which), after which ``agents`` is empty until
+together (success, a collision or a UAV out of bounds: terminated — the latter two only
+with ``rewards.on_failure: end``; the step limit: truncated; ``infos[agent]["outcome"]`` says which), after which ``agents`` is empty until
 ``reset``. Observations are views of the env's buffers (no copy), valid until the step
 after next, as ``UavEnv``'s are. ``state()`` is the global state of the centralized critics.
 """
