@@ -1,5 +1,6 @@
-# Point-mass world 4: s4's task (6 UAVs encircle 2 moving targets, allocation learned) with the holonomic point
-# masses of the paper's MPE world and its Table IV values. Schema: uavbridge/mission.py.
+# Point-mass world 4: s4's task (6 UAVs encircle 2 moving targets, allocation
+# learned) with the holonomic point masses of the paper's MPE world and its Table IV
+# values. Schema: uavbridge/mission.py.
 # Units: env units (u), s, deg. Env only (the SITL flies fixed wings).
 name: p4
 description: "Point-mass world 4: s4's task, 6 holonomic point masses vs 2 moving targets (paper Table IV)."

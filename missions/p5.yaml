@@ -1,5 +1,6 @@
-# Point-mass world 5: s5's task (9 UAVs encircle 3 moving targets, allocation learned) with the holonomic point
-# masses of the paper's MPE world and its Table IV values. Schema: uavbridge/mission.py.
+# Point-mass world 5: s5's task (9 UAVs encircle 3 moving targets, allocation
+# learned) with the holonomic point masses of the paper's MPE world and its Table IV
+# values. Schema: uavbridge/mission.py.
 # Units: env units (u), s, deg. Env only (the SITL flies fixed wings).
 name: p5
 description: "Point-mass world 5: s5's task, 9 holonomic point masses vs 3 moving targets (paper Table IV)."
