@@ -1,4 +1,5 @@
 import json
+import math
 import subprocess
 import sys
 from dataclasses import asdict
@@ -6,6 +7,7 @@ from dataclasses import asdict
 import pytest
 import yaml
 
+from uavbridge.mission import load_mission
 from uavbridge.policies.algos import ALGOS, algo_module
 from uavbridge.policies.recipes import RECIPES_FILE
 
@@ -75,11 +77,15 @@ def test_train_defaults_are_the_shipped_recipe(name, tmp_path):
     from uavbridge.policies.checkpoint import POLICIES_DIR
     a = asdict(_train_args("--mission", name, "--out", str(tmp_path / "p.pt")))
     shipped = torch.load(POLICIES_DIR / f"{name}.pt", weights_only=True)["meta"]["args"]
-    ignore = {"out", "run_dir", "progress", "resume"} | (
+    ignore = {"out", "run_dir", "progress", "resume", "fail_value"} | (
         {"critic2"} if shipped.get("critic2") == "eq15" else set())
     assert {k: v for k, v in shipped.items() if k not in ignore} == \
         {k: a[k] for k in shipped if k not in ignore}
     assert a["critic2"] == "velocity" and a["out"] == str(tmp_path / "p.pt")
+    # the shipped runs' fail_value target is now the mission's own failure price
+    r = load_mission(name).rewards
+    assert shipped["fail_value"] and not a["fail_value"]
+    assert math.isclose(r.failure_penalty, a["gamma"] * r.step / (1 - a["gamma"]))
 
 
 def test_train_options_and_sets_override_the_recipe():
