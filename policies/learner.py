@@ -39,7 +39,7 @@ class LearnerArgs:
     extends it; a training recipe (``policies/recipes.yaml``) sets any of them."""
 
     mission: str = "s3"
-    """packaged mission name (s1…s5) or a YAML path"""
+    """packaged mission name (s1…s5, p3…p5) or a YAML path"""
     seed: int = 0
     """training seed: torch init, exploration, replay sampling / minibatch order and the
     training envs' seed"""
@@ -68,7 +68,8 @@ class LearnerArgs:
     fail_value: bool = False
     """value a failed episode's end (collision, out of bounds) as paying the step reward
     forever, r_step / (1 − γ), instead of 0, so crashing never beats flying on
-    (docs/mcddpg.md, "fail_value")"""
+    (docs/mcddpg.md, "fail_value"); only for a mission whose env does not price a failure
+    itself (``rewards.failure_penalty``, docs/design.md "Failure semantics")"""
     eval_every_s: float = 60.0
     """seconds of training between deterministic evaluations"""
     eval_episodes: int = 200
@@ -101,8 +102,20 @@ class LearnerArgs:
         if dev.type == "cuda" and not torch.cuda.is_available():
             raise UserError("--device cuda: no CUDA device available")
         mission = load_mission(self.mission)
+        r = mission.rewards
+        if self.fail_value and (r.on_failure == "continue" or r.failure_penalty != 0):
+            why = ("no episode ends on a failure (rewards.on_failure: continue)"
+                   if r.on_failure == "continue" else
+                   f"its env already prices a failure (rewards.failure_penalty "
+                   f"{r.failure_penalty:g})")
+            raise UserError(f"--set fail_value=true: mission '{mission.name}': {why}; drop it")
         torch.manual_seed(self.seed)
         return dev, mission, np.random.default_rng(self.seed)
+
+    def fail_bootstrap(self, mission: Mission) -> float | None:
+        """What a failed episode's end bootstraps from: ``r_step / (1 − γ)`` with
+        ``fail_value``, else None (0)."""
+        return mission.rewards.step / (1.0 - self.gamma) if self.fail_value else None
 
 
 @dataclass
@@ -138,8 +151,8 @@ def store_step(env, buf: ReplayBuffer, obs: np.ndarray, state: np.ndarray, act: 
     reward, done, info), the arrays copied. A finished env's stored next obs is its final
     one (the env has already reset it); its next global state is the pre-step one, as the
     env exposes no final state (it only enters truncated transitions' targets: terminal
-    ones do not bootstrap). ``term`` = done ∧ ¬truncated, ``fail`` = collision or out of
-    bounds."""
+    ones do not bootstrap). ``term`` = done ∧ ¬truncated, ``fail`` = an end that is neither a
+    timeout nor a success (a collision or out of bounds)."""
     nobs, rew, done, info = env.step(act)
     nstate = env.state()
     next_obs, next_state = nobs.copy(), nstate.copy()
@@ -148,7 +161,7 @@ def store_step(env, buf: ReplayBuffer, obs: np.ndarray, state: np.ndarray, act: 
         next_state[done] = state[done]
     buf.add(obs=obs, state=state, act=act, rew=rew, next_obs=next_obs, next_state=next_state,
             term=(done & ~info["truncated"]).astype(np.float32),
-            fail=(done & (info["collision"] | info["out_of_bounds"])).astype(np.float32),
+            fail=(done & ~info["truncated"] & ~info["success"]).astype(np.float32),
             done=done.astype(np.float32), **extra)
     return nobs.copy(), nstate.copy(), rew, done, info
 

@@ -7,9 +7,11 @@ give the same episodes and the same figures, whatever else ran before.
 Metrics: *success rate* with a 95 % Wilson interval; *average step cost* as the paper
 uses it — steps to complete, over successful episodes (``avg_step_cost``), and over all
 episodes with failures counted at their length (``mean_steps``); collision and
-out-of-bounds rates. With the safety shield on (the default): how often it changed a
-setpoint (``shield_rate``, fraction of UAV-decisions of the counted episodes) and by how
-much when it did (mean |Δψ| in degrees, mean |Δv| in m/s).
+out-of-bounds rates: the share of episodes with a collision / a UAV out of bounds (under
+``rewards.on_failure: end`` that is the share ending in one). With the safety shield on
+(the default): how often it changed a setpoint (``shield_rate``, fraction of UAV-decisions
+of the counted episodes) and by how much when it did (mean |Δψ| in degrees, mean |Δv| in
+m/s).
 """
 
 from __future__ import annotations
@@ -149,6 +151,7 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
     done_count = np.zeros(E, np.int64)
     slot = np.arange(E)
     decisions, active, dpsi, dv = 0, 0, 0.0, 0.0  # the shield's, over counted episodes
+    hit = np.zeros((E, 2), bool)  # a collision / out of bounds so far in env e's episode
     # per (round, env): success, collision, out, truncated, steps
     res = np.zeros((rounds, E, 5), np.int64)
     obs = env.obs
@@ -172,6 +175,8 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
             active += int(on.sum())
             dpsi += float(info["shield_dpsi"][counted].sum())
             dv += float(info["shield_dv"][counted].sum())
+        hit[:, 0] |= info["collision"]
+        hit[:, 1] |= info["out_of_bounds"]
         if cur is not None:
             if done[0]:
                 # the env reset already: the final positions are not observable any
@@ -186,12 +191,13 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
         for e in np.flatnonzero(done):
             r = done_count[e]
             if r < rounds and r * E + e < episodes:
-                res[r, e] = (info["success"][e], info["collision"][e],
-                             info["out_of_bounds"][e], info["truncated"][e], info["steps"][e])
+                res[r, e] = (info["success"][e], hit[e, 0], hit[e, 1], info["truncated"][e],
+                             info["steps"][e])
                 finished += 1
                 if progress is not None:
                     progress(1)
             done_count[e] += 1
+            hit[e] = False
     flat = res.reshape(-1, 5)[:episodes]
     n = len(flat)
     succ = flat[:, 0].astype(bool)
