@@ -49,7 +49,7 @@ def test_a_penalty_needs_failures_that_end():
 
 
 def _rollout(mission, steps=200, E=16):
-    env = UavEnv(mission, num_envs=E, seed=5, with_force=False)
+    env = UavEnv(mission, num_envs=E, seed=5, with_force=False, shield=False)  # failures wanted
     rng = np.random.default_rng(3)
     out = []
     for _ in range(steps):
