@@ -32,6 +32,11 @@ def set_threads(n: int) -> None:
 
 
 # -- arguments and the prologue ---------------------------------------------------------
+def env_world(args) -> dict:
+    """The ``UavEnv`` / ``evaluate`` keywords of the world a run trains and evaluates in."""
+    return {"fidelity": args.fidelity, "nominal": args.nominal}
+
+
 @dataclass
 class LearnerArgs:
     """The arguments every learner has (``policies/algos.py``), with MCDDPG's defaults
@@ -45,6 +50,11 @@ class LearnerArgs:
     training envs' seed"""
     envs: int = 256
     """parallel training envs"""
+    fidelity: str = "real"
+    """the env's vehicle: ``real`` (the realistic response, wind and sensors, randomized
+    per episode; ``sim/env_vehicle.py``) or ``env`` (the ideal step)"""
+    nominal: bool = False
+    """``real`` only: calm air and perfect sensing and link (the airframe's response stays)"""
     minutes: float | None = None
     """wall-clock budget (total over resumes); training stops at whichever budget ends first"""
     env_steps: int | None = None
@@ -185,9 +195,11 @@ def env_step_and_learn(run, args: OffPolicyArgs, env, buf: ReplayBuffer, obs: np
 
 
 # -- exact resume ---------------------------------------------------------------------------
-RESUME_SAME = ("mission", "seed", "envs", "actor_hidden", "critic_hidden", "buffer_size",
-               "batch_size")
+RESUME_SAME = ("mission", "seed", "envs", "fidelity", "nominal", "actor_hidden",
+               "critic_hidden", "buffer_size", "batch_size")
 """Arguments a resumed off-policy run must share with the run it continues."""
+BEFORE_FIELD = {"fidelity": "env", "nominal": False}
+"""What a run recorded before it had these fields flew (the ideal env step)."""
 
 
 def read_resume(args: Any, mission: Mission, same: tuple[str, ...] = RESUME_SAME) -> dict:
@@ -202,9 +214,10 @@ def read_resume(args: Any, mission: Mission, same: tuple[str, ...] = RESUME_SAME
         why = str(e).strip().splitlines()[0][:120] if str(e).strip() else type(e).__name__
         raise CheckpointError(f"{path}: not a readable resume checkpoint ({why})") from None
     for k in same:
-        if R["args"][k] != getattr(args, k):
+        was = R["args"].get(k, BEFORE_FIELD.get(k))
+        if was != getattr(args, k):
             raise CheckpointError(f"{path}: --{k.replace('_', '-')} {getattr(args, k)!r} "
-                                  f"differs from the run's {R['args'][k]!r}")
+                                  f"differs from the run's {was!r}")
     if R["mission_hash"] != mission.content_hash:
         raise CheckpointError(f"{path}: mission '{mission.name}' changed since the run began")
     return R

@@ -35,7 +35,7 @@ from torch import nn
 
 from uavbridge.policies.critics import critic_input, cyclic_perm, soft_update, td_target
 from uavbridge.policies.learner import (
-    OffPolicyArgs, env_step_and_learn, start_or_resume, training_state,
+    OffPolicyArgs, env_step_and_learn, env_world, start_or_resume, training_state,
 )
 from uavbridge.policies.nets import actor_net, mlp
 from uavbridge.policies.replay import ReplayBuffer, sample_batch
@@ -66,7 +66,7 @@ class Args(OffPolicyArgs):
 def train(args: Args, log=print) -> dict:
     """Train per ``args``; returns :meth:`Run.finish`'s summary."""
     dev, mission, rng = args.prepare()
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed)
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, **env_world(args))
     E, N, S = env.num_envs, env.num_uavs, env.state_dim
     perm = cyclic_perm(N).to(dev)
 

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from uavbridge.errors import UserError
-from uavbridge.policies.learner import LearnerArgs, start_or_resume, training_state
+from uavbridge.policies.learner import LearnerArgs, env_world, start_or_resume, training_state
 from uavbridge.policies.nets import mlp
 from uavbridge.policies.onpolicy import (
     GaussianPolicy, NoNorm, Rollout, ValueNorm, explained_variance, gae, ortho_init, ppo_update,
@@ -113,7 +113,7 @@ def train(args: Args, log=print, algo: str = "mappo", centralized: bool = True) 
     dev, mission, _ = args.prepare()  # torch seeded: network init
     gen = torch.Generator().manual_seed(args.seed)  # action noise and minibatch order
 
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed)
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, **env_world(args))
     E, N, S, T = env.num_envs, env.num_uavs, env.state_dim, args.rollout
     policy = GaussianPolicy(args.actor_hidden, args.log_std_init)
     critic = mlp([OBS_DIM + (S if centralized else 0), *args.critic_hidden, 1])

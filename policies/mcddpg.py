@@ -30,7 +30,8 @@ from torch import nn
 from uavbridge.errors import UserError
 from uavbridge.policies.critics import critic_input, cyclic_perm, soft_update
 from uavbridge.policies.learner import (
-    RESUME_SAME, OffPolicyArgs, env_step_and_learn, start_or_resume, training_state,
+    RESUME_SAME, OffPolicyArgs, env_step_and_learn, env_world, start_or_resume,
+    training_state,
 )
 from uavbridge.policies.nets import ACTOR_FRAMES, actor_net, mlp
 from uavbridge.policies.replay import ReplayBuffer
@@ -235,7 +236,7 @@ def train(args: Args, log=print) -> dict:
     critic2 = CRITIC2[args.critic2]
 
     use_c2 = beta_fixed is None or beta_fixed < 1
-    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=use_c2)
+    env = UavEnv(mission, num_envs=args.envs, seed=args.seed, with_force=use_c2, **env_world(args))
     E, N, S = env.num_envs, env.num_uavs, env.state_dim
     perm = cyclic_perm(N).to(dev)
     use_c1 = beta_fixed is None or beta_fixed > 0

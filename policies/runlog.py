@@ -200,12 +200,14 @@ class Run:
         if not learning or (c["wall"] - c["last_eval_wall"] < self.args.eval_every_s
                             and self.running()):
             return None
+        from uavbridge.policies.learner import env_world
         from uavbridge.sim.rollout import evaluate
         was_training = actor.training
         actor.eval()
         seed = TRAIN_EVAL_SEED_OFFSET + self.args.seed
         res = evaluate(self.mission, torch_policy(actor, device), self.args.eval_episodes,
-                       seed, max_envs=min(self.args.eval_episodes, 1024))
+                       seed, max_envs=min(self.args.eval_episodes, 1024),
+                       **env_world(self.args))
         actor.train(was_training)
         figs = eval_figures(res)
         c["last_eval_wall"] = c["wall"]

@@ -27,7 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 from uavbridge.sim import kernels
+from uavbridge.sim.env_vehicle import FIDELITIES, alloc_real
 from uavbridge.sim.obs_spec import OBS_DIM
+from uavbridge.sim.realism_params import PROFILES
 from uavbridge.sim.params import P_CX, P_CY, P_HOLD, P_L, P_UAV_VMAX, Packed, pack
 from uavbridge.sim.state import Out, alloc
 from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
@@ -41,9 +43,14 @@ class UavEnv:
     zero and a step is about a third cheaper."""
 
     def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
-                 with_force: bool = False):
+                 with_force: bool = False, fidelity: str = "real", nominal: bool = False,
+                 profile: str = "ardupilot"):
         if num_envs < 1:
             raise ValueError(f"num_envs must be ≥ 1, got {num_envs}")
+        if fidelity not in FIDELITIES:
+            raise ValueError(f"fidelity must be one of {', '.join(FIDELITIES)}, got {fidelity!r}")
+        if profile not in PROFILES:
+            raise ValueError(f"profile must be one of {', '.join(PROFILES)}, got {profile!r}")
         self.mission = load_mission(mission) if isinstance(mission, str) else mission
         self.packed: Packed = pack(self.mission, with_force)
         self.with_force = with_force
@@ -57,12 +64,15 @@ class UavEnv:
         self.state_dim = 5 * pk.n_uavs + 4 * pk.n_targets + 4 * pk.n_obstacles + 1
         self._st, self._sc, self._bufs = alloc(num_envs, pk.n_uavs, pk.n_targets,
                                                        pk.n_obstacles)
+        self.fidelity, self.nominal, self.profile = fidelity, nominal, profile
+        self._real = alloc_real(self.mission, num_envs, pk.n_uavs, fidelity == "real", profile,
+                                nominal)
         self._cur = 0
         big = num_envs >= kernels.PARALLEL_MIN_ENVS
         self._reset_k = kernels.reset_parallel if big else kernels.reset_serial
         self._step_k = kernels.step_parallel if big else kernels.step_serial
         self._args = (np.uint64(self.seed), pk.P, pk.uav_lim, pk.tgt_lim, pk.route,
-                      pk.fixed_obstacles, self._st, self._sc)
+                      pk.fixed_obstacles, self._st, self._sc, self._real)
         self.reset()
 
     def _next(self) -> Out:
@@ -108,6 +118,18 @@ class UavEnv:
     def uav(self) -> np.ndarray:
         """[E, N, STATE_DIM] UAV states (``sim/vehicle.py`` layout)."""
         return self._st.uav
+
+    @property
+    def sensed(self) -> np.ndarray:
+        """[E, N, STATE_DIM] what each UAV's observation is built from: the sensed states
+        under ``fidelity="real"`` (``sim/env_vehicle.py``), else the true ones."""
+        return self._real.sensed if self.fidelity == "real" else self._st.uav
+
+    @property
+    def realism(self) -> np.ndarray:
+        """[E, Q_DIM] each env's realism row of this episode (``sim/realism_params.py``;
+        ``fidelity="real"`` only)."""
+        return self._real.Q
 
     @property
     def tgt(self) -> np.ndarray:

@@ -30,10 +30,12 @@ class Sample:
     steps: int
 
 
-def sample_episodes(mission: Mission, policy: Policy, seed: int, k: int) -> list[Sample]:
-    """Fly the first ``k`` episodes of the set of ``seed`` and keep their tracks."""
+def sample_episodes(mission: Mission, policy: Policy, seed: int, k: int,
+                    **world) -> list[Sample]:
+    """Fly the first ``k`` episodes of the set of ``seed`` and keep their tracks; ``world``:
+    the env's ``fidelity`` / ``nominal``."""
     env = UavEnv(mission, num_envs=k, seed=seed,
-                 with_force=bool(getattr(policy, "needs_force", False)))
+                 with_force=bool(getattr(policy, "needs_force", False)), **world)
     dt = mission.world.dt
     uav, tgt = [env.uav[:, :, [S_X, S_Y]].copy()], [env.tgt[:, :, [S_X, S_Y]].copy()]
     obst = [env.obst[e][env.obst_ok[e]][:, :3].copy() for e in range(k)]

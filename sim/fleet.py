@@ -28,7 +28,43 @@ from uavbridge.sim.realism_params import (
 )
 from uavbridge.sim.sensors import new_sensor_state, sense_batch, sense_reset_batch
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_X, S_Y
-from uavbridge.sim.wind import WS_DIM, WS_E, WS_N, wind_reset_batch, wind_step_one
+from uavbridge.sim.wind import WS_DIM, WS_E, WS_N, wind_reset_one, wind_step_one
+
+
+@jit(inline="always")
+def world_draw(world_key, lo, hi, q):
+    """The world's realism row ``q`` for the episode key ``world_key``
+    (``rng.episode_key``); returns the world's parameter key (the vehicles' streams
+    derive from it)."""
+    wkey = stream_key(world_key, 0, STREAM_PARAMS)
+    draw_row(wkey, lo, hi, q)
+    return wkey
+
+
+@jit(inline="always")
+def vehicle_reset(s, x, y, alt, psi, v, q, ws, wind_key):
+    """Vehicle row ``s`` in level flight at heading ``psi``, airspeed ``v``, in the wind it
+    feels: its gust state ``ws`` starts stationary (``wind_key``: its wind stream)."""
+    airframe_reset(s, x, y, alt, psi, v, q[Q_WIND_E], q[Q_WIND_N])
+    wind_reset_one(ws, q, wind_key)
+    airframe_reset(s, x, y, alt, psi, v, ws[WS_E], ws[WS_N])  # the wind actually felt
+
+
+@jit(inline="always")
+def vehicle_guide(s, course_cmd, speed_cmd, alt_cmd, law, accel, q):
+    """One vehicle's guidance demands (bank, airspeed, altitude) toward its setpoint."""
+    course, vg = ground_track(s)
+    if law == LAW_HOLD_HEADING:
+        course = s[S_PSI]
+    return guide(course_cmd, speed_cmd, alt_cmd, course, vg, q, law, accel)
+
+
+@jit(inline="always")
+def vehicle_fly(s, course_cmd, speed_cmd, alt_cmd, law, accel, q, ws):
+    """One physics step of one vehicle: guidance, then the kinematic airframe in the wind
+    ``ws`` it feels."""
+    b, v, a = vehicle_guide(s, course_cmd, speed_cmd, alt_cmd, law, accel, q)
+    airframe_step(s, b, v, a, ws[WS_E], ws[WS_N], q)
 
 
 @jit
@@ -37,18 +73,13 @@ def fleet_reset(world_key, lo, hi, Q, init, st, WS, keys, hist, sensed):
     layout: x, y, alt, ψ, v) and start its gusts and sensors. ``world_key``: the episode's
     key (``rng.episode_key``, as the env's world draw), so env and SITL draw the same
     realism for the same episode."""
-    wkey = stream_key(world_key, 0, STREAM_PARAMS)
-    draw_row(wkey, lo, hi, Q[0])
+    wkey = world_draw(world_key, lo, hi, Q[0])
     for i in range(Q.shape[0]):
         Q[i, :] = Q[0, :]
         keys[i, 0] = stream_key(wkey, i, STREAM_WIND)
         keys[i, 1] = stream_key(wkey, i, STREAM_SENSORS)
-        airframe_reset(st[i], init[i, S_X], init[i, S_Y], init[i, S_ALT], init[i, S_PSI],
-                       init[i, S_V], Q[i, Q_WIND_E], Q[i, Q_WIND_N])
-    wind_reset_batch(WS, Q, keys[:, 0])
-    for i in range(Q.shape[0]):  # level start in the wind actually felt
-        airframe_reset(st[i], init[i, S_X], init[i, S_Y], init[i, S_ALT], init[i, S_PSI],
-                       init[i, S_V], WS[i, WS_E], WS[i, WS_N])
+        vehicle_reset(st[i], init[i, S_X], init[i, S_Y], init[i, S_ALT], init[i, S_PSI],
+                      init[i, S_V], Q[i], WS[i], keys[i, 0])
     sense_reset_batch(hist, sensed, st)
 
 
@@ -62,11 +93,8 @@ def fleet_guide(st, setpoints, law, accel, mask, Q, WS, keys, demands, tick):
         if not mask[i]:
             continue
         wind_step_one(WS[i], Q[i], st[i, S_V], keys[i, 0], tick)
-        course, vg = ground_track(st[i])
-        if law[i] == LAW_HOLD_HEADING:
-            course = st[i, S_PSI]
-        b, v, a = guide(setpoints[i, 0], setpoints[i, 1], setpoints[i, 2], course, vg, Q[i],
-                        law[i], accel[i])
+        b, v, a = vehicle_guide(st[i], setpoints[i, 0], setpoints[i, 1], setpoints[i, 2],
+                                law[i], accel[i], Q[i])
         demands[i, 0], demands[i, 1], demands[i, 2] = b, v, a
 
 
@@ -93,12 +121,12 @@ class RealisticFleet:
 
     def __init__(self, mission: Mission, n: int, profile: str = "ardupilot",
                  physics_hz: float = 50.0, seed: int | None = None,
-                 max_lag_s: float | None = None) -> None:
+                 max_lag_s: float | None = None, nominal: bool = False) -> None:
         if not 50.0 <= physics_hz <= 1000.0:
             raise ValueError(f"physics rate must lie in 50…1000 Hz, got {physics_hz:g}")
         self.mission, self.n = mission, n
         self.seed = mission.seed if seed is None else seed
-        self.lo, self.hi = pack_ranges(mission, profile, physics_hz)
+        self.lo, self.hi = pack_ranges(mission, profile, physics_hz, nominal)
         self.h = 1.0 / physics_hz
         self.Q = np.zeros((n, Q_DIM))
         self.state = np.zeros((n, AF_DIM))

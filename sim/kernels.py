@@ -7,6 +7,7 @@ import math
 from numba import prange
 from uavbridge.sim.apf import apf_force
 from uavbridge.sim.jit import jit
+from uavbridge.sim.env_vehicle import CF_NSUB, CF_ON, real_fly, real_reset, real_sense
 from uavbridge.sim.outcome import SUCCESS, TIMEOUT, episode_outcome
 from uavbridge.sim.params import (
     P_DET_R,
@@ -34,27 +35,49 @@ __all__ = ["alloc", "episode_key", "move_targets", "reset_world"]
 
 
 @jit(inline="always")
-def _geometry(e, P, st, sc):
-    geometry(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
+def _geometry_of(uav, e, P, st, sc):
+    """The tables of env ``e`` with its UAVs at ``uav`` (the true or the sensed states)."""
+    geometry(uav, st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
              sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.near[e], sc.fill[e], sc.kin[e], sc.tv[e])
 
 
 @jit(inline="always")
-def _observe(e, P, st, sc, obs, force):
-    """Observation (and, if ``P[P_WITH_FORCE]``, force) of env ``e``; :func:`_geometry`
-    must be current."""
-    build_obs(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], st.hold[e],
+def _observe_of(uav, e, P, st, sc, obs, force):
+    """Observation (and, if ``P[P_WITH_FORCE]``, force) of env ``e`` seeing its UAVs at
+    ``uav``; :func:`_geometry_of` of the same ``uav`` must be current."""
+    build_obs(uav, st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], st.hold[e],
               P, sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.fill[e], sc.kin[e], sc.tv[e],
               sc.idx[e], sc.dist[e], obs[e])
     if P[P_WITH_FORCE] == 0.0:
         return
-    apf_force(st.uav[e], st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
+    apf_force(uav, st.uav_ok, st.tgt[e], st.tgt_ok, st.obst[e], st.obst_ok[e], P,
               sc.d_ut[e], sc.d_uu[e], sc.g_uo[e], sc.near[e], sc.kin[e], sc.tv[e], sc.assign[e],
               sc.bear[e], sc.rank[e], sc.count[e], sc.pair_d[e], sc.pair_k[e], force[e])
 
 
 @jit(inline="always")
-def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
+def _geometry(e, P, st, sc):
+    _geometry_of(st.uav[e], e, P, st, sc)
+
+
+@jit(inline="always")
+def _observe(e, P, st, sc, obs, force):
+    _observe_of(st.uav[e], e, P, st, sc, obs, force)
+
+
+@jit(inline="always")
+def _observe_sensed(e, P, st, sc, rl, obs, force):
+    """The observation of what env ``e``'s UAVs see: the sensed states under the realistic
+    vehicle (its tables then describe them), else the true ones (tables already current)."""
+    if rl.cfg[CF_ON] != 0.0:
+        _geometry_of(rl.sensed[e], e, P, st, sc)
+        _observe_of(rl.sensed[e], e, P, st, sc, obs, force)
+    else:
+        _observe(e, P, st, sc, obs, force)
+
+
+@jit(inline="always")
+def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, rl, obs, force):
     st.episode[e] += 1
     key = episode_key(seed, e, st.episode[e])
     reset_world(key, P, ulim, tlim, route, fixed, st.uav[e], st.tgt[e], st.wp[e], st.wp_idx[e],
@@ -63,8 +86,34 @@ def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, obs, force):
     st.hold[e] = 0
     st.detected[e, :, :] = False
     sc.assign[e, :] = -1  # the field's allocation hysteresis starts afresh
-    _geometry(e, P, st, sc)
-    _observe(e, P, st, sc, obs, force)
+    if rl.cfg[CF_ON] != 0.0:
+        real_reset(e, key, st.uav[e], rl)
+    else:
+        _geometry(e, P, st, sc)
+    _observe_sensed(e, P, st, sc, rl, obs, force)
+
+
+@jit(inline="always")
+def _setpoints(e, actions, ulim, st, sc, rl):
+    """Every UAV's setpoint of this decision into ``sc.cmd[e]`` (heading, speed), from its
+    action and the heading it senses."""
+    real = rl.cfg[CF_ON] != 0.0
+    for i in range(st.uav.shape[1]):
+        psi = rl.sensed[e, i, S_PSI] if real else st.uav[e, i, S_PSI]
+        psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], psi, ulim)
+        sc.cmd[e, i, 0], sc.cmd[e, i, 1] = psi_c, v_c
+
+
+@jit(inline="always")
+def _fly(e, P, ulim, st, sc, rl):
+    """Every UAV of env ``e`` flies its ``sc.cmd`` for one decision: the realistic vehicle
+    (``env_vehicle.real_fly``) or the ideal step (``vehicle.step_one``)."""
+    if rl.cfg[CF_ON] != 0.0:
+        real_fly(e, st.steps[e], st.uav[e], sc.cmd[e], rl)
+        return
+    uav = st.uav[e]
+    for i in range(uav.shape[0]):
+        step_one(uav[i], sc.cmd[e, i, 0], sc.cmd[e, i, 1], P[P_UAV_ALT], ulim, P[P_DT])
 
 
 # Each kernel comes twice: a parallel one for big batches and a serial one for small
@@ -77,10 +126,10 @@ CHUNK = 32
 
 
 @jit
-def _reset_envs(lo, hi, mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
+def _reset_envs(lo, hi, mask, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
     for e in range(lo, hi):
         if mask[e]:
-            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+            _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, rl, out.obs, out.force)
 
 
 @jit(inline="always")
@@ -89,27 +138,26 @@ def _chunk(c, E):
 
 
 @jit(parallel=True)
-def reset_parallel(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
+def reset_parallel(mask, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
     # The body lives in a function: numba's parfors lose writes made through
     # NamedTuple fields directly inside a prange loop.
     for c in prange((mask.shape[0] + CHUNK - 1) // CHUNK):
         lo, hi = _chunk(c, mask.shape[0])
-        _reset_envs(lo, hi, mask, seed, P, ulim, tlim, route, fixed, st, sc, out)
+        _reset_envs(lo, hi, mask, seed, P, ulim, tlim, route, fixed, st, sc, rl, out)
 
 
 @jit
-def reset_serial(mask, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    _reset_envs(0, st.uav.shape[0], mask, seed, P, ulim, tlim, route, fixed, st, sc, out)
+def reset_serial(mask, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
+    _reset_envs(0, st.uav.shape[0], mask, seed, P, ulim, tlim, route, fixed, st, sc, rl, out)
 
 
 @jit(inline="always")
-def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    dt = P[P_DT]
+def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
     N, T = st.uav.shape[1], st.tgt.shape[1]
     uav, tgt = st.uav[e], st.tgt[e]
-    for i in range(N):
-        psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], uav[i, S_PSI], ulim)
-        step_one(uav[i], psi_c, v_c, P[P_UAV_ALT], ulim, dt)
+    _setpoints(e, actions, ulim, st, sc, rl)
+    # (a filter of sc.cmd — a safety shield — goes here: between setpoints and flight)
+    _fly(e, P, ulim, st, sc, rl)
     move_targets(episode_key(seed, e, st.episode[e]), st.steps[e], P, tlim, route, tgt,
                   st.wp[e], st.wp_idx[e])
     st.steps[e] += 1
@@ -151,27 +199,29 @@ def _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
     done = ok or any_col or any_out or trunc
     out.done[e] = done
     out.ep_len[e] = st.steps[e]
-    _observe(e, P, st, sc, out.obs, out.force)
+    if rl.cfg[CF_ON] != 0.0:
+        real_sense(e, st.steps[e] * int(rl.cfg[CF_NSUB]), rl)
+    _observe_sensed(e, P, st, sc, rl, out.obs, out.force)
     if done:
         out.final_obs[e] = out.obs[e]
         out.final_force[e] = out.force[e]
-        _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, out.obs, out.force)
+        _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, rl, out.obs, out.force)
 
 
 @jit
-def _step_envs(lo, hi, actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+def _step_envs(lo, hi, actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
     for e in range(lo, hi):
-        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+        _step_env(e, actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out)
 
 
 @jit(parallel=True)
-def step_parallel(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
+def step_parallel(actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
     E = actions.shape[0]  # chunks, each in a function (see reset_parallel)
     for c in prange((E + CHUNK - 1) // CHUNK):
         lo, hi = _chunk(c, E)
-        _step_envs(lo, hi, actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+        _step_envs(lo, hi, actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out)
 
 
 @jit
-def step_serial(actions, seed, P, ulim, tlim, route, fixed, st, sc, out):
-    _step_envs(0, st.uav.shape[0], actions, seed, P, ulim, tlim, route, fixed, st, sc, out)
+def step_serial(actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out):
+    _step_envs(0, st.uav.shape[0], actions, seed, P, ulim, tlim, route, fixed, st, sc, rl, out)

@@ -49,11 +49,13 @@ _NAMES = (
     "ALT_NOISE",   # m
     "HDG_NOISE",   # rad
     "ATT_NOISE",   # rad
+    "SP_DELAY",    # s, setpoint delay (the env's link model)
+    "JITTER",      # s, the most a decision's setpoint arrives later still (uniform)
 )
 (Q_H, Q_G, Q_ROLL_TAU, Q_ROLL_RMAX, Q_BANK_MAX, Q_NAV_K, Q_HDG_P, Q_V_TAU, Q_AMAX, Q_VMIN, Q_VMAX,
  Q_ALT_TAU, Q_CLIMB, Q_WIND_SPD, Q_WIND_DIR, Q_WIND_E, Q_WIND_N, Q_GUST_SIG, Q_GUST_LU,
  Q_GUST_LV, Q_GPS_EVERY, Q_GPS_LAG, Q_GPS_LAG_TICKS, Q_GPS_NOISE, Q_VEL_NOISE, Q_ALT_NOISE,
- Q_HDG_NOISE, Q_ATT_NOISE) = range(len(_NAMES))
+ Q_HDG_NOISE, Q_ATT_NOISE, Q_SP_DELAY, Q_JITTER) = range(len(_NAMES))
 Q_DIM = len(_NAMES)
 Q_INDEX = {n: k for k, n in enumerate(_NAMES)}
 
@@ -95,9 +97,16 @@ def nav_params(m: Mission, profile: str) -> tuple[float, float]:
     return (r.npfg_period, r.npfg_damping) if profile == "px4" else (r.l1_period, r.l1_damping)
 
 
+# what ``nominal`` turns off: wind (mean and gusts) and every sensor and link effect
+_NOMINAL_ZERO = (Q_WIND_SPD, Q_GUST_SIG, Q_GPS_LAG, Q_GPS_NOISE, Q_VEL_NOISE, Q_ALT_NOISE,
+                 Q_HDG_NOISE, Q_ATT_NOISE, Q_SP_DELAY, Q_JITTER)
+
+
 def pack_ranges(m: Mission, profile: str = "ardupilot", physics_hz: float = 50.0,
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """``(lo, hi)``, each ``[Q_DIM]``: a drawn row lies between them (equal where fixed)."""
+                nominal: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)``, each ``[Q_DIM]``: a drawn row lies between them (equal where fixed).
+    ``nominal``: calm air and perfect, instant sensing and link; the airframe keeps its
+    response with the roll time constant at the middle of its range."""
     if profile not in PROFILES:
         raise ValueError(f"profile must be one of {', '.join(PROFILES)}, got {profile!r}")
     mpu = m.world.metres_per_unit
@@ -137,6 +146,12 @@ def pack_ranges(m: Mission, profile: str = "ardupilot", physics_hz: float = 50.0
     put(Q_ALT_NOISE, s.alt_noise_m)
     put(Q_HDG_NOISE, math.radians(s.heading_noise_deg))
     put(Q_ATT_NOISE, math.radians(s.attitude_noise_deg))
+    put(Q_SP_DELAY, s.setpoint_delay_ms.min * 1e-3, s.setpoint_delay_ms.max * 1e-3)
+    put(Q_JITTER, s.decision_jitter_ms * 1e-3)
+    if nominal:
+        put(Q_ROLL_TAU, 0.5 * (tau.min + tau.max))
+        for k in _NOMINAL_ZERO:
+            put(k, 0.0)
     return lo, hi
 
 

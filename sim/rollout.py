@@ -105,16 +105,19 @@ apf_policy.needs_force = True  # type: ignore[attr-defined]  # evaluate() turns 
 def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
              max_envs: int = MAX_ENVS, record: bool = False,
              progress: Callable[[int], None] | None = None,
-             with_force: bool | None = None) -> EvalResult:
+             with_force: bool | None = None, fidelity: str = "real",
+             nominal: bool = False) -> EvalResult:
     """``with_force``: compute ``env.force`` (default: when the policy has a true
-    ``needs_force`` attribute, as :func:`apf_policy` does; others step faster without)."""
+    ``needs_force`` attribute, as :func:`apf_policy` does; others step faster without).
+    ``fidelity`` / ``nominal``: the env's vehicle (:class:`~uavbridge.sim.env.UavEnv`)."""
     if with_force is None:
         with_force = bool(getattr(policy, "needs_force", False))
     if episodes < 1:
         raise ValueError("episodes must be ≥ 1")
     E = min(episodes, max_envs)
     rounds = math.ceil(episodes / E)
-    env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force)
+    env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force, fidelity=fidelity,
+                 nominal=nominal)
     done_count = np.zeros(E, np.int64)
     # per (round, env): success, collision, out, truncated, steps
     res = np.zeros((rounds, E, 5), np.int64)

@@ -46,6 +46,7 @@ class Scratch(NamedTuple):
     pair_k: np.ndarray
     collided: np.ndarray
     outside: np.ndarray
+    cmd: np.ndarray        # [E, N, 2] this decision's setpoints: heading rad, speed u/s
 
 
 class Out(NamedTuple):
@@ -75,7 +76,7 @@ def alloc(E: int, N: int, T: int, M: int) -> tuple[State, Scratch, tuple[Out, Ou
                  np.zeros((E, T, 2)), np.zeros((E, 8), i), np.zeros((E, 8)), np.full((E, N), -1, i),
                  np.zeros((E, N), f), np.zeros((E, N), i), np.zeros((E, T), i),
                  np.zeros((E, N * T)), np.zeros((E, N * T), i), np.zeros((E, N), b),
-                 np.zeros((E, N), b))
+                 np.zeros((E, N), b), np.zeros((E, N, 2)))
 
     def out() -> Out:
         f32 = np.float32

@@ -74,7 +74,14 @@ def wind_reset_one(ws, q, key):
 def wind_step_one(ws, q, v_air, key, tick):
     """Advance one vehicle's gusts by one physics step at airspeed ``v_air`` (u/s);
     ``tick`` ≥ 1 numbers the step (its noise counters)."""
-    h = q[Q_H]
+    wind_advance(ws, q, v_air, key, tick, q[Q_H])
+
+
+@jit(inline="always")
+def wind_advance(ws, q, v_air, key, tick, h):
+    """:func:`wind_step_one` over a step of ``h`` seconds. The Gauss–Markov stages are
+    exact for any ``h``; the second lateral stage is first-order in ``v·h / 2L_v``, which
+    stays below 0.1 over an env decision (L_v ≥ 100 m at cruise heights)."""
     v = max(v_air, 1e-6)
     au = math.exp(-v * h / q[Q_GUST_LU])
     av = math.exp(-v * h / (2.0 * q[Q_GUST_LV]))

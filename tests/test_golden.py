@@ -54,7 +54,7 @@ def _digest(a: np.ndarray) -> np.ndarray:
 
 
 def rollout(mission: str, E: int, steps: int, policy: str, with_force: bool) -> dict:
-    env = UavEnv(mission, num_envs=E, seed=123, with_force=with_force)
+    env = UavEnv(mission, num_envs=E, seed=123, with_force=with_force, fidelity="env")
     rng = np.random.default_rng(7)
     rec = {k: [] for k in ("obs", "reward", "done", *INFO)}
     rec["obs0"], rec["force0"] = [env.obs.copy()], [env.force.copy()]

@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.commands.episodes import (
+    add_episode_args,
+    add_world_args,
+    check_episode_args,
+    world_of,
+)
 from uavbridge.errors import UserError
 from uavbridge.seeds import HELD_OUT_SEED
 
@@ -17,6 +22,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--mission", help="mission to fly (default: the checkpoint's; required "
                    "for apf / random)")
     add_episode_args(p, episodes=1000, seed=HELD_OUT_SEED)  # fly --episodes N: the same set
+    add_world_args(p)
     p.add_argument("--device", default="cpu")
     p.add_argument("--png", help="draw the first episodes of the set, one panel each, to this PNG")
     p.add_argument("--png-episodes", type=int, default=9, help="panels in --png (default 9)")
@@ -27,7 +33,7 @@ def draw_samples(args: argparse.Namespace, mission, policy) -> None:
     from uavbridge.sim.episode_grid import draw_grid, sample_episodes
     k = min(args.png_episodes, args.episodes)
     try:
-        draw_grid(sample_episodes(mission, policy, args.seed, k), args.png,
+        draw_grid(sample_episodes(mission, policy, args.seed, k, **world_of(args)), args.png,
                   f"{mission.name} · {args.policy} · seed {args.seed}")
     except OSError as e:
         raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
@@ -47,12 +53,12 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--png-episodes must be in 1…64, got {args.png_episodes}")
     mission = load_mission(args.mission or ("s4" if builtin else checkpoint_mission(args.policy)))
     policy, meta = env_policy(args.policy, mission, seed=args.seed, device=args.device)
-    res = evaluate(mission, policy, args.episodes, args.seed)
+    res = evaluate(mission, policy, args.episodes, args.seed, **world_of(args))
     if args.png:
         draw_samples(args, mission, policy)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
-               **res.summary()}
+               **world_of(args), **res.summary()}
         if not builtin:
             out["trained_env_steps"] = meta.get("env_steps")
         print(json.dumps(out))

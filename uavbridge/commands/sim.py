@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 
-from uavbridge.commands.episodes import add_episode_args, check_episode_args
+from uavbridge.commands.episodes import (
+    add_episode_args,
+    add_world_args,
+    check_episode_args,
+    world_of,
+)
 from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
 
@@ -16,6 +21,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from uavbridge.policies.registry import BUILTIN
     p.add_argument("--policy", default="apf", choices=list(BUILTIN))
     add_episode_args(p, episodes=10, seed=0)
+    add_world_args(p)
     p.add_argument("--png", help="draw the last episode of env 0 to this PNG")
     return p
 
@@ -27,7 +33,8 @@ def run(args: argparse.Namespace) -> int:
     check_episode_args(args)
     mission = load_mission(args.mission)
     policy, _ = env_policy(args.policy, mission, seed=args.seed)
-    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png))
+    res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png),
+                   **world_of(args))
     if args.png:
         from uavbridge.sim.render import draw_episode
         try:
@@ -35,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
         except OSError as e:
             raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
     if args.json:
-        print(json.dumps({"mission": mission.name, "policy": args.policy, **res.summary()}))
+        print(json.dumps({"mission": mission.name, "policy": args.policy, **world_of(args),
+                          **res.summary()}))
         return 0
     print(res.text(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}"))
     if args.png:

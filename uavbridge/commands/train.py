@@ -28,6 +28,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--env-steps", type=int, help="env-step budget (total over resumes)")
     p.add_argument("--seed", type=int, help=f"training seed (default: the recipe's, else {d.seed})")
     p.add_argument("--envs", type=int, help=f"parallel training envs (default {d.envs})")
+    from uavbridge.commands.episodes import add_world_args
+    add_world_args(p)
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in this folder exactly, "
                    "with its own arguments (give the new total --minutes / --env-steps)")
     p.add_argument("--run-dir", help="log folder (default runs/<mission>-<algo>-…-<UTC time>)")
@@ -80,6 +82,7 @@ def build_args(args: argparse.Namespace):
     from uavbridge.policies.algos import algo_module
     from uavbridge.policies.recipes import recipe
 
+    from uavbridge.commands.episodes import world_of
     mod = algo_module(args.algo)
     if args.beta is not None and args.algo != "mcddpg":
         raise UserError(f"--beta is MCDDPG's critic weight; --algo {args.algo} has none")
@@ -92,7 +95,7 @@ def build_args(args: argparse.Namespace):
     given = dict(mission=args.mission, seed=args.seed, envs=args.envs, minutes=args.minutes,
                  env_steps=args.env_steps, threads=args.threads, eval_every_s=args.eval_every_s,
                  eval_episodes=args.eval_episodes, out=args.out, run_dir=args.run_dir,
-                 beta=args.beta)
+                 beta=args.beta, **world_of(args))
     fields.update({k: v for k, v in given.items() if v is not None})
     fields.update(device=args.device, resume=None, progress=not args.no_progress)
     a = mod.Args(**{k: v for k, v in fields.items() if k in mod.ARG_FIELDS})
@@ -143,6 +146,8 @@ def _resume(args: argparse.Namespace) -> int:
     if args.algo != "mcddpg" and args.algo != algo:
         raise CheckpointError(f"{run_dir}: a {algo} run, not --algo {args.algo}")
     mod = algo_module(algo)
+    from uavbridge.policies.learner import BEFORE_FIELD
+    saved = {**BEFORE_FIELD, **saved}
     a = mod.Args(**{k: v for k, v in saved.items() if k in mod.ARG_FIELDS})
     a.minutes, a.env_steps = args.minutes, args.env_steps
     a.resume, a.run_dir, a.progress, a.device = str(run_dir), str(run_dir), \
