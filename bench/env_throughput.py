@@ -5,9 +5,12 @@
 One *env-step* advances one environment (all its agents) by one step; a batch of E envs
 stepped once counts E. Our env is driven by a plain Python loop calling ``step`` with
 uniform random actions (the hardest case for us: random flying crashes often, so about
-one env in ten resets every step). Each mission runs twice: the default env, and with
-``with_force=True`` (the potential-field force MCDDPG's Critic2 reads — an extra the peers
-do not compute, so the plain row is the like-for-like one). Peers, when installed, run in this same process:
+one env in ten resets every step). Each mission runs twice with the ideal vehicle
+(``fidelity="env"``): the plain env, and with ``with_force=True`` (the potential-field
+force MCDDPG's Critic2 reads — an extra the peers do not compute, so the plain row is the
+like-for-like one); the missions of ``--realistic`` (default s4) run a third time as the
+env trains by default: the realistic vehicle with the default randomization
+(``fidelity="real"``: guidance and airframe sub-stepped, wind, sensors, setpoint delay). Peers, when installed, run in this same process:
 VMAS ``simple_spread`` (6 agents, torch CPU), JaxMARL ``MPE_simple_facmac_6a_v1`` and
 ``MPE_simple_spread_v3`` (6 agents; jitted, vmapped ``step`` in a Python loop) and
 PettingZoo ``mpe2`` ``simple_spread_v4`` (6 agents, one env). Prints a table and the ratio
@@ -35,9 +38,9 @@ def timed(step: Callable[[], None], batch: int, seconds: float) -> float:
             return n * batch / dt
 
 
-def ours(mission: str, E: int, seconds: float, with_force: bool) -> float:
+def ours(mission: str, E: int, seconds: float, with_force: bool, fidelity: str = "env") -> float:
     from uavbridge.sim.env import UavEnv
-    env = UavEnv(mission, num_envs=E, seed=0, with_force=with_force)
+    env = UavEnv(mission, num_envs=E, seed=0, with_force=with_force, fidelity=fidelity)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (16, E, env.num_uavs, 2)).astype(np.float32)
     i = [0]
@@ -95,16 +98,26 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--batches", default="1,64,1024,4096")
     ap.add_argument("--missions", default="s3,s4,s5")
+    ap.add_argument("--realistic", default="s4", help="missions that also get a realistic row")
     ap.add_argument("--no-peers", action="store_true")
     a = ap.parse_args()
     batches = [int(b) for b in a.batches.split(",")]
     rows: dict[str, dict[int, float]] = {}
     print(f"cpu cores: {os.cpu_count()}; {a.seconds:.1f} s per cell", flush=True)
+    realistic = [m for m in a.realistic.split(",") if m]
     for m in a.missions.split(","):
-        for wf in (False, True):  # the default env, then with MCDDPG's APF force
-            name = f"uavbridge {m}" + (" + APF force" if wf else "")
-            rows[name] = {E: ours(m, E, a.seconds, wf) for E in batches}
+        # the plain env, with MCDDPG's APF force, the realistic vehicle
+        for suffix, wf, fid in (("", False, "env"), (" + APF force", True, "env"),
+                                (" realistic", False, "real")):
+            if fid == "real" and m not in realistic:
+                continue
+            name = f"uavbridge {m}{suffix}"
+            rows[name] = {E: ours(m, E, a.seconds, wf, fid) for E in batches}
             print(f"  {name:34s}" + "".join(f"{rows[name][E]:>12,.0f}" for E in batches), flush=True)
+        if m in realistic:
+            plain, real = rows[f"uavbridge {m}"], rows[f"uavbridge {m} realistic"]
+            print(f"  {'  realistic / plain':34s}" + "".join(f"{real[E] / plain[E]:>12.2f}"
+                                                          for E in batches), flush=True)
     if not a.no_peers:
         peers = {
             "VMAS simple_spread (6)": lambda E: vmas_spread(E, a.seconds),

@@ -169,7 +169,7 @@ def test_success_geometry_two_targets_counts_nearest():
 
 
 def test_success_needs_hold_steps_and_pays_completion():
-    env = UavEnv("s2", num_envs=1, seed=3)  # static target
+    env = UavEnv("s2", num_envs=1, seed=3, fidelity="env")  # static target
     m = env.mission
     c = env.tgt[0, 0, :2].copy()
     r = 0.5 * (m.task.ring.inner + m.task.ring.outer)
@@ -209,7 +209,7 @@ def test_detection_reward_once_per_target():
 
 
 def test_obs_fields_match_the_state():
-    env = UavEnv("s4", num_envs=2, seed=0)
+    env = UavEnv("s4", num_envs=2, seed=0, fidelity="env")
     m = env.mission
     L = m.extent
     o = env.obs[1, 2]
@@ -244,8 +244,8 @@ def test_random_policy_fails_apf_does_better():
 
     from uavbridge.mission import load_mission
     m = load_mission("s3")
-    rnd = evaluate(m, random_policy(0), 64, seed=11)
-    apf = evaluate(m, apf_policy, 64, seed=11)
+    rnd = evaluate(m, random_policy(0), 64, seed=11, fidelity="env")
+    apf = evaluate(m, apf_policy, 64, seed=11, fidelity="env")
     assert rnd.success_rate < 0.05
     assert apf.success_rate > 0.5 and apf.success_rate > rnd.success_rate + 0.4
 

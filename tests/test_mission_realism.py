@@ -31,15 +31,20 @@ def test_absent_blocks_leave_both_hashes_alone_present_ones_only_the_content_has
         assert b.content_hash != m.content_hash and b.flight_hash == m.flight_hash, kw
 
 
-def test_defaults_are_ardupilots():
+def test_defaults_are_ardupilots_and_the_randomization_ranges():
     r = with_blocks(response="{}").uav.response
-    assert (r.roll_tau.min, r.roll_tau.max) == (0.5, 0.5)  # RLL2SRV_TCONST
+    assert (r.roll_tau.min, r.roll_tau.max) == (0.3, 0.8)  # around RLL2SRV_TCONST's 0.5
     assert (r.l1_period, r.l1_damping) == (17.0, 0.75)     # NAVL1_PERIOD / DAMPING
     assert r.roll_rate_max_deg == 0.0                      # RLL2SRV_RMAX: no limit
     s = with_blocks(sensors="{}").sensors
-    assert s.gps_rate_hz == 5.0 and s.gps_lag_ms.min == 100.0  # SIM_GPS_HZ, SIM_GPS_LAG_MS
+    assert s.gps_rate_hz == 5.0                            # SIM_GPS_HZ
+    assert (s.gps_lag_ms.min, s.gps_lag_ms.max) == (100.0, 250.0)
+    assert (s.gps_noise_m.min, s.gps_noise_m.max) == (0.0, 2.0)
+    assert (s.setpoint_delay_ms.min, s.setpoint_delay_ms.max) == (0.0, 250.0)
     w = with_blocks(wind="{}").world.wind
-    assert w.speed.max == 0.0 and (w.direction_deg.min, w.direction_deg.max) == (0.0, 360.0)
+    assert (w.speed.min, w.speed.max) == (0.0, 7.0)
+    assert (w.direction_deg.min, w.direction_deg.max) == (0.0, 360.0)
+    assert (w.gusts.min, w.gusts.max) == (1.2, 2.4)        # Dryden light … moderate
 
 
 def test_number_or_range():

@@ -26,9 +26,11 @@ from uavbridge.sim.realism_params import (
 )
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_X, S_Y, STATE_DIM, wrap_angle
 
-from uavbridge.mission import MISSIONS_DIR, load_mission, parse_mission
+from calm import calm_mission
 
-M = load_mission("s4")
+from uavbridge.mission import MISSIONS_DIR, parse_mission
+
+M = calm_mission()
 MPU = M.world.metres_per_unit
 HZ = 50.0
 
@@ -172,9 +174,7 @@ def test_heading_hold_drifts_at_the_wind(wind):
 
 
 def test_guided_course_in_crosswind_tracks_the_course():
-    text = (MISSIONS_DIR / "s4.yaml").read_text().replace(
-        "  altitude: 60.0", "  altitude: 60.0\n  wind: {speed: 5, direction_deg: 0}")
-    m = parse_mission(text)
+    m = calm_mission(wind="{speed: 5, direction_deg: 0, gusts: 0}")
     f = RealisticFleet(m, 1)
     init = np.zeros((1, STATE_DIM))
     init[0, S_ALT], init[0, S_V] = 60.0, 15.0 / MPU

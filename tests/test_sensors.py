@@ -9,13 +9,11 @@ from uavbridge.sim.fleet import RealisticFleet
 from uavbridge.sim.realism_params import Q_GPS_EVERY, Q_GPS_LAG, Q_GPS_LAG_TICKS
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_X, S_Y, STATE_DIM
 
-from uavbridge.mission import MISSIONS_DIR, parse_mission
-
-TEXT = (MISSIONS_DIR / "s4.yaml").read_text()
+from calm import calm_mission
 
 
 def fleet(sensors: str, n=2):
-    m = parse_mission(TEXT + f"sensors: {sensors}\n")
+    m = calm_mission(sensors=sensors)
     f = RealisticFleet(m, n)
     init = np.zeros((n, STATE_DIM))
     init[:, S_ALT], init[:, S_V], init[:, S_Y] = 60.0, 15.0 / 250.0, np.arange(n) * 0.2

@@ -76,7 +76,7 @@ def test_gusts_replay_from_the_seed():
 
 
 def test_calm_air_is_calm():
-    q, g = gusts(mission("{speed: 0}"), 2, 2.0)
+    q, g = gusts(mission("{speed: 0, gusts: 0}"), 2, 2.0)
     assert np.all(g == 0.0)
 
 

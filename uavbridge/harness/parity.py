@@ -25,7 +25,7 @@ def env_policy(mission, policy: str, strict_mission: bool = True):
 
 def env_episode(mission, policy: str, seed: int) -> dict:
     from uavbridge.sim.rollout import evaluate
-    r = evaluate(mission, env_policy(mission, policy), 1, seed)
+    r = evaluate(mission, env_policy(mission, policy), 1, seed, fidelity="env")  # the twin's
     out = ("success" if r.success_rate else "collision" if r.collision_rate else
            "out_of_bounds" if r.out_of_bounds_rate else "timeout")
     return {"outcome": out, "steps": int(r.mean_steps)}
@@ -79,7 +79,8 @@ def env_outcomes(mission, policy: str, episodes: int, seed: int,
     from uavbridge.sim.rollout import MAX_ENVS
     if episodes > MAX_ENVS:
         raise ValueError(f"per-episode outcomes need episodes ≤ {MAX_ENVS}")
-    env = UavEnv(mission, num_envs=episodes, seed=seed, with_force=policy == "apf")
+    env = UavEnv(mission, num_envs=episodes, seed=seed, with_force=policy == "apf",
+                 fidelity="env")  # the env twin's world
     act = env_policy(mission, policy, strict_mission)
     out: list[str | None] = [None] * episodes
     while any(o is None for o in out):
@@ -104,10 +105,11 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     sys.setswitchinterval(0.0005)
     m = load_mission(mission_name)
     strict = not any_mission
-    e = evaluate(m, env_policy(m, policy, strict), episodes, seed)
+    sitl = {"fidelity": "env", **(sitl or {})}
+    e = evaluate(m, env_policy(m, policy, strict), episodes, seed,
+                 fidelity=sitl["fidelity"])  # the vehicle the SITL flies
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air", handshake_speedup=1.0,
-                    **{"fidelity": "env", **(sitl or {})})
+                    seed=seed, start="air", handshake_speedup=1.0, **sitl)
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=episodes, seed=seed, end="loiter",
                             signing_key_file=None, heartbeat_timeout=10.0, any_mission=any_mission,

@@ -47,7 +47,8 @@ def env_trace(mission: Mission, policy: str, episode: int = 0, episodes: int = 1
     seed = mission.seed if seed is None else seed
     e, r = episode_slot(episode, episodes)
     E = min(episodes, 1024)
-    env = UavEnv(mission, num_envs=E, seed=seed, with_force=policy == "apf")
+    env = UavEnv(mission, num_envs=E, seed=seed, with_force=policy == "apf",
+                 fidelity="env")  # the env twin's world
     act = env_policy(mission, policy)
     rounds = 0
     rec: dict = {"uav": [], "tgt": [], "obs": [], "act": [], "obst": None}

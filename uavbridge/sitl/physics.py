@@ -32,7 +32,6 @@ from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.realism import RealismParams
 from uavbridge.sitl.response import make_response
 
-FIDELITIES = ("real", "env")
 MODELS = ("kinematic", "jsbsim")
 MAX_LAG_S = 1.0  # SIM_GPS_LAG_MS can be raised to 1000 at run time
 
