@@ -24,6 +24,10 @@ from uavbridge.sim.realism_params import (
     pack_ranges,
 )
 from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, wrap_angle
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 from uavbridge.sim.wind import WS_DIM
 
 from uavbridge.mission import load_mission
@@ -104,15 +108,18 @@ def test_nominal_turns_wind_and_sensor_effects_off_but_keeps_the_response():
     ideal = UavEnv(M, num_envs=4, seed=3, fidelity="env")
     a = _fly(env, 1, [0.0, -1.0])[0][0]
     b = _fly(ideal, 1, [0.0, -1.0])[0][0]
-    assert np.abs(wrap_angle(a[..., S_PSI] - b[..., S_PSI])).max() > math.radians(5)
+    assert np.abs(_wrap(a[..., S_PSI] - b[..., S_PSI])).max() > math.radians(5)
 
 
 def test_sensed_position_carries_the_configured_noise():
-    m = calm_mission(sensors="{gps_noise_m: 2, gps_lag_ms: 0, setpoint_delay_ms: 0, "
-                     "decision_jitter_ms: 0}")
-    env = UavEnv(m, num_envs=64, seed=4)
-    d = np.concatenate([(s - u)[~done][..., [S_X, S_Y]].ravel()
-                        for u, s, done in _fly(env, 10, [1.0, 0.0])]) * MPU
+    quiet = "gps_lag_ms: 0, setpoint_delay_ms: 0, decision_jitter_ms: 0"
+    noisy = UavEnv(calm_mission(sensors=f"{{gps_noise_m: 2, {quiet}}}"), 64, seed=4)
+    clean = UavEnv(calm_mission(sensors=f"{{gps_noise_m: 0, {quiet}}}"), 64, seed=4)
+    # the same flight (a steady action does not read the obs): the sensed rows differ by
+    # the noise alone
+    a, b = _fly(noisy, 8, [1.0, 0.0]), _fly(clean, 8, [1.0, 0.0])
+    assert all(np.array_equal(x[0], y[0]) for x, y in zip(a, b))
+    d = np.concatenate([(x[1] - y[1])[..., [S_X, S_Y]].ravel() for x, y in zip(a, b)]) * MPU
     assert abs(d.mean()) < 0.2 and np.std(d) == pytest.approx(2.0, rel=0.1)
 
 
@@ -122,23 +129,21 @@ def test_sensed_position_lags_by_the_gps_latency():
                      "decision_jitter_ms: 0}")
     env = UavEnv(m, num_envs=32, seed=5)
     period = 1.0 / m.sensors.gps_rate_hz
-    for uav, sensed, done in _fly(env, 8, [1.0, 0.0])[2:]:  # straight and level by now
-        live = ~done
-        behind = np.hypot(*(uav - sensed)[live][..., [S_X, S_Y]].T) / uav[live][..., S_V]
+    for uav, sensed, done in _fly(env, 16, [1.0, 0.0])[8:]:  # straight and level by now
+        d = (uav - sensed)[~done]
+        behind = np.hypot(d[..., S_X], d[..., S_Y]) / uav[~done][..., S_V]
         # the fix is lag old when it arrives and ages until the next one
         assert behind.min() > lag - 0.02 and behind.max() < lag + period + 0.02
 
 
 def test_wind_carries_the_vehicle_and_it_crabs_into_a_crosswind():
-    calm = UavEnv(calm_mission(), num_envs=8, seed=6)
     tail = UavEnv(calm_mission(wind="{speed: 5, direction_deg: 270, gusts: 0}"), 8, seed=6)
     cross = UavEnv(calm_mission(wind="{speed: 5, direction_deg: 0, gusts: 0}"), 8, seed=6)
     east = [1.0, 0.0]  # the course: east, at full speed
-    ends = [_fly(env, 12, east)[-1] for env in (calm, tail, cross)]
-    live = ~(ends[0][2] | ends[1][2] | ends[2][2])
-    x0, x1 = (e[0][live][..., S_X] for e in ends[:2])
-    start = UavEnv(calm_mission(), num_envs=8, seed=6).uav[live][..., S_X]
-    ratio = (x1 - start) / (x0 - start)  # a 5 m/s tailwind on a ≤ 20 m/s airspeed
-    assert np.all(ratio > 1.15)
-    nose = ends[2][0][live][..., S_PSI]  # wind from the north: the nose turns into it
-    assert np.all(nose > math.radians(5))
+    uav, sensed, done = _fly(tail, 20, east)[-1]
+    gain = (sensed[..., S_V] - uav[..., S_V])[~done] * MPU  # groundspeed − airspeed
+    assert gain == pytest.approx(np.full_like(gain, 5.0), abs=0.3)
+    uav, sensed, done = _fly(cross, 20, east)[-1]
+    nose = uav[~done][..., S_PSI]  # wind from the north: the nose turns into it
+    assert np.all(nose > math.radians(10))
+    assert np.abs(_wrap(nose)).max() < math.radians(30)

@@ -20,7 +20,8 @@ def _guided_course(gcs, course_deg):
 
 
 def test_crosswind_flight_crabs_and_reports_air_and_ground_speed(sitl_factory):
-    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=5.0, wind_dir=0.0)
+    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=5.0, wind_dir=0.0,
+                               gusts=0.0)
     _guided_course(gcs, 90.0)  # east, the wind from the north
     gcs.collect(0.5)  # settle
     cruise = sitl.aps[0].cruise_mps()
@@ -56,7 +57,8 @@ def test_guided_heading_without_an_acceleration_limit_barely_banks(sitl_factory)
 
 
 def test_heading_hold_drifts_at_the_wind_speed(sitl_factory):
-    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=6.0, wind_dir=270.0)
+    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=6.0, wind_dir=270.0,
+                               gusts=0.0)
     _guided_course(gcs, 0.0)
     gcs.collect(0.5)
     # the nose points north-west of north, the track is north: the west wind pushes east and
@@ -69,12 +71,15 @@ def test_heading_hold_drifts_at_the_wind_speed(sitl_factory):
 
 
 def test_realism_params_round_trip_and_change_the_flight(sitl_factory):
-    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=4.0, wind_dir=90.0)
-    for name, want in (("SIM_WIND_SPD", 4.0), ("SIM_WIND_DIR", 90.0), ("RLL2SRV_TCONST", 0.5),
-                       ("NAVL1_PERIOD", 17.0), ("SIM_GPS_LAG_MS", 100.0), ("SIM_GPS_HZ", 5.0)):
+    sitl, gcs = sitl_factory(n=1, start="air", speedup=20.0, wind=4.0, wind_dir=90.0,
+                               gusts=0.0)
+    # fixed by the options, the mission's defaults, and drawn from their default ranges
+    for name, lo, hi in (("SIM_WIND_SPD", 4.0, 4.0), ("SIM_WIND_DIR", 90.0, 90.0),
+                         ("RLL2SRV_TCONST", 0.3, 0.8), ("NAVL1_PERIOD", 17.0, 17.0),
+                         ("SIM_GPS_LAG_MS", 100.0, 250.0), ("SIM_GPS_HZ", 5.0, 5.0)):
         gcs.send(0, A.MAVLink_param_request_read_message(1, 1, name.encode(), -1))
         got = gcs.wait("PARAM_VALUE", 1, lambda m, n=name: m.param_id == n)
-        assert got.param_value == pytest.approx(want), name
+        assert lo - 1e-4 <= got.param_value <= hi + 1e-4, name
     roll = [abs(m.roll) for m in gcs.collect(1.5) if m.get_type() == "ATTITUDE"]
     assert max(roll) > math.radians(20)  # loitering banks hard
     back = gcs.set_param(0, "LIM_ROLL_CD", 1500, A.MAV_PARAM_TYPE_INT16)
@@ -90,13 +95,14 @@ def test_realism_params_round_trip_and_change_the_flight(sitl_factory):
 
 def test_px4_reports_wind_cov_and_its_own_names(sitl_factory):
     sitl, gcs = sitl_factory(n=1, profile="px4", start="air", speedup=10.0, wind=5.0,
-                             wind_dir=270.0)
+                             wind_dir=270.0, gusts=0.0)
     w = gcs.wait("WIND_COV", 1)
     assert (w.wind_x, w.wind_y) == pytest.approx((0.0, 5.0), abs=1e-3)  # NED, blowing east
-    for name, want in (("FW_R_TC", 0.4), ("NPFG_PERIOD", 10.0), ("FW_R_LIM", 60.0)):
+    for name, lo, hi in (("FW_R_TC", 0.3, 0.8), ("NPFG_PERIOD", 10.0, 10.0),
+                         ("FW_R_LIM", 60.0, 60.0)):
         gcs.send(0, A.MAVLink_param_request_read_message(1, 1, name.encode(), -1))
         got = gcs.wait("PARAM_VALUE", 1, lambda m, n=name: m.param_id == n)
-        assert got.param_value == pytest.approx(want), name
+        assert lo - 1e-4 <= got.param_value <= hi + 1e-4, name
     assert not any(m.get_type() == "WIND" for m in gcs.collect(1.5))
 
 
