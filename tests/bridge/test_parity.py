@@ -13,7 +13,7 @@ from uavbridge.sim.env import UavEnv
 
 def test_observation_of_a_rebuilt_world_is_the_envs():
     m = load_mission("s4")
-    env = UavEnv(m, num_envs=1, seed=3, with_force=True)
+    env = UavEnv(m, num_envs=1, seed=3, with_force=True, fidelity="env")
     for _ in range(7):
         env.step(np.random.default_rng(0).uniform(-1, 1, (1, 6, 2)).astype(np.float32))
     v = WorldView(m)
@@ -31,7 +31,7 @@ def test_observation_of_a_rebuilt_world_is_the_envs():
 
 def test_masked_neighbour_is_absent():
     m = load_mission("s4")
-    env = UavEnv(m, num_envs=1, seed=0)
+    env = UavEnv(m, num_envs=1, seed=0, fidelity="env")
     v = WorldView(m)
     v.uav[:], v.tgt[:], v.obst[:], v.obst_ok[:] = env.uav[0], env.tgt[0], env.obst[0], env.obst_ok[0]
     v.uav_ok[:] = True

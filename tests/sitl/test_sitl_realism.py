@@ -132,6 +132,8 @@ def test_telemetry_reports_the_sensed_state_lag_behind():
     try:
         sitl.param_changed(0, "SIM_GPS_HZ", 50.0)       # a fix every tick, to see the lag
         sitl.param_changed(0, "SIM_GPS_LAG_MS", 200.0)  # 10 ticks
+        for name in ("SIM_GPS_NOISE", "SIM_WIND_SPD", "SIM_WIND_TURB"):  # drawn by default
+            sitl.param_changed(0, name, 0.0)
         assert sitl.aps[0].params.lookup("SIM_GPS_LAG_MS") is not None
         truth = []
         for _ in range(60):
