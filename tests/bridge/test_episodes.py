@@ -34,7 +34,9 @@ def test_reset_draws_the_eval_episode():
 
 
 def test_fly_episodes_back_to_back(sitl_env, capsys, tmp_path):
-    sitl, connect, _ = sitl_env(start="ground", speedup=20.0)
+    # the env twin: under the default randomized world an episode can end over the fence,
+    # and that vehicle then flies RTL, not LOITER
+    sitl, connect, _ = sitl_env(start="ground", speedup=20.0, fidelity="env")
     rc = main(["fly", "--mission", "s3", "--connect", connect, "--episodes", "2", "--seed", "5",
                "--json", "--log", str(tmp_path / "f.mcap")])
     out = json.loads(capsys.readouterr().out)
@@ -43,7 +45,7 @@ def test_fly_episodes_back_to_back(sitl_env, capsys, tmp_path):
     assert sm["episodes"] == 2 and sm["seed"] == 5 and len(reps) == 2
     assert [r["episode"] for r in reps] == [0, 1] and sitl.episode == (1, 2, 5)
     assert sm["success_rate"] == sum(r["success"] for r in reps) / 2
-    assert all(r["steps"] >= 1 and not r["lost"] for r in reps), reps
+    assert all(r["steps"] >= 1 and not r["lost"] for r in reps)
     assert (tmp_path / "f.ep0.mcap").stat().st_size > 1000 and (tmp_path / "f.ep1.mcap").is_file()
     assert all(ap.mode is Mode.LOITER for ap in sitl.aps)
 
