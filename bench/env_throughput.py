@@ -5,11 +5,14 @@
 One *env-step* advances one environment (all its agents) by one step; a batch of E envs
 stepped once counts E. Our env is driven by a plain Python loop calling ``step`` with
 uniform random actions (the hardest case for us: random flying crashes often, so about
-one env in ten resets every step). Each mission runs three times: the plain env (safety
-shield off), with the shield (``sim/shield.py``; random actions make it search for a
-safe setpoint far more often than a policy does, so this row is its worst case), and with
-``with_force=True`` (the potential-field force MCDDPG's Critic2 reads). The peers compute
-neither, so the plain row is the like-for-like one. Peers, when installed, run in this same process:
+one env in ten resets every step). Each mission runs three times with the ideal vehicle
+(``fidelity="env"``): the plain env (safety shield off), with the shield (``sim/shield.py``;
+random actions make it search for a safe setpoint far more often than a policy does, so
+this row is its worst case), and with ``with_force=True`` (the potential-field force
+MCDDPG's Critic2 reads). The peers compute neither, so the plain row is the like-for-like
+one. The missions of ``--realistic`` (default s4) run a fourth time as the env trains by
+default: the realistic vehicle with the default randomization (``fidelity="real"``:
+guidance and airframe sub-stepped, wind, sensors, setpoint delay; shield off). Peers, when installed, run in this same process:
 VMAS ``simple_spread`` (6 agents, torch CPU), JaxMARL ``MPE_simple_facmac_6a_v1`` and
 ``MPE_simple_spread_v3`` (6 agents; jitted, vmapped ``step`` in a Python loop) and
 PettingZoo ``mpe2`` ``simple_spread_v4`` (6 agents, one env). Prints a table and the ratio
@@ -37,9 +40,11 @@ def timed(step: Callable[[], None], batch: int, seconds: float) -> float:
             return n * batch / dt
 
 
-def ours(mission: str, E: int, seconds: float, with_force: bool, shield: bool) -> float:
+def ours(mission: str, E: int, seconds: float, with_force: bool, shield: bool = False,
+         fidelity: str = "env") -> float:
     from uavbridge.sim.env import UavEnv
-    env = UavEnv(mission, num_envs=E, seed=0, with_force=with_force, shield=shield)
+    env = UavEnv(mission, num_envs=E, seed=0, with_force=with_force, shield=shield,
+                 fidelity=fidelity)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (16, E, env.num_uavs, 2)).astype(np.float32)
     i = [0]
@@ -97,17 +102,27 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--batches", default="1,64,1024,4096")
     ap.add_argument("--missions", default="s3,s4,s5")
+    ap.add_argument("--realistic", default="s4", help="missions that also get a realistic row")
     ap.add_argument("--no-peers", action="store_true")
     a = ap.parse_args()
     batches = [int(b) for b in a.batches.split(",")]
     rows: dict[str, dict[int, float]] = {}
     print(f"cpu cores: {os.cpu_count()}; {a.seconds:.1f} s per cell", flush=True)
+    realistic = [m for m in a.realistic.split(",") if m]
     for m in a.missions.split(","):
-        for wf, sh, extra in ((False, False, ""), (False, True, " + shield"),
-                              (True, False, " + APF force")):
-            name = f"uavbridge {m}{extra}"
-            rows[name] = {E: ours(m, E, a.seconds, wf, sh) for E in batches}
+        # the plain env, with the shield, with MCDDPG's APF force, the realistic vehicle
+        for suffix, wf, sh, fid in (("", False, False, "env"), (" + shield", False, True, "env"),
+                                    (" + APF force", True, False, "env"),
+                                    (" realistic", False, False, "real")):
+            if fid == "real" and m not in realistic:
+                continue
+            name = f"uavbridge {m}{suffix}"
+            rows[name] = {E: ours(m, E, a.seconds, wf, sh, fid) for E in batches}
             print(f"  {name:34s}" + "".join(f"{rows[name][E]:>12,.0f}" for E in batches), flush=True)
+        if m in realistic:
+            plain, real = rows[f"uavbridge {m}"], rows[f"uavbridge {m} realistic"]
+            print(f"  {'  realistic / plain':34s}" + "".join(f"{real[E] / plain[E]:>12.2f}"
+                                                          for E in batches), flush=True)
     if not a.no_peers:
         peers = {
             "VMAS simple_spread (6)": lambda E: vmas_spread(E, a.seconds),

@@ -34,7 +34,9 @@ def test_reset_draws_the_eval_episode():
 
 
 def test_fly_episodes_back_to_back(sitl_env, capsys, tmp_path):
-    sitl, connect, _ = sitl_env(start="ground", speedup=20.0)
+    # the env twin: under the default randomized world an episode can end over the fence,
+    # and that vehicle then flies RTL, not LOITER
+    sitl, connect, _ = sitl_env(start="ground", speedup=20.0, fidelity="env")
     rc = main(["fly", "--mission", "s3", "--connect", connect, "--episodes", "2", "--seed", "5",
                "--json", "--log", str(tmp_path / "f.mcap")])
     out = json.loads(capsys.readouterr().out)
