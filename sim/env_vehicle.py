@@ -89,6 +89,8 @@ def alloc_real(m: Mission, E: int, N: int, on: bool, profile: str = "ardupilot",
     cfg[CF_LAW] = LAW_TRACK if profile == "px4" else LAW_HOLD
     cfg[CF_ACCEL] = math.inf if profile == "px4" else lateral_accel_limit(m) / m.world.metres_per_unit
     cfg[CF_GPS_PERIOD], cfg[CF_STAGGER], cfg[CF_ALT] = period, SITL_TICK_S, m.world.altitude
+    if nominal:  # perfect sensing: a fix of every sub-step, the decision instant's
+        cfg[CF_GPS_PERIOD], cfg[CF_STAGGER] = h, 0.0
     depth = int(math.ceil((period + hi[Q_GPS_LAG]) / h)) + 3
     if not on:
         E, depth = 1, 1

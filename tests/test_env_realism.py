@@ -1,5 +1,6 @@
 """The env's realistic vehicle (``sim/env_vehicle.py``): the SITL's per-episode draw, the
-sub-step rate, ``nominal``, the sensed observation, the wind."""
+sub-step rate, ``nominal``, the sensed observation, the wind — the vehicle itself, so the
+safety shield (tests/test_shield.py) is off."""
 
 import math
 
@@ -38,7 +39,7 @@ RATE_COLUMNS = (Q_H, Q_GPS_EVERY, Q_GPS_LAG_TICKS)  # follow the physics rate, n
 
 
 def test_the_env_draws_the_sitls_realism_for_each_episode():
-    env = UavEnv(M, num_envs=3, seed=21)
+    env = UavEnv(M, num_envs=3, seed=21, shield=False)
     fleet = RealisticFleet(M, M.uav.count, seed=21)
     keep = np.ones(env.realism.shape[1], bool)
     keep[list(RATE_COLUMNS)] = False
@@ -95,7 +96,7 @@ def _fly(env, steps, action):
 
 
 def test_nominal_turns_wind_and_sensor_effects_off_but_keeps_the_response():
-    env = UavEnv(M, num_envs=4, seed=3, nominal=True)
+    env = UavEnv(M, num_envs=4, seed=3, nominal=True, shield=False)
     q = env.realism
     for k in (Q_WIND_SPD, Q_GUST_SIG):
         assert np.all(q[:, k] == 0.0)
@@ -105,7 +106,7 @@ def test_nominal_turns_wind_and_sensor_effects_off_but_keeps_the_response():
         assert np.allclose(sensed[live][..., [S_X, S_Y, S_PSI, S_V]],
                            uav[live][..., [S_X, S_Y, S_PSI, S_V]], atol=1e-9)
     # the response stays: a commanded 90° turn is not done in one decision
-    ideal = UavEnv(M, num_envs=4, seed=3, fidelity="env")
+    ideal = UavEnv(M, num_envs=4, seed=3, fidelity="env", shield=False)
     a = _fly(env, 1, [0.0, -1.0])[0][0]
     b = _fly(ideal, 1, [0.0, -1.0])[0][0]
     assert np.abs(_wrap(a[..., S_PSI] - b[..., S_PSI])).max() > math.radians(5)
@@ -113,8 +114,10 @@ def test_nominal_turns_wind_and_sensor_effects_off_but_keeps_the_response():
 
 def test_sensed_position_carries_the_configured_noise():
     quiet = "gps_lag_ms: 0, setpoint_delay_ms: 0, decision_jitter_ms: 0"
-    noisy = UavEnv(calm_mission(sensors=f"{{gps_noise_m: 2, {quiet}}}"), 64, seed=4)
-    clean = UavEnv(calm_mission(sensors=f"{{gps_noise_m: 0, {quiet}}}"), 64, seed=4)
+    noisy = UavEnv(calm_mission(sensors=f"{{gps_noise_m: 2, {quiet}}}"), 64, seed=4,
+                   shield=False)
+    clean = UavEnv(calm_mission(sensors=f"{{gps_noise_m: 0, {quiet}}}"), 64, seed=4,
+                   shield=False)
     # the same flight (a steady action does not read the obs): the sensed rows differ by
     # the noise alone
     a, b = _fly(noisy, 8, [1.0, 0.0]), _fly(clean, 8, [1.0, 0.0])
@@ -127,7 +130,7 @@ def test_sensed_position_lags_by_the_gps_latency():
     lag = 0.2
     m = calm_mission(sensors=f"{{gps_lag_ms: {lag * 1000:g}, setpoint_delay_ms: 0, "
                      "decision_jitter_ms: 0}")
-    env = UavEnv(m, num_envs=32, seed=5)
+    env = UavEnv(m, num_envs=32, seed=5, shield=False)
     period = 1.0 / m.sensors.gps_rate_hz
     for uav, sensed, done in _fly(env, 16, [1.0, 0.0])[8:]:  # straight and level by now
         d = (uav - sensed)[~done]
@@ -137,8 +140,10 @@ def test_sensed_position_lags_by_the_gps_latency():
 
 
 def test_wind_carries_the_vehicle_and_it_crabs_into_a_crosswind():
-    tail = UavEnv(calm_mission(wind="{speed: 5, direction_deg: 270, gusts: 0}"), 8, seed=6)
-    cross = UavEnv(calm_mission(wind="{speed: 5, direction_deg: 0, gusts: 0}"), 8, seed=6)
+    tail = UavEnv(calm_mission(wind="{speed: 5, direction_deg: 270, gusts: 0}"), 8, seed=6,
+                  shield=False)
+    cross = UavEnv(calm_mission(wind="{speed: 5, direction_deg: 0, gusts: 0}"), 8, seed=6,
+                   shield=False)
     east = [1.0, 0.0]  # the course: east, at full speed
     uav, sensed, done = _fly(tail, 20, east)[-1]
     gain = (sensed[..., S_V] - uav[..., S_V])[~done] * MPU  # groundspeed − airspeed

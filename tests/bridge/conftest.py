@@ -36,9 +36,10 @@ def sitl_env():
             gcs = rl.port
         else:
             gcs = bridge_port
+        # calm air unless a test asks (the realistic defaults draw wind and gusts)
         opt = SitlOptions(**{"n": 3, "mission": "s3", "speedup": 10.0, "gcs_port": gcs,
                              "api_port_base": 0, "local_port_base": 0, "tracker_port": 0,
-                             "quiet": True, **kw})
+                             "quiet": True, "wind": 0.0, "gusts": 0.0, **kw})
         sitl = Sitl(opt)
         sitl.open()
         if rl is not None:

@@ -95,7 +95,8 @@ def test_demo_reports_the_realistic_sitl(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     rc = main(["demo", "--json", "--fidelity", "real", "--speedup", "50"])
     rep = json.loads(capsys.readouterr().out)
-    assert rep["sitl"]["fidelity"] == "real" and rep["sitl"]["weather"] == "calm air"
+    w = rep["sitl"]["weather"]  # the mission's weather, drawn for the episode
+    assert rep["sitl"]["fidelity"] == "real" and (w == "calm air" or w.startswith("wind "))
     assert rc == (0 if rep["success"] else 1) and rep["steps"] >= 1
 
 

@@ -18,8 +18,11 @@ def sitl_factory():
 
     def start(key: bytes | None = None, gcs_key: bytes | None = None, **kw):
         gcs = Gcs(key=gcs_key)
+        # calm air unless a test asks: the realistic defaults draw wind and gusts per
+        # episode (tests/sitl/test_sitl_realism.py flies them)
         opt = SitlOptions(**{"n": 2, "speedup": 5.0, "gcs_port": gcs.port, "api_port_base": 0,
-                             "local_port_base": 0, "tracker_port": 0, "signing_key": key, **kw})
+                             "local_port_base": 0, "tracker_port": 0, "signing_key": key,
+                             "wind": 0.0, "gusts": 0.0, **kw})
         sitl = Sitl(opt)
         sitl.open()
         gcs.sitl = sitl

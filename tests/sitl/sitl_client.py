@@ -103,8 +103,9 @@ def running_sitl(**kw):
     """A SITL in a thread streaming to a free GCS port, for a real client listening there;
     yields (sitl, port) and stops it on exit."""
     port = free_udp_port()
+    # calm air unless asked: the realistic defaults draw wind and gusts per episode
     sitl = Sitl(SitlOptions(**{"gcs_port": port, "api_port_base": 0, "local_port_base": 0,
-                               "tracker_port": 0, **kw}))
+                               "tracker_port": 0, "wind": 0.0, "gusts": 0.0, **kw}))
     sitl.open()
     stop = threading.Event()
     th = threading.Thread(target=sitl.run, args=(stop,), daemon=True)

@@ -3,9 +3,9 @@ policy at a speedup, write flight.mcap and flight.png, print the report (with th
 fidelity and weather); exit 0 on success.
 
 ``--fidelity env`` (the default until policies trained for a real autopilot ship) flies
-the env's own step; ``--fidelity real`` the realistic SITL in calm air: ArduPlane's
-guided-heading controller, roll and airspeed lags, GPS latency — where the shipped s4
-policy, trained on the ideal step, mostly fails (docs/sitl.md)."""
+the env's own step; ``--fidelity real`` the realistic SITL in the mission's weather (wind
+and gusts drawn for the episode): ArduPlane's guided-heading controller, roll and airspeed
+lags, GPS latency (docs/sitl.md "Reality gap")."""
 
 from __future__ import annotations
 
@@ -23,7 +23,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--log", default="flight.mcap")
     p.add_argument("--png", default="flight.png")
     p.add_argument("--fidelity", default="env", choices=["env", "real"],
-                   help="env: the env's step (default); real: the realistic SITL, calm air")
+                   help="env: the env's step (default); real: the realistic SITL in the "
+                   "mission's weather")
     p.add_argument("--json", action="store_true")
     p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the flight live over the Foxglove WebSocket protocol (as fly)")
