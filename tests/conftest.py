@@ -35,7 +35,11 @@ _REALTIME_FIXTURES = {"sitl_env", "sitl_factory"}
 
 
 def pytest_collection_modifyitems(items):
-    """Real-time socket tests are ``slow`` (deselect with ``-m "not slow"``)."""
+    """Real-time socket tests are ``slow`` (deselect with ``-m "not slow"``). Under
+    pytest-xdist (``scripts/test.sh``) the SITL and bridge tests share one worker, one at a
+    time: wall-clock flights beside each other would race for the cores and for ports."""
     for item in items:
         if _REALTIME_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
+        if {"sitl", "bridge"} & set(item.path.parts):
+            item.add_marker(pytest.mark.xdist_group("realtime"))

@@ -96,8 +96,10 @@ def test_safe_command_passes_unchanged():
 
 
 def test_shield_lowers_random_policy_crashes_in_the_env():
-    off = evaluate(M, random_policy(0), 64, seed=3, shield=False)
-    on = evaluate(M, random_policy(0), 64, seed=3, shield=True)
+    # the ideal step, which the shield predicts; on the realistic vehicle its turn model is
+    # too quick (docs/design.md, "Safety shield")
+    off = evaluate(M, random_policy(0), 64, seed=3, shield=False, fidelity="env")
+    on = evaluate(M, random_policy(0), 64, seed=3, shield=True, fidelity="env")
     assert not off.shield and off.shield_rate == 0.0 and off.shield_dpsi_deg is None
     crash_off = off.collision_rate + off.out_of_bounds_rate
     crash_on = on.collision_rate + on.out_of_bounds_rate

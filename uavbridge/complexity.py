@@ -66,7 +66,9 @@ def collect(mission: Mission, policy: Callable, episodes: int, seed: int) -> Sam
     assume: consecutive steps are nearly equal, and neighbours in time would measure the
     trajectory, not the data."""
     E = min(episodes, MAX_ENVS)
-    env = UavEnv(mission, num_envs=E, seed=seed,
+    # the paper's world: the ideal step (the observation is then the true state, as the own
+    # record is) and the policy's own actions (no shield)
+    env = UavEnv(mission, num_envs=E, seed=seed, fidelity="env", shield=False,
                  with_force=bool(getattr(policy, "needs_force", False)))
     N, T = env.num_uavs, env.num_targets
     rng = np.random.default_rng(seed)

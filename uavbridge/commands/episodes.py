@@ -37,16 +37,17 @@ def check_episode_args(args: argparse.Namespace) -> None:
 
 def add_world_args(p: argparse.ArgumentParser) -> None:
     """``--fidelity`` / ``--nominal``: the env's vehicle (``sim/env_vehicle.py``)."""
-    p.add_argument("--fidelity", choices=["real", "env"], default="real",
-                   help="real (default): the realistic response, wind and sensors, drawn per "
-                   "episode from the mission's ranges; env: the ideal step")
+    p.add_argument("--fidelity", choices=["real", "env"], default=None,
+                   help="real (default; train: the recipe's): the realistic response, wind and "
+                   "sensors, drawn per episode from the mission's ranges; env: the ideal step")
     p.add_argument("--nominal", action="store_true", help="with --fidelity real: calm air and "
                    "perfect sensing and link; the airframe's response stays")
 
 
 def world_of(args: argparse.Namespace) -> dict:
     """The ``UavEnv`` / ``evaluate`` keywords the world options give."""
-    if args.nominal and args.fidelity != "real":
+    fidelity = args.fidelity or "real"
+    if args.nominal and fidelity != "real":
         raise UserError("--nominal: only with --fidelity real (the ideal step has no wind or "
                         "sensors to turn off)")
-    return {"fidelity": args.fidelity, "nominal": args.nominal}
+    return {"fidelity": fidelity, "nominal": args.nominal}

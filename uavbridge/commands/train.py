@@ -97,6 +97,8 @@ def build_args(args: argparse.Namespace):
                  env_steps=args.env_steps, threads=args.threads, eval_every_s=args.eval_every_s,
                  eval_episodes=args.eval_episodes, out=args.out, run_dir=args.run_dir,
                  beta=args.beta, **world_of(args))
+    if args.fidelity is None:  # not given: the recipe's (the shipped policies' world)
+        given.pop("fidelity")
     fields.update({k: v for k, v in given.items() if v is not None})
     fields.update(device=args.device, resume=None, progress=not args.no_progress)
     a = mod.Args(**{k: v for k, v in fields.items() if k in mod.ARG_FIELDS})
