@@ -83,11 +83,13 @@ def test_vector_env_follows_same_step_autoreset(mission):
         np.testing.assert_array_equal(info["final_obs"][done], r_info["final_obs"][done])
         ended |= done
     assert ended.sum() >= 2
-    # a partial reset through options starts only the masked worlds
+    # a partial reset through options starts only the masked worlds (a world that ended at
+    # the last step is already at its next episode's start, which a reset keeps)
     keep = obs.copy()
     mask = np.zeros(E, bool)
-    mask[1] = True
+    i = int(np.flatnonzero(~done)[0])
+    mask[i] = True
     new, _ = vec.reset(options={"reset_mask": mask})
     np.testing.assert_array_equal(new[~mask], keep[~mask])
-    assert not np.array_equal(new[1], keep[1])
+    assert not np.array_equal(new[i], keep[i])
     assert vec.state().shape == (E, ref.state_dim)
