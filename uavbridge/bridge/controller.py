@@ -99,6 +99,7 @@ class Flight:
         v.geometry()
         v.check()
         v.observe(0)
+        v.shield(np.zeros((self.n, 2)), np.zeros(self.n))  # ~10 s to compile on a fresh install
         self.act(v)
         episode_outcome(0, self.m.task.hold_steps, False, False, 0,
                         self.opt.max_steps or self.m.world.max_steps)  # this call's signature
