@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Set up (if needed) and run the whole test suite, on every core (pytest-xdist; the SITL
-# and bridge tests run one at a time on one worker, tests/conftest.py). Extra arguments go
-# to pytest (`-n 0`: one process).
+# Set up (if needed) and run the whole test suite, on every core (pytest-xdist; a module
+# whose tests share an expensive module fixture is one xdist group, so one worker builds
+# it). Extra arguments go to pytest (`-n 0`: one process).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh

@@ -1,3 +1,5 @@
+import os
+
 import pytest
 import torch
 
@@ -34,12 +36,20 @@ def ckpt(tmp_path):
 _REALTIME_FIXTURES = {"sitl_env", "sitl_factory"}
 
 
+def pytest_configure(config):
+    """Under pytest-xdist each worker draws the ports a SITL streams to from its own part of
+    the band, so no other worker's test can pick one a flight here still streams to."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")  # gw0, gw1, …
+    if worker:
+        from uavbridge.sitl import thread
+        lo, hi = thread.PORT_BAND
+        width = (hi - lo) // int(os.environ["PYTEST_XDIST_WORKER_COUNT"])
+        k = int(worker.removeprefix("gw"))
+        thread.PORT_BAND = (lo + k * width, lo + (k + 1) * width)
+
+
 def pytest_collection_modifyitems(items):
-    """Real-time socket tests are ``slow`` (deselect with ``-m "not slow"``). Under
-    pytest-xdist (``scripts/test.sh``) the SITL and bridge tests share one worker, one at a
-    time: wall-clock flights beside each other would race for the cores and for ports."""
+    """Real-time socket tests are ``slow`` (deselect with ``-m "not slow"``)."""
     for item in items:
         if _REALTIME_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
-        if {"sitl", "bridge"} & set(item.path.parts):
-            item.add_marker(pytest.mark.xdist_group("realtime"))

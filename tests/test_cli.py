@@ -40,13 +40,17 @@ def test_sim_json_deterministic():
     assert a == b
 
 
-def test_user_errors_exit_2_without_traceback(tmp_path):
-    for args in (["sim", "--mission", "nope"], ["sim", "--episodes", "0"],
-                 ["sim", "--mission", "s3", "--episodes", "1", "--png",
-                  str(tmp_path / "no" / "dir" / "x.png")]):
-        r = run(*args)
-        assert r.returncode == 2, (args, r.stderr)
-        assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+def test_user_errors_exit_2_without_traceback(tmp_path, capsys):
+    from uavbridge.cli import main
+    # the message and exit code in this process; one real process for what reaches stderr
+    for args in (["sim", "--mission", "nope"], ["sim", "--episodes", "0"]):
+        assert main(args) == 2, args
+        err = capsys.readouterr().err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, (args, err)
+    r = run("sim", "--mission", "s3", "--episodes", "1", "--png",
+            str(tmp_path / "no" / "dir" / "x.png"))
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
 def test_closed_output_pipe_is_quiet():

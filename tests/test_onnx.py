@@ -29,6 +29,7 @@ from uavbridge.sim.env import UavEnv  # noqa: E402
 from uavbridge.sim.obs_spec import OBS_DIM  # noqa: E402
 
 SHIPPED = sorted(p.name for p in POLICIES_DIR.glob("s*.pt"))
+pytestmark = pytest.mark.xdist_group("onnx")  # one worker exports the models (``exported``)
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,7 @@ def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
     assert r["steps"] >= 1 and r["latency_ms"]["n"] == r["steps"]
     assert len(r["links"]) == 3 and all(s["rx_msgs"] > 0 and not s["lost"] for s in r["links"])
     assert r["min_separation_m"] is not None
-    assert all(ap.mode is Mode.LOITER for ap in sitl.aps)  # left loitering
+    assert all(ap.mode is Mode.LOITER for ap in sitl.aps), ([ap.mode for ap in sitl.aps], r["notes"])  # left loitering
     topics = {t for t, _, _ in read(str(tmp_path / "f.mcap"))}
     assert {"/bridge/meta", "/bridge/step", "/bridge/report", "/mavlink/in", "/mavlink/out",
             "/vehicle/1/fix", "/target/0/fix", "/scene"} <= topics
@@ -121,28 +121,9 @@ def test_checkpoint_for_another_mission_is_refused(capsys):
     assert "s3" in capsys.readouterr().err
 
 
-def _free_block(n: int) -> int:
-    import socket
-    for _ in range(50):
-        from uavbridge.sitl.thread import free_udp_port
-        base = free_udp_port()
-        socks = []
-        try:
-            for i in range(n):
-                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(s)
-                s.bind(("127.0.0.1", base + i))
-            return base
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    pytest.skip("no block of free ports")
-
-
 def test_per_vehicle_api_ports_scheme(sitl_env):
-    base = _free_block(3)
+    from uavbridge.sitl.thread import free_udp_port
+    base = free_udp_port(3)
     sitl, _, _ = sitl_env(start="air", api_port_base=base, speedup=20.0)
     r = fly(f"udpin:127.0.0.1:{base}+", max_steps=4)
     assert r["steps"] == 4 and all(s["rx_msgs"] > 0 for s in r["links"])

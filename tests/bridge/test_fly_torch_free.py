@@ -14,7 +14,7 @@ import subprocess
 
 import pytest
 from fly_venv import torch_free_venv
-from test_fly import _free_block
+from uavbridge.sitl.thread import free_udp_port
 
 pytest.importorskip("onnxscript")
 
@@ -28,7 +28,7 @@ def test_fly_onnx_from_a_venv_without_torch(tmp_path):
     assert probe.returncode != 0  # no torch there
     onnx_path = tmp_path / "s4.onnx"
     export_onnx("s4.pt", onnx_path)
-    n, api = 6, _free_block(6)
+    n, api = 6, free_udp_port(6)
     sitl = subprocess.Popen(
         [str(py), "-m", "uavbridge.cli", "sitl", "--n", str(n), "--mission", "s4", "--speedup", "10",
          "--api-port-base", str(api), "--port-base", "0", "--gcs-port", "0", "--tracker-port", "0",

@@ -33,6 +33,7 @@ class Gcs:
             from uavbridge.mavlink.signing import now_timestamp
             self.mav.signing.timestamp = now_timestamp()
         self.sitl: Sitl | None = None
+        self._from: set | None = None  # the SITL's socket addresses, once it is set
         self.raw: list[bytes] = []
 
     def send(self, i: int, msg) -> bytes:
@@ -52,9 +53,11 @@ class Gcs:
 
     def recv(self):
         try:
-            data, _ = self.sock.recvfrom(65535)
+            data, addr = self.sock.recvfrom(65535)
         except (socket.timeout, BlockingIOError):
             return []
+        if self.sitl is not None and addr not in self._sources():
+            return []  # not this test's SITL: a vehicle with the same sysid elsewhere
         self.raw.append(data) if len(self.raw) < 200 else None
         return [m for m in (self.rx.parse_buffer(data) or []) if m.get_type() != "BAD_DATA"]
 
@@ -87,6 +90,11 @@ class Gcs:
     def set_param(self, i: int, name: str, value: float, ptype=mav.MAV_PARAM_TYPE_REAL32):
         self.send(i, mav.MAVLink_param_set_message(i + 1, 1, name.encode(), value, ptype))
         return self.wait("PARAM_VALUE", i + 1, lambda m: m.param_id == name)
+
+    def _sources(self) -> set:
+        if self._from is None:
+            self._from = {ep.addr for ep in self.sitl.endpoints} | {self.sitl.tracker.addr}
+        return self._from
 
     def close(self) -> None:
         self.sock.close()

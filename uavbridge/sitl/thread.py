@@ -2,16 +2,36 @@
 
 from __future__ import annotations
 
+import random
 import socket
 import threading
 
+# The SITL streams to a client's port before the client binds it. A port from
+# bind-to-0-then-close lies in the OS's ephemeral range, where the kernel may hand it to the
+# next socket bound to port 0 in any process, which then hears this SITL's vehicles. So the
+# ports are drawn from below every common ephemeral range (Linux 32768+, BSD, macOS and
+# Windows 49152+); the tests give each parallel worker its own part (tests/conftest.py).
+PORT_BAND = (20000, 32000)
+_rng = random.SystemRandom()  # not the seedable global: two processes must not draw alike
 
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+
+def free_udp_port(span: int = 1) -> int:
+    """The first of ``span`` consecutive loopback UDP ports, each free now, from PORT_BAND."""
+    lo, hi = PORT_BAND
+    for _ in range(200):
+        base = _rng.randrange(lo, hi - span + 1)
+        socks = []
+        try:
+            for i in range(span):
+                socks.append(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+                socks[-1].bind(("127.0.0.1", base + i))
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    raise OSError(f"no {span} free UDP port(s) in {lo}…{hi - 1}")
 
 
 class SitlThread:
