@@ -129,6 +129,7 @@ def test_signing_end_to_end(sitl_env):
 
 def test_unsigned_bridge_is_refused(sitl_env):
     sitl, connect, _ = sitl_env(start="air", signing_key=KEY)
+    # nothing it sends is answered: each wait for an answer runs to its (shortened) timeout
     with pytest.raises(FlightError, match="COMMAND_ACK"):
-        fly(connect, max_steps=5)
+        fly(connect, max_steps=5, command_timeout_s=1.0)
     assert sitl.counters["rx_unsigned_rejected"] > 0

@@ -16,6 +16,8 @@ from uavbridge.mavlink.modes import Mode
 
 def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
     sitl, connect, _ = sitl_env(speedup=20.0)
+    for ap in sitl.aps:  # a vehicle left loitering past the bound would be sent home (RTL)
+        ap.params.set_key("fence_action", 0)  # by the fence while the test reads the log
     log = FlightLog(str(tmp_path / "f.mcap"))
     r = fly(connect, log=log, max_steps=30)
     log.close()

@@ -22,8 +22,9 @@ def result_name(r: int):
 
 
 class Commander:
-    def __init__(self, n: int, fleet: Fleet, stop=None) -> None:
+    def __init__(self, n: int, fleet: Fleet, stop=None, timeout: float = 5.0) -> None:
         self.n, self.fleet, self.stop = n, fleet, stop
+        self.timeout = timeout  # how long a command (or a download) waits for its answer
         self.link: Link | None = None
         self.log = None  # a FlightLog: drained while the links are idle
         self._last_hb = 0.0
@@ -64,11 +65,12 @@ class Commander:
                         return r
         raise FlightError(f"vehicle {i + 1}: no COMMAND_ACK for command {cmd} within {timeout:g}s")
 
-    def command_all(self, cmd: int, *p, what: str, timeout: float = 5.0) -> None:
-        """Send to every vehicle (retrying), wait for all ACKs; a refusal is an error."""
+    def command_all(self, cmd: int, *p, what: str, timeout: float | None = None) -> None:
+        """Send to every vehicle (retrying), wait for all ACKs (``timeout``, default
+        :attr:`timeout`); a refusal is an error."""
         pending = set(range(self.n))
         res: dict[int, int] = {}
-        end = time.monotonic() + timeout
+        end = time.monotonic() + (self.timeout if timeout is None else timeout)
         last_send = 0.0
         while pending:
             now = time.monotonic()

@@ -49,6 +49,7 @@ class FlyOptions:
     signing_key: bytes | None = None
     max_steps: int | None = None     # default: the mission's
     lost_after_s: float = 2.0
+    command_timeout_s: float = 5.0   # a command's (and the fence download's) wait for answers
     kill_after_steps: int | None = None  # testing: stop sending at this step (simulates a crash)
     end_on_outcome: bool = True      # False (benchmarks): fly to the step limit regardless
     scenario: tuple[int, int, int] | None = None  # (episode i, of, seed): SITL scenario reset
@@ -64,7 +65,7 @@ class Flight:
         self.geo = Geo.of(mission)
         self.view = WorldView(mission)
         self.fleet = Fleet(self.n, self.view.T, self.geo, opt.lost_after_s)
-        self.cmd = Commander(self.n, self.fleet, stop)
+        self.cmd = Commander(self.n, self.fleet, stop, opt.command_timeout_s)
         self.lockstep = Lockstep(self.cmd)
         self.stream = SetpointStream(self.n, self.fleet)
         self.lim = pack_limits(mission.uav, mission.world.metres_per_unit)
@@ -224,7 +225,8 @@ class Flight:
         mode = Mode.RTL if self.opt.end_mode == "rtl" else Mode.LOITER
         try:
             self.cmd.command_all(mav.MAV_CMD_DO_SET_MODE, *self.modes.set_mode_params(mode),
-                                 what=self.opt.end_mode.upper(), timeout=3.0)
+                                 what=self.opt.end_mode.upper(),
+                                 timeout=min(3.0, self.opt.command_timeout_s))
         except FlightError as e:
             self.notes.append(str(e))
 

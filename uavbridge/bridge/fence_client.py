@@ -15,12 +15,13 @@ from uavbridge.mission import Mission
 T_FENCE = mav.MAV_MISSION_TYPE_FENCE
 
 
-def download_fence(cmd: Commander, geo: Geo, i: int, timeout: float = 5.0):
-    """Vehicle ``i``'s fence exclusion circles as (x, y, r) in env units; None on timeout."""
+def download_fence(cmd: Commander, geo: Geo, i: int):
+    """Vehicle ``i``'s fence exclusion circles as (x, y, r) in env units; None when no
+    answer came within the commander's timeout."""
     link = cmd.link
     items: dict[int, object] = {}
     count = None
-    end = time.monotonic() + timeout
+    end = time.monotonic() + cmd.timeout
     last = 0.0
     while time.monotonic() < end:
         now = time.monotonic()
