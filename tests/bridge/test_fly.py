@@ -26,7 +26,8 @@ def test_ardupilot_from_ground_with_log_and_replay(sitl_env, tmp_path):
     assert r["steps"] >= 1 and r["latency_ms"]["n"] == r["steps"]
     assert len(r["links"]) == 3 and all(s["rx_msgs"] > 0 and not s["lost"] for s in r["links"])
     assert r["min_separation_m"] is not None
-    assert all(ap.mode is Mode.LOITER for ap in sitl.aps), ([ap.mode for ap in sitl.aps], r["notes"])  # left loitering
+    modes = [ap.mode for ap in sitl.aps]
+    assert all(m is Mode.LOITER for m in modes), (modes, r["notes"])  # left loitering
     topics = {t for t, _, _ in read(str(tmp_path / "f.mcap"))}
     assert {"/bridge/meta", "/bridge/step", "/bridge/report", "/mavlink/in", "/mavlink/out",
             "/vehicle/1/fix", "/target/0/fix", "/scene"} <= topics
