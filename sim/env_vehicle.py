@@ -26,9 +26,9 @@ from typing import NamedTuple
 import numpy as np
 
 from uavbridge.mission import Mission
-from uavbridge.sim.airframe import A_VGX, A_VGY, AF_DIM
+from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM
 from uavbridge.sim.fleet import vehicle_fly, vehicle_reset, world_draw
-from uavbridge.sim.guidance import LAW_HOLD, LAW_TRACK
+from uavbridge.sim.guidance import guided_law
 from uavbridge.sim.jit import jit
 from uavbridge.sim.noise import STREAM_SENSORS, STREAM_WIND, gauss, stream_key
 from uavbridge.sim.realism_params import (
@@ -40,10 +40,12 @@ from uavbridge.sim.realism_params import (
     Q_JITTER,
     Q_SP_DELAY,
     Q_VEL_NOISE,
-    lateral_accel_limit,
     pack_ranges,
 )
 from uavbridge.sim.rng import uniform
+from uavbridge.sim.shield import (
+    KN_DIM, KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, ideal_model, realistic_model,
+)
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM, wrap_angle
 from uavbridge.sim.wind import WS_DIM, wind_advance
 
@@ -73,6 +75,9 @@ class Real(NamedTuple):
     lo: np.ndarray      # [Q_DIM] draw ranges
     hi: np.ndarray
     cfg: np.ndarray     # [CF_DIM]
+    kin: np.ndarray     # [E, N, shield.KN_DIM] the shield's view beyond the sensed row
+    sq: np.ndarray      # [Q_DIM] the shield's vehicle row (shield.realistic_model)
+    sk: np.ndarray      # [shield.SK_DIM] its configuration (zeros: the ideal step)
 
 
 def alloc_real(m: Mission, E: int, N: int, on: bool, profile: str = "ardupilot",
@@ -84,19 +89,18 @@ def alloc_real(m: Mission, E: int, N: int, on: bool, profile: str = "ardupilot",
     h = dt / substeps
     period = 1.0 / (m.sensors.gps_rate_hz if m.sensors else 5.0)
     cfg[CF_ON], cfg[CF_NSUB], cfg[CF_H] = float(on), substeps, h
-    # what the bridge sends: ArduPlane a held course (GUIDED_CHANGE_HEADING, the bank limit
-    # as its acceleration), PX4 a velocity setpoint (course tracking)
-    cfg[CF_LAW] = LAW_TRACK if profile == "px4" else LAW_HOLD
-    cfg[CF_ACCEL] = math.inf if profile == "px4" else lateral_accel_limit(m) / m.world.metres_per_unit
+    cfg[CF_LAW], cfg[CF_ACCEL] = guided_law(m, profile)
     cfg[CF_GPS_PERIOD], cfg[CF_STAGGER], cfg[CF_ALT] = period, SITL_TICK_S, m.world.altitude
     if nominal:  # perfect sensing: a fix of every sub-step, the decision instant's
         cfg[CF_GPS_PERIOD], cfg[CF_STAGGER] = h, 0.0
     depth = int(math.ceil((period + hi[Q_GPS_LAG]) / h)) + 3
+    sq, sk = realistic_model(m, profile, nominal, cfg[CF_GPS_PERIOD]) if on else ideal_model()
     if not on:
         E, depth = 1, 1
     return Real(np.zeros((E, N, AF_DIM)), np.zeros((E, Q_DIM)), np.zeros((E, N, WS_DIM)),
                 np.zeros((E, N, 2), np.uint64), np.zeros((E, N, depth, 4)),
-                np.zeros((E, N, STATE_DIM)), np.zeros((E, N, 2)), lo, hi, cfg)
+                np.zeros((E, N, STATE_DIM)), np.zeros((E, N, 2)), lo, hi, cfg,
+                np.zeros((E, N, KN_DIM)), sq, sk)
 
 
 @jit(inline="always")
@@ -190,3 +194,8 @@ def real_sense(e, tick, rl):
         out[S_X], out[S_Y], out[S_ALT], out[S_PSI] = x, y, alt, psi
         out[S_V] = math.sqrt(vx * vx + vy * vy)
         out[S_W] = 0.0
+        # the shield's: the fix's ground velocity; airspeed and bank as VFR_HUD and ATTITUDE
+        # report them (current); the setpoint the vehicle flies now
+        kn = rl.kin[e, i]
+        kn[KN_VX], kn[KN_VY], kn[KN_VAIR], kn[KN_PHI] = vx, vy, s[S_V], s[A_PHI]
+        kn[KN_PSI_SP], kn[KN_V_SP] = rl.prev[e, i, 0], rl.prev[e, i, 1]

@@ -36,12 +36,24 @@ import math
 
 import numpy as np
 
+from uavbridge.mission import Mission
 from uavbridge.sim.jit import jit
-from uavbridge.sim.realism_params import Q_BANK_MAX, Q_G, Q_HDG_P, Q_NAV_K, Q_VMAX, Q_VMIN
+from uavbridge.sim.realism_params import (
+    Q_BANK_MAX, Q_G, Q_HDG_P, Q_NAV_K, Q_VMAX, Q_VMIN, lateral_accel_limit,
+)
 from uavbridge.sim.vehicle import wrap_angle
 
 LAW_TRACK, LAW_HOLD, LAW_HOLD_HEADING = 0, 1, 2  # HOLD: on the course, HOLD_HEADING: the nose
 _HALF_PI = 0.5 * math.pi
+
+
+def guided_law(m: Mission, profile: str) -> tuple[int, float]:
+    """How the bridge's setpoint is flown: ``(law, acceleration limit u/s²)``. ArduPlane a
+    held course (``GUIDED_CHANGE_HEADING``, the bank limit as its acceleration), PX4 a
+    velocity setpoint (course tracking)."""
+    if profile == "px4":
+        return LAW_TRACK, math.inf
+    return LAW_HOLD, lateral_accel_limit(m) / m.world.metres_per_unit
 
 
 @jit(inline="always")

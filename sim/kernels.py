@@ -113,8 +113,9 @@ def _setpoints(e, actions, P, ulim, st, sc, rl, out):
     for i in range(st.uav.shape[1]):
         psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], seen[i, S_PSI], ulim)
         sc.cmd[e, i, 0], sc.cmd[e, i, 1] = psi_c, v_c
-    shield_world(seen, st.uav_ok, sc.age[e], st.obst[e], st.obst_ok[e], P, ulim, sc.cmd[e],
-                 out.shield_active[e], out.shield_dpsi[e], out.shield_dv[e])
+    kin = rl.kin[e] if real else rl.kin[0]  # the ideal step's model does not read it
+    shield_world(seen, kin, st.uav_ok, sc.age[e], st.obst[e], st.obst_ok[e], P, ulim, rl.sq,
+                 rl.sk, sc.cmd[e], out.shield_active[e], out.shield_dpsi[e], out.shield_dv[e])
 
 
 @jit(inline="always")

@@ -22,6 +22,19 @@ obstacles", IJRR 17(7), 1998). For each UAV:
    deviation ``|Δψ| + W_V·|Δv|/(v_max − v_min)``; the least deviating safe one wins. If none is
    safe, the one with the largest predicted clearance.
 
+**The realistic vehicle** (``sk[SK_ON] = 1``, :func:`realistic_model`): step 1 predicts UAV
+``i`` with the realistic vehicle's own guidance and airframe (``fleet.vehicle_guide``,
+``airframe.airframe_step``) at ``SHIELD_STEP_S`` from what telemetry tells of it (``kin``:
+ground velocity, airspeed, bank, the setpoint it flies now): its position carried
+``SK_LAG`` s forward along its ground velocity (the position's latency), the setpoint now
+flown held for ``SK_DELAY`` s (the link's delay), then the candidate; the wind is its own
+estimate, ground velocity − airspeed along the nose. The vehicle row is the mission's
+nominal one (the middle of each range: the filter knows the autopilot's tuning, not the
+episode's draw). Every other UAV flies its own new setpoint on the same model (the plan of
+each is made once per decision and remade when the filter changes its setpoint, so a later
+UAV avoids an earlier one's final plan). The separation required grows by
+``GROW_SIGMAS`` gust σ per second ahead, for what the model cannot know.
+
 The env calls :func:`shield_world` for every env inside its step kernel; the bridge calls
 :func:`shield_batch` on the world it rebuilds from telemetry, with the fleet's ages.
 """
@@ -30,6 +43,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from uavbridge.mission import Mission
+from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM, airframe_step
+from uavbridge.sim.fleet import vehicle_guide
+from uavbridge.sim.guidance import guided_law
 from uavbridge.sim.jit import jit
 from uavbridge.sim.params import (
     P_DT,
@@ -43,13 +62,54 @@ from uavbridge.sim.params import (
     P_YMAX,
     P_YMIN,
 )
+from uavbridge.sim.realism_params import (
+    Q_DIM, Q_GPS_LAG, Q_GUST_SIG, Q_H, Q_JITTER, Q_SP_DELAY, Q_VMAX, Q_WIND_SPD, derive_row, pack_ranges,
+)
 from uavbridge.sim.vehicle import (
-    L_AMAX, L_VMAX, L_VMIN, S_PSI, S_V, S_X, S_Y, max_turn_rate, wrap_angle,
+    L_AMAX, L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate, wrap_angle,
 )
 
 HEADING_STEP = math.radians(15.0)
 HEADING_STEPS = 12     # each side: 12 × 15° = 180°
 W_V = 0.5              # rad: a change over the full speed range weighs like ~29° of heading
+
+# ``kin[N, KN_DIM]``: what the realistic shield reads of each UAV besides its state row
+KN_VX, KN_VY, KN_VAIR, KN_PHI, KN_PSI_SP, KN_V_SP = range(6)
+KN_DIM = 6  # ground velocity (u/s), airspeed (u/s), bank (rad), the setpoint flown now
+# ``sk[SK_DIM]``: the shield's vehicle model (zeros: the ideal step)
+SK_ON, SK_LAW, SK_ACCEL, SK_DELAY, SK_LAG, SK_GROW = range(6)
+SK_DIM = 6
+SHIELD_STEP_S = 0.1  # the realistic prediction's physics step (roll lag τ ≥ 0.3 s)
+GROW_SIGMAS = 2.0
+"""The realistic prediction's separation grows by this many gust σ (u/s) × the time ahead:
+what gusts, the position's latency and the link's delay make uncertain (docs/design.md)."""
+
+
+def realistic_model(m: Mission, profile: str = "ardupilot", nominal: bool = False,
+                    gps_period_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(sq, sk)``: the nominal vehicle row (``realism_params`` layout, the middle of each
+    range, calm: the wind is estimated per UAV) at ``SHIELD_STEP_S``, and the model's
+    configuration — the guided law, the expected setpoint delay (middle of its range + half
+    the jitter), position latency (middle of the GPS lag + half a fix period; 0 when
+    ``nominal``) and the growth of its separation (``GROW_SIGMAS``)."""
+    lo, hi = pack_ranges(m, profile, 1.0 / SHIELD_STEP_S, nominal)
+    sq = 0.5 * (lo + hi)
+    sq[Q_WIND_SPD] = 0.0
+    derive_row(sq)
+    sk = np.zeros(SK_DIM)
+    sk[SK_ON] = 1.0
+    sk[SK_LAW], sk[SK_ACCEL] = guided_law(m, profile)
+    sk[SK_DELAY] = sq[Q_SP_DELAY] + 0.5 * sq[Q_JITTER]
+    if gps_period_s is None:
+        gps_period_s = 1.0 / (m.sensors.gps_rate_hz if m.sensors else 5.0)
+    sk[SK_LAG] = 0.0 if nominal else sq[Q_GPS_LAG] + 0.5 * gps_period_s
+    sk[SK_GROW] = GROW_SIGMAS * sq[Q_GUST_SIG]
+    return sq, sk
+
+
+def ideal_model() -> tuple[np.ndarray, np.ndarray]:
+    """``(sq, sk)`` of the ideal step (the env twin): the shield's own turn law."""
+    return np.zeros(Q_DIM), np.zeros(SK_DIM)
 
 
 @jit(inline="always")
@@ -128,11 +188,86 @@ def _clearance(i, psi_t, v_t, uav, uav_ok, age, obst, obst_ok, P, lim, floor) ->
 
 
 @jit(inline="always")
-def shield_one(i, psi_c, v_c, uav, uav_ok, age, obst, obst_ok, P, lim) -> tuple:
+def _plan(i, psi_t, v_t, uav, kin, sq, sk, s, out) -> None:
+    """UAV ``i``'s predicted positions ``out[k] = (x, y)`` at ``k·SHIELD_STEP_S`` flying
+    (ψ_t, v_t) after the link's delay, on the realistic vehicle (module docstring); ``s``
+    (an ``AF_DIM`` row) ends as its state at the horizon."""
+    h, lag, delay = sq[Q_H], sk[SK_LAG], sk[SK_DELAY]
+    law, accel, alt = int(sk[SK_LAW]), sk[SK_ACCEL], uav[i, S_ALT]
+    k = kin[i]
+    vx, vy, va, psi = k[KN_VX], k[KN_VY], max(k[KN_VAIR], 1e-9), uav[i, S_PSI]
+    we, wn = vx - va * math.cos(psi), vy - va * math.sin(psi)  # its wind estimate
+    for d in range(AF_DIM):
+        s[d] = 0.0
+    s[S_X], s[S_Y] = uav[i, S_X] + vx * lag, uav[i, S_Y] + vy * lag
+    s[S_ALT], s[S_PSI], s[S_V] = alt, psi, va
+    s[A_PHI], s[A_VGX], s[A_VGY] = k[KN_PHI], vx, vy
+    out[0, 0], out[0, 1] = s[S_X], s[S_Y]
+    for n in range(out.shape[0] - 1):
+        if n * h + 1e-9 < delay:
+            cc, cv = k[KN_PSI_SP], k[KN_V_SP]
+        else:
+            cc, cv = psi_t, v_t
+        b, vd, a = vehicle_guide(s, cc, cv, alt, law, accel, sq)
+        airframe_step(s, b, vd, a, we, wn, sq)
+        out[n + 1, 0], out[n + 1, 1] = s[S_X], s[S_Y]
+
+
+@jit(inline="always")
+def _clearance_real(i, psi_t, v_t, uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, buf,
+                    floor) -> float:
+    """:func:`_clearance` of the realistic vehicle against the other UAVs' plans
+    ``buf[2]`` (:func:`_plan` of each one's setpoint); ``buf``: (state row, own plan,
+    plans)."""
+    s, mine, plans = buf
+    _plan(i, psi_t, v_t, uav, kin, sq, sk, s, mine)
+    margin, wfrac = P[P_SH_MARGIN], P[P_SH_TURN]
+    ru, N, M = P[P_UAV_R], uav.shape[0], obst.shape[0]
+    own_pad = age[i] * math.sqrt(kin[i, KN_VX] ** 2 + kin[i, KN_VY] ** 2)
+    c = _bound_slack(mine[0, 0], mine[0, 1], P, margin)
+    grow = sk[SK_GROW] * sq[Q_H]  # the prediction's uncertainty, per step (gusts, lag, delay)
+    for n in range(mine.shape[0] - 1):
+        x0, y0 = mine[n, 0], mine[n, 1]
+        pad = grow * (n + 1)
+        dx, dy = mine[n + 1, 0] - x0, mine[n + 1, 1] - y0
+        for j in range(N):
+            if j == i or not uav_ok[j]:
+                continue
+            need = 2.0 * ru + margin + pad + own_pad + age[j] * math.sqrt(
+                kin[j, KN_VX] ** 2 + kin[j, KN_VY] ** 2)
+            rx, ry = x0 - plans[j, n, 0], y0 - plans[j, n, 1]
+            ex = dx - (plans[j, n + 1, 0] - plans[j, n, 0])
+            ey = dy - (plans[j, n + 1, 1] - plans[j, n, 1])
+            if math.sqrt(rx * rx + ry * ry) - need - math.sqrt(ex * ex + ey * ey) > c:
+                continue  # cannot come nearer than c within this step
+            c = min(c, _seg_dist(rx, ry, ex, ey) - need)
+        for m in range(M):
+            if obst_ok[m]:
+                d = _seg_dist(x0 - obst[m, 0], y0 - obst[m, 1], dx, dy)
+                c = min(c, d - obst[m, 2] - ru - margin - pad)
+        c = min(c, _bound_slack(mine[n + 1, 0], mine[n + 1, 1], P, margin + pad))
+        if c < floor:
+            return c
+    return min(c, _circle_slack(s[S_X], s[S_Y], s[S_PSI], s[S_V], obst, obst_ok, P, lim, wfrac,
+                                margin))
+
+
+@jit(inline="always")
+def _clear(i, psi_t, v_t, uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, buf,
+           floor) -> float:
+    if sk[SK_ON] != 0.0:
+        return _clearance_real(i, psi_t, v_t, uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq,
+                               sk, buf, floor)
+    return _clearance(i, psi_t, v_t, uav, uav_ok, age, obst, obst_ok, P, lim, floor)
+
+
+@jit(inline="always")
+def shield_one(i, psi_c, v_c, uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk,
+               buf) -> tuple:
     """UAV ``i``'s filtered setpoint → (ψ, v, intervened)."""
     vmin, vmax = lim[L_VMIN], lim[L_VMAX]
     v_c = min(max(v_c, vmin), vmax)
-    if _clearance(i, psi_c, v_c, uav, uav_ok, age, obst, obst_ok, P, lim, 0.0) >= 0.0:
+    if _clear(i, psi_c, v_c, uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, buf, 0.0) >= 0.0:
         return psi_c, v_c, False
     span = max(vmax - vmin, 1e-9)
     best_cost, best_psi, best_v = math.inf, psi_c, v_c
@@ -152,7 +287,8 @@ def shield_one(i, psi_c, v_c, uav, uav_ok, age, obst, obst_ok, P, lim) -> tuple:
             if cost >= best_cost:
                 continue
             floor = 0.0 if best_cost < math.inf else fb_c
-            c = _clearance(i, psi, v, uav, uav_ok, age, obst, obst_ok, P, lim, floor)
+            c = _clear(i, psi, v, uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, buf,
+                       floor)
             if c >= 0.0:
                 best_cost, best_psi, best_v = cost, psi, v
             elif c > fb_c:
@@ -163,18 +299,31 @@ def shield_one(i, psi_c, v_c, uav, uav_ok, age, obst, obst_ok, P, lim) -> tuple:
 
 
 @jit(inline="always")
-def shield_world(uav, uav_ok, age, obst, obst_ok, P, lim, cmd, active, dpsi, dv) -> None:
+def shield_world(uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, cmd, active, dpsi,
+                 dv) -> None:
     """Filter ``cmd[N, 2]`` (ψ, v per UAV) of one world in place; per UAV ``active`` (it
     changed the setpoint), ``dpsi`` |Δψ| rad, ``dv`` |Δv|. All read the state before any
-    UAV moves. Off (``P[P_SHIELD] == 0``): ``cmd`` passes and the records are zero."""
+    UAV moves. Off (``P[P_SHIELD] == 0``): ``cmd`` passes and the records are zero.
+    ``kin``, ``sq``, ``sk``: the realistic model's inputs (:func:`realistic_model`;
+    :func:`ideal_model` for the ideal step, whose ``kin`` is not read)."""
     for i in range(uav.shape[0]):
         active[i], dpsi[i], dv[i] = False, 0.0, 0.0
     if P[P_SHIELD] == 0.0:
         return
-    for i in range(uav.shape[0]):
+    N = uav.shape[0]
+    steps = max(int(math.ceil(P[P_SH_HORIZON] / sq[Q_H] - 1e-9)), 1) if sk[SK_ON] != 0.0 else 0
+    buf = (np.empty(AF_DIM), np.empty((steps + 1, 2)), np.empty((N, steps + 1, 2)))
+    if sk[SK_ON] != 0.0:  # every UAV's plan for its new setpoint; updated as the filter changes one
+        for j in range(N):
+            if uav_ok[j]:
+                _plan(j, cmd[j, 0], cmd[j, 1], uav, kin, sq, sk, buf[0], buf[2][j])
+    for i in range(N):
         if not uav_ok[i]:
             continue
-        psi, v, act = shield_one(i, cmd[i, 0], cmd[i, 1], uav, uav_ok, age, obst, obst_ok, P, lim)
+        psi, v, act = shield_one(i, cmd[i, 0], cmd[i, 1], uav, kin, uav_ok, age, obst, obst_ok, P,
+                                 lim, sq, sk, buf)
+        if act and sk[SK_ON] != 0.0:
+            _plan(i, psi, v, uav, kin, sq, sk, buf[0], buf[2][i])
         if act:
             active[i] = True
             dpsi[i] = abs(wrap_angle(psi - cmd[i, 0]))
@@ -183,6 +332,7 @@ def shield_world(uav, uav_ok, age, obst, obst_ok, P, lim, cmd, active, dpsi, dv)
 
 
 @jit
-def shield_batch(uav, uav_ok, age, obst, obst_ok, P, lim, cmd, active, dpsi, dv) -> None:
+def shield_batch(uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, cmd, active, dpsi,
+                 dv) -> None:
     """:func:`shield_world` as a callable kernel (the bridge, tests)."""
-    shield_world(uav, uav_ok, age, obst, obst_ok, P, lim, cmd, active, dpsi, dv)
+    shield_world(uav, kin, uav_ok, age, obst, obst_ok, P, lim, sq, sk, cmd, active, dpsi, dv)

@@ -11,12 +11,14 @@ import pytest
 from uavbridge.mission import load_mission
 from uavbridge.sim.params import P_SHIELD, P_UAV_R, P_XMAX, pack
 from uavbridge.sim.rollout import evaluate, random_policy
-from uavbridge.sim.shield import shield_batch
+from uavbridge.sim.shield import KN_DIM, ideal_model, shield_batch
 from uavbridge.sim.vehicle import L_VMAX, S_PSI, S_V, S_X, S_Y, STATE_DIM, step_one
 
 M = load_mission("s4")
 PK = pack(M)
 R2 = 2 * PK.P[P_UAV_R]
+SQ0, SK0 = ideal_model()
+KIN0 = np.zeros((8, KN_DIM))  # the ideal step's model does not read it
 
 
 def world(rows):
@@ -39,7 +41,8 @@ def fly(uav, obst, steps, shield, age=None):
     d_min, g_min, out, acted = math.inf, math.inf, False, 0
     for _ in range(steps):
         cmd = np.stack([uav[:, S_PSI], np.full(n, PK.uav_lim[L_VMAX])], 1)
-        shield_batch(uav, ok, age, obst, obst_ok, P, PK.uav_lim, cmd, act, dpsi, dv)
+        shield_batch(uav, KIN0, ok, age, obst, obst_ok, P, PK.uav_lim, SQ0, SK0, cmd, act, dpsi,
+                     dv)
         acted += int(act.any())
         for i in range(n):
             step_one(uav[i], cmd[i, 0], cmd[i, 1], M.world.altitude, PK.uav_lim, M.world.dt)
@@ -90,8 +93,8 @@ def test_safe_command_passes_unchanged():
     cmd = np.array([[0.5, 0.05], [-1.9, 0.06]])
     want = cmd.copy()
     act, dpsi, dv = np.ones(2, bool), np.ones(2), np.ones(2)
-    shield_batch(uav, np.ones(2, bool), np.zeros(2), NO_OBST, np.zeros(0, bool), PK.P,
-                 PK.uav_lim, cmd, act, dpsi, dv)
+    shield_batch(uav, KIN0, np.ones(2, bool), np.zeros(2), NO_OBST, np.zeros(0, bool), PK.P,
+                 PK.uav_lim, SQ0, SK0, cmd, act, dpsi, dv)
     assert (cmd == want).all() and not act.any() and not dpsi.any() and not dv.any()
 
 

@@ -131,6 +131,7 @@ class ControlLoop:
             sp[i] = action_to_setpoint(float(act[i, 0]), float(act[i, 1]), v.uav[i, S_PSI],
                                        self.lim) if v.uav_ok[i] else (0.0, 0.0)
         if self.shield_on:
+            self.cmd.fleet.fill_kin(v.kin, self.stream.sp)  # before the new setpoints replace them
             on = v.shield(sp, age)[v.uav_ok]
             self.shield_n += on.size
             self.shield_k += int(on.sum())

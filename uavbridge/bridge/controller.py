@@ -65,6 +65,7 @@ class Flight:
         self.view = WorldView(mission)
         self.fleet = Fleet(self.n, self.view.T, self.geo, opt.lost_after_s)
         self.cmd = Commander(self.n, self.fleet, stop)
+        self.env_twin = False  # the SITL said it flies the env step (scenario reset)
         self.lockstep = Lockstep(self.cmd)
         self.stream = SetpointStream(self.n, self.fleet)
         self.lim = pack_limits(mission.uav, mission.world.metres_per_unit)
@@ -147,7 +148,7 @@ class Flight:
     def reset_scenario(self) -> None:
         """SITL only: the world of episode i of the ``eval`` set; then forget the old
         world's telemetry and wait for the new one's."""
-        reset_scenario(self.cmd, self.opt.scenario)
+        self.env_twin = reset_scenario(self.cmd, self.opt.scenario)
         self.view.new_episode()
         f = self.fleet
         f.pos_t[:] = -np.inf  # samples from before the reset must not count
@@ -230,6 +231,8 @@ class Flight:
 
     def control(self) -> dict:
         o = self.opt
+        # the shield predicts the vehicle that flies: the env twin's step, else an autopilot
+        self.view.set_vehicle_model(None if self.env_twin else self.profile)
         loop = ControlLoop(self.cmd, self.view, self.m, self.act, self.lim, self.stream,
                            self.lockstep, shield=o.shield, rate_hz=o.rate_hz,
                            max_steps=o.max_steps or self.m.world.max_steps,

@@ -20,11 +20,15 @@ import time
 
 import numpy as np
 
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
 from uavbridge.mavlink.geo import Geo, yaw_to_psi
+from uavbridge.sim.shield import KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY
 from uavbridge.sim.obs_spec import MAX_AGE_S
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y
 
 HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ADSB_VEHICLE = 0, 1, 33, 246
+ATTITUDE, VFR_HUD = mav.MAVLINK_MSG_ID_ATTITUDE, mav.MAVLINK_MSG_ID_VFR_HUD
 STATUSTEXT, COMMAND_ACK = 253, 77
 PREARM = 1 << 28  # MAV_SYS_STATUS_PREARM_CHECK
 
@@ -35,6 +39,8 @@ class Fleet:
         self.lost_after_s = lost_after_s
         self.pos = np.zeros((n, 6))          # x, y, alt(m), psi, v (u/s), vn/ve unused
         self.vel = np.zeros((n, 2))          # vx, vy env units / s
+        self.roll = np.zeros(n)              # ATTITUDE, rad (right wing down > 0)
+        self.airspeed = np.full(n, np.nan)   # VFR_HUD, u/s (NaN: not heard yet)
         self.pos_t = np.full(n, -np.inf)     # vehicle time of the sample, s
         self.pos_wall = np.full(n, -np.inf)
         self.hb_wall = np.full(n, -np.inf)
@@ -78,6 +84,10 @@ class Fleet:
             self.pos_wall[i] = wall
             if tb > self.clock:
                 self.clock = tb
+        elif t == ATTITUDE:
+            self.roll[i] = m.roll
+        elif t == VFR_HUD:
+            self.airspeed[i] = m.airspeed / self.geo.mpu
         elif t == HEARTBEAT:
             if m.type in (6, 27):  # GCS / ADSB: not a vehicle
                 return
@@ -126,6 +136,18 @@ class Fleet:
 
     def ages(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return t - self.pos_t, t - self.tgt_t
+
+    def fill_kin(self, kin: np.ndarray, setpoints: np.ndarray) -> None:
+        """The shield's view of each vehicle (``sim/shield.py`` ``KN_*``): ground velocity,
+        airspeed (its groundspeed until VFR_HUD is heard), bank, and the setpoint it flies
+        now (``setpoints[n, ≥2]``, heading and speed as last sent)."""
+        for i in range(self.n):
+            k = kin[i]
+            k[KN_VX], k[KN_VY] = self.vel[i]
+            a = self.airspeed[i]
+            k[KN_VAIR] = a if math.isfinite(a) and a > 0.0 else self.pos[i, 4]
+            k[KN_PHI] = self.roll[i]
+            k[KN_PSI_SP], k[KN_V_SP] = setpoints[i, 0], setpoints[i, 1]
 
     def fill(self, t: float, uav: np.ndarray, uav_ok: np.ndarray, tgt: np.ndarray,
              tgt_ok: np.ndarray) -> None:

@@ -12,9 +12,10 @@ SCENARIO_RESET = mav.MAV_CMD_USER_1
 LOCKSTEP = mav.MAV_CMD_USER_2
 
 
-def reset_scenario(cmd: Commander, scenario: tuple[int, int, int]) -> None:
+def reset_scenario(cmd: Commander, scenario: tuple[int, int, int]) -> bool:
     """Re-draw the world as episode i of the ``eval`` set and re-spawn the vehicles (one
-    command to vehicle 1; the world is shared)."""
+    command to vehicle 1; the world is shared); → the SITL flies the env twin (its ACK's
+    result_param2 is 1), not the realistic vehicle."""
     i, of, seed = scenario
     what = (f"the scenario reset for episode {i} (MAV_CMD_USER_1, a `uavbridge sitl` command; "
             f"a real autopilot flies one episode per fly run, without --seed)")
@@ -24,6 +25,7 @@ def reset_scenario(cmd: Commander, scenario: tuple[int, int, int]) -> None:
         raise FlightError(f"vehicle 1 did not answer {what}") from None
     if r != mav.MAV_RESULT_ACCEPTED:
         raise FlightError(f"vehicle 1 answered {result_name(r)} to {what}")
+    return cmd.fleet.ack_param2.get((0, SCENARIO_RESET), 0) == 1
 
 
 class Lockstep:

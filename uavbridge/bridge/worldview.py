@@ -12,7 +12,7 @@ import numpy as np
 from uavbridge.mission import Mission
 from uavbridge.sim import kernels
 from uavbridge.sim.params import pack
-from uavbridge.sim.shield import shield_batch
+from uavbridge.sim.shield import KN_DIM, ideal_model, realistic_model, shield_batch
 from uavbridge.sim.world import formation_holds, hazards
 
 
@@ -31,9 +31,16 @@ class WorldView:
         self.d_uu, self.g_uo = sc.d_uu[0], sc.g_uo[0]
         self.collided, self.outside = sc.collided[0], sc.outside[0]
         self.obs, self.force = self._out.obs[0], self._out.force[0]
+        self.kin = np.zeros((N, KN_DIM))
+        self.sq, self.sk = ideal_model()
         o = self._out
         self.shield_active, self.shield_dpsi, self.shield_dv = (
             o.shield_active[0], o.shield_dpsi[0], o.shield_dv[0])
+
+    def set_vehicle_model(self, profile: str | None) -> None:
+        """What the shield predicts: the realistic vehicle of an ArduPilot / PX4 ``profile``
+        (it reads :attr:`kin`, ``Fleet.fill_kin``), or the env's ideal step (``None``)."""
+        self.sq, self.sk = ideal_model() if profile is None else realistic_model(self.mission, profile)
 
     def new_episode(self) -> None:
         """Forget the field's last allocation (its hysteresis), as the env does at a reset."""
@@ -68,9 +75,9 @@ class WorldView:
         """The env's safety shield on this world: filter ``cmd[N, 2]`` (heading rad, speed
         u/s) in place, each UAV's state ``age[N]`` s old; → ``shield_active[N]``
         (``shield_dpsi`` / ``shield_dv`` hold how much)."""
-        shield_batch(self.uav, self.uav_ok, np.maximum(age, 0.0), self.obst, self.obst_ok,
-                     self.pk.P, self.pk.uav_lim, cmd, self.shield_active, self.shield_dpsi,
-                     self.shield_dv)
+        shield_batch(self.uav, self.kin, self.uav_ok, np.maximum(age, 0.0), self.obst,
+                     self.obst_ok, self.pk.P, self.pk.uav_lim, self.sq, self.sk, cmd,
+                     self.shield_active, self.shield_dpsi, self.shield_dv)
         return self.shield_active
 
     def min_separation(self) -> tuple[float, float]:

@@ -291,7 +291,9 @@ def _whole(x: float, lo: float) -> int | None:
 
 def _scenario_reset(ctx, i, c, addr):
     """param1 episode i (≥ 0), param2 the set's size (≥ i+1; 0/NaN: i+1), param3 the seed
-    (NaN: ``--seed``): the world of ``eval --episodes <param2> --seed <param3>``'s episode i."""
+    (NaN: ``--seed``): the world of ``eval --episodes <param2> --seed <param3>``'s episode i.
+    The ACK's result_param2 says which vehicle flies it: 1 the env twin, 0 the realistic one
+    (the bridge's shield predicts that one)."""
     ep = _whole(c.p[0], 0)
     of = ep + 1 if ep is not None and (not math.isfinite(c.p[1]) or c.p[1] == 0) else _whole(c.p[1], 1)
     seed = None if not math.isfinite(c.p[2]) else _whole(c.p[2], 0)
@@ -300,6 +302,7 @@ def _scenario_reset(ctx, i, c, addr):
                         "param2 episodes > param1, param3 seed must be whole numbers ≥ 0")
         return DENIED
     ctx.control.reset_episode(ep, of, seed)
+    c.result_param2 = int(ctx.control.flies_env_step())
     return ACCEPTED
 
 

@@ -165,6 +165,10 @@ class Sitl:
         ap.set_mode(Mode.LOITER, s)
 
     # -- scenario control (SITL only: MAV_CMD_USER_1, docs/sitl.md) ----------------------
+    def flies_env_step(self) -> bool:
+        """The env twin (``--fidelity env``), not the realistic vehicle."""
+        return not self.phys.real
+
     def reset_episode(self, episode: int, of: int, seed: int | None = None,
                       freeze_s: float = FREEZE_S) -> None:
         """Re-draw the world as episode ``episode`` of ``eval --episodes of --seed seed``
