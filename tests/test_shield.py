@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from uavbridge.mission import load_mission
-from uavbridge.sim.params import P_SHIELD, P_UAV_R, P_XMAX, pack
+from uavbridge.sim.params import P_SH_HORIZON, P_SHIELD, P_UAV_R, P_XMAX, pack
 from uavbridge.sim.rollout import evaluate, random_policy
 from uavbridge.sim.shield import KN_DIM, ideal_model, shield_batch
 from uavbridge.sim.vehicle import L_VMAX, S_PSI, S_V, S_X, S_Y, STATE_DIM, step_one
@@ -142,3 +142,61 @@ def test_cli_bad_shield_value_is_one_line(capsys):
     assert main(["sim", "--episodes", "1", "--shield", "maybe"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--shield" in err[0]
+
+
+def _fly_realistic(wind_mps: float, turn_deg: float, seconds: float):
+    """One nominal realistic vehicle (sim/fleet.py at 50 Hz) in a steady west wind, told to
+    turn ``turn_deg`` from heading 0 at mid speed; → (its track every 0.1 s, the shield's
+    plan of the same command, flown from the vehicle's first state)."""
+    from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM
+    from uavbridge.sim.fleet import RealisticFleet
+    from uavbridge.sim.guidance import guided_law
+    from uavbridge.sim.realism_params import Q_WIND_DIR, Q_WIND_SPD
+    from uavbridge.sim.shield import (
+        KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, SHIELD_STEP_S, _plan, realistic_model,
+    )
+    mpu = M.world.metres_per_unit
+    fl = RealisticFleet(M, 1, nominal=True)
+    fl.lo[Q_WIND_SPD] = fl.hi[Q_WIND_SPD] = wind_mps / mpu
+    fl.lo[Q_WIND_DIR] = fl.hi[Q_WIND_DIR] = math.radians(270.0)  # from the west
+    v = 0.5 * (PK.uav_lim[L_VMAX] + PK.uav_lim[0])
+    fl.reset(np.array([[0.0, 0.0, M.world.altitude, 0.0, v]]))
+    s0 = fl.state[0].copy()
+    cmd = np.array([[math.radians(turn_deg), v, M.world.altitude]])
+    fl.law[0], fl.accel[0] = guided_law(M, "ardupilot")  # as the bridge's setpoint is flown
+    per = int(round(SHIELD_STEP_S / fl.h))
+    steps = int(round(seconds / SHIELD_STEP_S))
+    track = [s0[:2].copy()]
+    for _ in range(steps):
+        for _ in range(per):
+            fl.step(cmd)
+        track.append(fl.state[0, :2].copy())
+    sq, sk = realistic_model(M, "ardupilot", nominal=True)
+    kin = np.zeros((1, KN_DIM))
+    kin[0, KN_VX], kin[0, KN_VY], kin[0, KN_VAIR] = s0[A_VGX], s0[A_VGY], s0[S_V]
+    kin[0, KN_PHI], kin[0, KN_PSI_SP], kin[0, KN_V_SP] = s0[A_PHI], cmd[0, 0], v
+    plan = np.zeros((steps + 1, 2))
+    _plan(0, cmd[0, 0], v, s0[None, :STATE_DIM].copy(), kin, sq, sk, np.zeros(AF_DIM), plan)
+    return np.array(track), plan
+
+
+@pytest.mark.parametrize("wind", [0.0, 5.0])
+def test_realistic_plan_follows_the_realistic_vehicle(wind):
+    # the plan is the vehicle's own guidance and airframe at 10 Hz, in its own wind
+    # estimate: over the shield's horizon it stays within a metre of the 50 Hz flight,
+    # where the ideal step's turn would be tens of metres off
+    track, plan = _fly_realistic(wind, 90.0, PK.P[P_SH_HORIZON])
+    err_m = np.hypot(*(track - plan).T).max() * M.world.metres_per_unit
+    assert err_m < 1.0
+    moved_m = np.hypot(*(track[-1] - track[0])) * M.world.metres_per_unit
+    assert moved_m > 20.0  # it did fly somewhere
+
+
+def test_realistic_shield_ends_the_experts_collisions_on_the_realistic_vehicle():
+    # calm air, the airframe's response (roll lag, ArduPlane's heading controller): the
+    # apf expert collides often without the shield, and about never with it
+    from uavbridge.sim.rollout import apf_policy
+    off = evaluate(M, apf_policy, 20, seed=3, shield=False, nominal=True)
+    on = evaluate(M, apf_policy, 20, seed=3, shield=True, nominal=True)
+    assert off.collision_rate >= 0.2
+    assert on.collision_rate <= 0.25 * off.collision_rate

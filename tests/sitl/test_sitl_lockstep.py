@@ -130,3 +130,17 @@ def test_scenario_reset_recharges_the_battery_and_clears_failsafes():
         assert not ap.battery_low() and ap.mode is Mode.LOITER
     finally:
         sitl.close()
+
+
+def test_scenario_reset_ack_says_which_vehicle_flies():
+    # the bridge's shield predicts the vehicle the SITL flies: result_param2 1 = the env twin
+    for fidelity, twin in (("env", 1), ("real", 0)):
+        sitl = _sitl(fidelity=fidelity)
+        try:
+            m = mav.MAVLink_command_long_message(1, 1, commands.SCENARIO_RESET, 0, 2, 5, 7,
+                                                 0, 0, 0, 0)
+            c = commands.Cmd(m, False, sitl.ctx)
+            assert commands.handle(sitl.ctx, 0, c, None) == commands.ACCEPTED
+            assert c.result_param2 == twin
+        finally:
+            sitl.close()
