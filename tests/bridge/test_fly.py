@@ -95,9 +95,11 @@ def test_demo_reports_the_realistic_sitl(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     rc = main(["demo", "--json", "--fidelity", "real", "--speedup", "50"])
     rep = json.loads(capsys.readouterr().out)
-    w = rep["sitl"]["weather"]  # the mission's weather, drawn for the episode
-    assert rep["sitl"]["fidelity"] == "real" and (w == "calm air" or w.startswith("wind "))
+    # calm air unless --wind / --gusts: the shipped policies were trained for none
+    assert rep["sitl"]["fidelity"] == "real" and rep["sitl"]["weather"] == "calm air"
     assert rc == (0 if rep["success"] else 1) and rep["steps"] >= 1
+    assert main(["demo", "--fidelity", "env", "--wind", "3"]) == 2
+    assert "--fidelity real" in capsys.readouterr().err
 
 
 def test_checkpoint_policy_flies(sitl_env):

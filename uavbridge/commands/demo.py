@@ -2,10 +2,12 @@
 policy at a speedup, write flight.mcap and flight.png, print the report (with the SITL's
 fidelity and weather); exit 0 on success.
 
-``--fidelity env`` (the default until policies trained for a real autopilot ship) flies
-the env's own step; ``--fidelity real`` the realistic SITL in the mission's weather (wind
-and gusts drawn for the episode): ArduPlane's guided-heading controller, roll and airspeed
-lags, GPS latency (docs/sitl.md "Reality gap")."""
+``--fidelity env`` (the default while the shipped policies, trained on the ideal step,
+do not finish s4 on the realistic vehicle: policies/README.md "In the realistic world")
+flies the env's own step, the deterministic twin of ``eval``. ``--fidelity real`` flies
+the realistic SITL: ArduPlane's guided-heading controller, roll and airspeed lags, GPS
+latency and noise (docs/sitl.md "Reality gap"), in calm air unless ``--wind`` /
+``--gusts`` say otherwise."""
 
 from __future__ import annotations
 
@@ -23,8 +25,10 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--log", default="flight.mcap")
     p.add_argument("--png", default="flight.png")
     p.add_argument("--fidelity", default="env", choices=["env", "real"],
-                   help="env: the env's step (default); real: the realistic SITL in the "
-                   "mission's weather")
+                   help="env: the env's step (default); real: the realistic SITL")
+    p.add_argument("--wind", type=float, default=0.0, help="m/s, with --fidelity real (default calm)")
+    p.add_argument("--wind-dir", type=float, default=270.0, help="deg, where it blows from")
+    p.add_argument("--gusts", type=float, default=0.0, help="m/s, Dryden gust intensity")
     p.add_argument("--json", action="store_true")
     p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the flight live over the Foxglove WebSocket protocol (as fly)")
@@ -47,9 +51,14 @@ def run(args: argparse.Namespace) -> int:
     policy = args.policy
     if policy is None:
         policy, note = default_policy(mission)
+    weather = {}
+    if args.fidelity == "real":
+        weather = dict(wind=args.wind, wind_dir=args.wind_dir, gusts=args.gusts)
+    elif args.wind or args.gusts:
+        raise UserError("--wind / --gusts need --fidelity real (the env twin flies in calm air)")
     st = SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
                     speedup=args.speedup, seed=args.seed, handshake_speedup=1.0,
-                    fidelity=args.fidelity)
+                    fidelity=args.fidelity, **weather)
     # The SITL's scenario reset starts the episode at the env's own initial state (episode
     # 0 of `eval --seed S`) and holds the world until every vehicle is handed over; without
     # it the first vehicles airborne fly on while the others arm and take off.
