@@ -29,6 +29,7 @@ import torch
 from torch import nn
 
 from uavbridge.errors import UserError
+from uavbridge.policies.checkpoint import load_policy
 from uavbridge.policies.critics import critic_input, cyclic_perm, soft_update
 from uavbridge.policies.learner import (
     RESUME_SAME, OffPolicyArgs, env_step_and_learn, env_world, start_or_resume,
@@ -121,6 +122,9 @@ class Args(OffPolicyArgs):
     """DDP: EMA rate applied to β itself"""
     scale_ema: float = 0.01
     """EMA rate of the per-critic action-gradient norms n₁, n₂ that equalize their scale"""
+    init_actor: str | None = None
+    """a policy checkpoint (of this mission, same actor sizes and frame) whose actor starts
+    the actor and its target (fine-tuning in another world); the critics start fresh"""
 
     def check(self) -> None:
         self.beta_value()
@@ -266,6 +270,13 @@ def train(args: Args, log=print) -> dict:
     use_c1 = beta_fixed is None or beta_fixed > 0
 
     actor = actor_net(args.actor_hidden, args.actor_frame).to(dev)
+    if args.init_actor and not args.resume:
+        init, meta = load_policy(args.init_actor, mission)
+        if meta["actor_layers"][1:-1] != list(args.actor_hidden) or meta.get(
+                "actor_frame", "world") != args.actor_frame:
+            raise UserError(f"{args.init_actor}: its actor ({meta['actor_layers']}, "
+                            f"{meta.get('actor_frame', 'world')} frame) is not this run's")
+        actor.load_state_dict(init.state_dict())
     actor_t = actor_net(args.actor_hidden, args.actor_frame).to(dev)
     actor_t.load_state_dict(actor.state_dict())
     c_in = OBS_DIM + S + 2 * N
