@@ -4,13 +4,16 @@
     .venv/bin/python bench/sitl_scale.py --seconds 10 --ns 100 200 300
     .venv/bin/python bench/sitl_scale.py --only speedup
     .venv/bin/python bench/sitl_scale.py --fidelity env       # the env-step twin
+    .venv/bin/python bench/sitl_scale.py --model jsbsim --only realtime --ns 50 64 --seconds 20
 
-Real time: N vehicles, GLOBAL_POSITION_INT + ATTITUDE at 10 Hz each (plus the default
+Real time: N vehicles airborne (``start="air"``: every one flies its physics each tick),
+GLOBAL_POSITION_INT + ATTITUDE at 10 Hz each (plus the default
 1–2 Hz streams and the target feed), every vehicle streaming to a GCS port drained by a
 separate sink process; pass if sim time / wall time ≥ 0.99 over the window.
 Speedup: N=6 asked to run at --max-speedup; the achieved sim/wall ratio is the highest
 sustained speedup. CPU % is the SITL process's user+system time over wall time (100 % =
-one core); the sink's CPU is reported separately.
+one core); the sink's CPU is reported separately. ``--model jsbsim``: the 6-DOF airframe
+(one ``FGFDMExec`` per vehicle at 100 Hz) on its mission variant (``s4_aerosonde``).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import subprocess
 import sys
 import time
 
+from uavbridge.mission import MISSIONS_DIR
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.server import Sitl
 
@@ -41,19 +45,23 @@ print(n, r.ru_utime + r.ru_stime, flush=True)
 """
 
 
+# the airframe's 20–30 m/s envelope
+MODEL_MISSION = {"jsbsim": {"mission": str(MISSIONS_DIR / "variants" / "s4_aerosonde.yaml")}}
+
+
 def _cpu() -> float:
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
 
 
 def run_one(n: int, speedup: float, seconds: float, warm: float = 2.0,
-            fidelity: str = "real") -> dict:
+            fidelity: str = "real", model: str = "kinematic") -> dict:
     sink = subprocess.Popen([sys.executable, "-c", _SINK], stdout=subprocess.PIPE, text=True)
     try:
         port = int(sink.stdout.readline())
         sitl = Sitl(SitlOptions(n=n, speedup=speedup, gcs_port=port, api_port_base=0,
-                                local_port_base=0, tracker_port=0, quiet=True,
-                                fidelity=fidelity))
+                                local_port_base=0, tracker_port=0, quiet=True, start="air",
+                                fidelity=fidelity, model=model, **MODEL_MISSION.get(model, {})))
         sitl.open()
         try:
             sitl.run(max_sim_s=warm * speedup)  # compile, settle
@@ -84,14 +92,15 @@ def main() -> None:
     ap.add_argument("--max-speedup", type=float, default=400.0)
     ap.add_argument("--only", choices=["realtime", "speedup"])
     ap.add_argument("--fidelity", default="real", choices=["real", "env"])
+    ap.add_argument("--model", default="kinematic", choices=["kinematic", "jsbsim"])
     a = ap.parse_args()
     print(f"# {os.cpu_count()} CPUs · load average {os.getloadavg()[0]:.2f} at start · window "
-          f"{a.seconds:g} s · fidelity {a.fidelity}")
+          f"{a.seconds:g} s · fidelity {a.fidelity} · model {a.model}")
     if a.only != "speedup":
         print("# real time, 10 Hz position + attitude per vehicle")
         best = 0
         for n in a.ns:
-            r = run_one(n, 1.0, a.seconds, fidelity=a.fidelity)
+            r = run_one(n, 1.0, a.seconds, fidelity=a.fidelity, model=a.model)
             ok = r["rtf"] >= 0.99
             best = n if ok else best
             print(f"N={n:4d}  sim/wall={r['rtf']:.3f}  {'PASS' if ok else 'FAIL'}  cpu={r['cpu_pct']:.0f}%"
@@ -99,10 +108,10 @@ def main() -> None:
                   f"  lag_resets={r['lag_resets']}", flush=True)
         print(f"largest N in real time: {best}")
     if a.only != "realtime":
-        r = run_one(6, a.max_speedup, a.seconds, fidelity=a.fidelity)
+        r = run_one(6, a.max_speedup, a.seconds, fidelity=a.fidelity, model=a.model)
         print(f"# N=6 asked {a.max_speedup:g}×: achieved {r['rtf']:.1f}× sim/wall, cpu={r['cpu_pct']:.0f}%,"
               f" tx={r['tx_per_s']:.0f} msg/s")
-        r50 = run_one(6, 50.0, min(a.seconds, 20.0), fidelity=a.fidelity)
+        r50 = run_one(6, 50.0, min(a.seconds, 20.0), fidelity=a.fidelity, model=a.model)
         print(f"# N=6 at 50×: sim/wall={r50['rtf'] / 50:.3f} of asked, cpu={r50['cpu_pct']:.0f}%")
 
 

@@ -99,8 +99,7 @@ def test_safe_command_passes_unchanged():
 
 
 def test_shield_lowers_random_policy_crashes_in_the_env():
-    # the ideal step, which the shield predicts; on the realistic vehicle its turn model is
-    # too quick (docs/design.md, "Safety shield")
+    # the ideal step, which the shield's ideal-turn model predicts
     off = evaluate(M, random_policy(0), 64, seed=3, shield=False, fidelity="env")
     on = evaluate(M, random_policy(0), 64, seed=3, shield=True, fidelity="env")
     assert not off.shield and off.shield_rate == 0.0 and off.shield_dpsi_deg is None
