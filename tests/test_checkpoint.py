@@ -8,7 +8,7 @@ import torch
 
 from mcddpg_args import small_args
 from uavbridge.cli import main
-from uavbridge.errors import CheckpointError
+from uavbridge.errors import CheckpointError, UserError
 from uavbridge.mission import load_mission, parse_mission, resolve_mission_path
 from uavbridge.policies.checkpoint import FORMAT, load_policy, read_checkpoint
 from uavbridge.policies.mcddpg import train
@@ -254,3 +254,16 @@ def test_shipped_policy_flies_its_packaged_mission(name):
     from uavbridge.policies.checkpoint import POLICIES_DIR
     actor, meta = load_policy(POLICIES_DIR / f"{name}.pt", load_mission(name))
     assert meta["mission"] == name
+
+
+def test_init_actor_starts_training_from_a_policy(tmp_path, ckpt):
+    # no update before learning_starts: the resume state's actor is the checkpoint's
+    a = small_args(tmp_path, env_steps=48, learning_starts=10_000, init_actor=str(ckpt),
+                   fidelity="env")
+    train(a)
+    got = torch.load(tmp_path / "run" / "resume.pt", weights_only=True)["actor"]
+    want = read_checkpoint(ckpt)["actor"]
+    assert all(torch.equal(got[k], want[k]) for k in want)
+    bad = small_args(tmp_path / "b", env_steps=48, init_actor=str(ckpt), actor_hidden=[16, 16])
+    with pytest.raises(UserError, match="not this run's"):
+        train(bad)
