@@ -33,14 +33,15 @@ GUSTS = 1.5  # m/s, Dryden σ_u = σ_v: between MIL-F-8785C's light (1.2) and mo
 
 CONDITIONS: dict[str, tuple[str, dict]] = {
     "env-twin": ("env-step twin (`--fidelity env`)", {"fidelity": "env"}),
-    "real-calm": ("realistic kinematic, calm", {"fidelity": "real"}),
+    "real-calm": ("realistic kinematic, calm", {"fidelity": "real", "wind": 0.0, "gusts": 0.0}),
     "real-wind3": (f"realistic kinematic, 3 m/s + {GUSTS:g} m/s gusts",
                    {"fidelity": "real", "wind": 3.0, "gusts": GUSTS}),
     "real-wind6": (f"realistic kinematic, 6 m/s + {GUSTS:g} m/s gusts",
                    {"fidelity": "real", "wind": 6.0, "gusts": GUSTS}),
-    "jsbsim-calm": ("JSBSim Aerosonde, calm", {"fidelity": "real", "model": "jsbsim"}),
+    "jsbsim-calm": ("JSBSim Aerosonde, calm", {"fidelity": "real", "model": "jsbsim",
+                                               "wind": 0.0, "gusts": 0.0}),
     "jsbsim-wind5": ("JSBSim Aerosonde, steady 5 m/s", {"fidelity": "real", "model": "jsbsim",
-                                                       "wind": 5.0}),
+                                                       "wind": 5.0, "gusts": 0.0}),
 }
 
 

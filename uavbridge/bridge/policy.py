@@ -49,10 +49,12 @@ def critic2(force: np.ndarray, action: np.ndarray, eps: float = 1e-6) -> np.ndar
     return -fn * (1.0 - (f * a).sum(-1) / (fn * an + eps))
 
 
-def default_policy(mission: Mission) -> tuple[str, str | None]:
-    """The shipped policy of a mission, or ``apf`` with the reason when none is shipped."""
+def default_policy(mission: Mission, realistic: bool = False) -> tuple[str, str | None]:
+    """The shipped policy of a mission — for the ``realistic`` vehicle its ``<name>_real.pt``
+    where one is shipped — or ``apf`` with the reason when none is."""
     from uavbridge.policies.checkpoint import resolve_policy_path
-    p = resolve_policy_path(f"{mission.name}.pt")
-    if Path(p).is_file():
-        return str(p), None
+    for name in ([f"{mission.name}_real.pt"] if realistic else []) + [f"{mission.name}.pt"]:
+        p = resolve_policy_path(name)
+        if Path(p).is_file():
+            return str(p), None
     return "apf", f"no trained {mission.name}.pt is shipped yet; flying the apf expert"

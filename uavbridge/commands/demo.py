@@ -18,7 +18,8 @@ import json
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="SITL + fly + log + picture, in one command", description=__doc__)
     p.add_argument("--mission", default="s4")
-    p.add_argument("--policy", default=None, help="default: the shipped <mission>.pt, else apf")
+    p.add_argument("--policy", default=None, help="default: the shipped <mission>.pt (with "
+                   "--fidelity real its <mission>_real.pt if shipped), else apf")
     p.add_argument("--profile", default="ardupilot", choices=["ardupilot", "px4"])
     p.add_argument("--speedup", type=float, default=20.0)
     p.add_argument("--seed", type=int, default=None, help="world seed (default: the mission's)")
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     note = None
     policy = args.policy
     if policy is None:
-        policy, note = default_policy(mission)
+        policy, note = default_policy(mission, realistic=args.fidelity == "real")
     weather = {}
     if args.fidelity == "real":
         weather = dict(wind=args.wind, wind_dir=args.wind_dir, gusts=args.gusts)

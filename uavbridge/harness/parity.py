@@ -71,7 +71,7 @@ def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,
 
 
 def env_outcomes(mission, policy: str, episodes: int, seed: int,
-                 strict_mission: bool = True) -> list[str]:
+                 strict_mission: bool = True, fidelity: str = "env") -> list[str]:
     """Per-episode outcomes of ``eval --episodes N --seed S`` (N ≤ 1024: episode i = env i)."""
     import numpy as np
 
@@ -80,7 +80,7 @@ def env_outcomes(mission, policy: str, episodes: int, seed: int,
     if episodes > MAX_ENVS:
         raise ValueError(f"per-episode outcomes need episodes ≤ {MAX_ENVS}")
     env = UavEnv(mission, num_envs=episodes, seed=seed, with_force=policy == "apf",
-                 fidelity="env")  # the env twin's world
+                 fidelity=fidelity)
     act = env_policy(mission, policy, strict_mission)
     out: list[str | None] = [None] * episodes
     while any(o is None for o in out):
@@ -99,6 +99,7 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     vs ``eval --episodes N --seed S``: the same episode set, summary figures compared.
     ``sitl``: further :class:`SitlOptions` (default the env twin, ``fidelity="env"``);
     ``any_mission``: fly a checkpoint on a mission other than its own (both sides)."""
+    from uavbridge.sitl.physics import with_wind
     from uavbridge.sitl.thread import SitlThread
     from uavbridge.commands.fly import fly
     from uavbridge.sim.rollout import evaluate
@@ -106,8 +107,9 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     m = load_mission(mission_name)
     strict = not any_mission
     sitl = {"fidelity": "env", **(sitl or {})}
-    e = evaluate(m, env_policy(m, policy, strict), episodes, seed,
-                 fidelity=sitl["fidelity"])  # the vehicle the SITL flies
+    # the vehicle and the weather the SITL flies (its --wind / --gusts fix the mission's)
+    em = with_wind(m, sitl.get("wind"), sitl.get("wind_dir"), sitl.get("gusts"))
+    e = evaluate(em, env_policy(m, policy, strict), episodes, seed, fidelity=sitl["fidelity"])
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
                     seed=seed, start="air", handshake_speedup=1.0, **sitl)
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
@@ -117,7 +119,8 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     wall0 = time.monotonic()
     f = fly(fa, policy, vehicles=st)["summary"]
     wall, sim_s = time.monotonic() - wall0, st.sitl.clock.sim_time
-    eo = env_outcomes(m, policy, episodes, seed, strict) if episodes <= 1024 else None
+    eo = (env_outcomes(em, policy, episodes, seed, strict, sitl["fidelity"])
+          if episodes <= 1024 else None)
     return {"mission": mission_name, "policy": policy, "episodes": episodes, "seed": seed,
             "speedup": speedup, "eval_success": e.success_rate, "fly_success": f["success_rate"],
             "gap_points": round(100 * (f["success_rate"] - e.success_rate), 1),
