@@ -88,7 +88,7 @@ class UavEnv:
 
     def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
         """Start new episodes in the envs where ``mask`` [E] is true (all if None)."""
-        mask = np.ones(self.num_envs, bool) if mask is None else np.asarray(mask, bool)
+        mask = np.ones(self.num_envs, bool) if mask is None else np.ascontiguousarray(mask, bool)
         if mask.shape != (self.num_envs,):
             raise ValueError(f"mask must have shape ({self.num_envs},), got {mask.shape}")
         prev, out = self._bufs[self._cur], self._next()
@@ -98,7 +98,9 @@ class UavEnv:
         return out.obs
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-        a = np.asarray(actions, dtype=np.float32)
+        # C-contiguous float32, as the kernels were compiled for: a strided view (a torch
+        # slice's .numpy()) would compile a new specialization, minutes at first use
+        a = np.ascontiguousarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, self.num_uavs, ACTION_DIM):
             raise ValueError(f"actions must have shape {(self.num_envs, self.num_uavs, ACTION_DIM)}"
                              f", got {a.shape}")
