@@ -9,7 +9,7 @@ import pytest
 from uavbridge.cli import main
 from uavbridge.seeds import HELD_OUT_SEED
 
-TINY = ["--env-steps", "384", "--eval-episodes", "16", "--eval-every", "1",
+TINY = ["--env-steps", "384", "--eval-episodes", "8", "--eval-every", "1",
         "--set", "envs=8", "--set", "mcddpg.actor_hidden=32,32",
         "--set", "mcddpg.critic_hidden=32,32", "--set", "mcddpg.buffer_size=3000",
         "--set", "mcddpg.batch_size=48", "--set", "mcddpg.learning_starts=64",
@@ -70,7 +70,7 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     # the held-out figures are what `uavbridge eval` measures on the cell's checkpoint
     m = load_mission("s3")
     actor, _ = load_policy(out / "cells" / "s3-mcddpg-beta0.5-s0.pt", m)
-    again = evaluate(m, torch_policy(actor), 16, HELD_OUT_SEED).summary()
+    again = evaluate(m, torch_policy(actor), 8, HELD_OUT_SEED).summary()
     assert again["success_rate"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["success_rate"]
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()

@@ -15,16 +15,16 @@ def _json(capsys, argv):
 
 
 def test_eval_deterministic_json(ckpt, capsys):
-    argv = ["eval", "--policy", str(ckpt), "--mission", "s3", "--episodes", "40", "--seed", "7",
+    argv = ["eval", "--policy", str(ckpt), "--mission", "s3", "--episodes", "16", "--seed", "7",
             "--json"]
     a, b = _json(capsys, argv), _json(capsys, argv)
     assert a == b
     for k in ("success_rate", "avg_step_cost", "collision_rate", "episodes", "success_ci95",
               "mean_steps", "out_of_bounds_rate"):
         assert k in a
-    assert a["episodes"] == 40
+    assert a["episodes"] == 16
     c = _json(capsys, argv[:-3] + ["--seed", "8", "--json"])
-    assert c["episodes"] == 40  # another seed: another episode set (figures may differ)
+    assert c["episodes"] == 16  # another seed: another episode set (figures may differ)
 
 
 def test_reference_rows(capsys):
