@@ -34,10 +34,12 @@ def test_sim_json_is_one_object():
     assert d["episodes"] == 5 and d["success_rate"] == 0.0 and d["collision_rate"] >= 0
 
 
-def test_sim_json_deterministic():
+def test_sim_json_deterministic(capsys):
+    from uavbridge.cli import main
+    # two processes: this one and a fresh one
     a = run("sim", "--mission", "s3", "--episodes", "6", "--seed", "4", "--json").stdout
-    b = run("sim", "--mission", "s3", "--episodes", "6", "--seed", "4", "--json").stdout
-    assert a == b
+    assert main(["sim", "--mission", "s3", "--episodes", "6", "--seed", "4", "--json"]) == 0
+    assert capsys.readouterr().out == a
 
 
 def test_user_errors_exit_2_without_traceback(tmp_path, capsys):

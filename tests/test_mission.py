@@ -1,5 +1,3 @@
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -80,10 +78,12 @@ def test_missing_file_lists_packaged_missions():
 
 
 @pytest.mark.parametrize("path", BAD[:3], ids=[p.stem for p in BAD[:3]])
-def test_cli_bad_mission_is_one_line_exit_2(path):
-    r = subprocess.run([sys.executable, "-m", "uavbridge.cli", "sim", "--mission", str(path),
-                        "--episodes", "1"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2
-    assert "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
-    assert str(path) in r.stderr
+def test_cli_bad_mission_is_one_line_exit_2(path, capsys):
+    # in this process (main() is all the console script runs); tests/test_cli.py checks a
+    # real process's stderr for tracebacks
+    from uavbridge.cli import main
+    assert main(["sim", "--mission", str(path), "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert str(path) in err

@@ -228,9 +228,12 @@ def test_cli_train_mappo(tmp_path):
     assert json.loads((tmp_path / "run" / "args.json").read_text())["rollout"] == 16
 
 
-def test_cli_refuses_beta(tmp_path):
-    r = _cli(*CLI, "--out", str(tmp_path / "p.pt"), "--run-dir", str(tmp_path / "run"),
-             "--beta", "0.5")
-    assert r.returncode == 2
-    assert "Traceback" not in r.stderr and "--beta" in r.stderr
+def test_cli_refuses_beta(tmp_path, capsys):
+    from uavbridge.cli import main
+    # in this process: the refusal comes before any training
+    rc = main([*CLI, "--out", str(tmp_path / "p.pt"), "--run-dir", str(tmp_path / "run"),
+               "--beta", "0.5"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "Traceback" not in err and "--beta" in err
     assert not (tmp_path / "run").exists()

@@ -79,28 +79,29 @@ def test_json_report(sitl_env, capsys):
 
 
 def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
-    # the README's main job: the default s4 world, the shipped s4.pt, succeeds (exit 0) —
-    # lockstep makes it the same flight at any speedup and machine load (56 steps with the
-    # shipped s4.pt)
+    # the README's main job: s3 on the realistic SITL in calm air, the shipped s3.pt,
+    # succeeds (exit 0) — lockstep makes it the same flight at any speedup and machine load
+    # (98 steps)
     monkeypatch.chdir(tmp_path)
     rc = main(["demo", "--json"])
     rep = json.loads(capsys.readouterr().out)
-    assert rep["mission"] == "s4" and "s4.pt" in rep["policy"], rep["policy"]
+    assert rep["mission"] == "s3" and "s3.pt" in rep["policy"], rep["policy"]
     assert rc == 0 and rep["success"], (rep["outcome"], rep["steps"], rep["notes"])
-    assert rep["sitl"]["fidelity"] == "env"
+    assert rep["sitl"]["fidelity"] == "real" and rep["sitl"]["weather"] == "calm air"
+    assert not any("lockstep" in n for n in rep["notes"]), rep["notes"]
     assert (tmp_path / "flight.mcap").stat().st_size > 10_000
     assert (tmp_path / "flight.png").stat().st_size > 1000
     assert main(["replay", "flight.mcap", "--gif", "f.gif", "--frames", "8"]) == 0
     assert (tmp_path / "f.gif").stat().st_size > 1000
 
 
-def test_demo_reports_the_realistic_sitl(tmp_path, monkeypatch, capsys):
+def test_demo_env_twin_and_its_weather_options(tmp_path, monkeypatch, capsys):
+    # the env twin: s4 with the shipped s4.pt, the env's own step, succeeds (56 steps)
     monkeypatch.chdir(tmp_path)
-    rc = main(["demo", "--json", "--fidelity", "real", "--speedup", "50"])
+    rc = main(["demo", "--json", "--mission", "s4", "--fidelity", "env", "--speedup", "50"])
     rep = json.loads(capsys.readouterr().out)
-    # calm air unless --wind / --gusts: the shipped policies were trained for none
-    assert rep["sitl"]["fidelity"] == "real" and rep["sitl"]["weather"] == "calm air"
-    assert rc == (0 if rep["success"] else 1) and rep["steps"] >= 1
+    assert rep["sitl"]["fidelity"] == "env" and "s4.pt" in rep["policy"], rep
+    assert rc == 0 and rep["success"], (rep["outcome"], rep["steps"], rep["notes"])
     assert main(["demo", "--fidelity", "env", "--wind", "3"]) == 2
     assert "--fidelity real" in capsys.readouterr().err
 

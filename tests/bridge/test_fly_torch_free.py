@@ -30,7 +30,7 @@ def test_fly_onnx_from_a_venv_without_torch(tmp_path):
     export_onnx("s4.pt", onnx_path)
     n, api = 6, free_udp_port(6)
     sitl = subprocess.Popen(
-        [str(py), "-m", "uavbridge.cli", "sitl", "--n", str(n), "--mission", "s4", "--speedup", "10",
+        [str(py), "-m", "uavbridge.cli", "sitl", "--n", str(n), "--mission", "s4", "--speedup", "20",
          "--api-port-base", str(api), "--port-base", "0", "--gcs-port", "0", "--tracker-port", "0",
          "--quiet", "--duration", "3000"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path)

@@ -1,13 +1,14 @@
-"""``uavbridge demo``: start the SITL for s4 (6 vehicles) in-process, fly the shipped s4
-policy at a speedup, write flight.mcap and flight.png, print the report (with the SITL's
-fidelity and weather); exit 0 on success.
+"""``uavbridge demo``: start the SITL for a mission in-process (s3 by default: 3 vehicles,
+a moving target, obstacles), fly its shipped policy at a speedup, write flight.mcap and
+flight.png, print the report (with the SITL's fidelity and weather); exit 0 on success.
 
-``--fidelity env`` (the default while the shipped policies, trained on the ideal step,
-do not finish s4 on the realistic vehicle: policies/README.md "In the realistic world")
-flies the env's own step, the deterministic twin of ``eval``. ``--fidelity real`` flies
-the realistic SITL: ArduPlane's guided-heading controller, roll and airspeed lags, GPS
-latency and noise (docs/sitl.md "Reality gap"), in calm air unless ``--wind`` /
-``--gusts`` say otherwise."""
+``--fidelity real`` (the default) flies the realistic SITL: ArduPlane's guided-heading
+controller, roll and airspeed lags, GPS latency and noise (docs/sitl.md), in
+calm air unless ``--wind`` / ``--gusts`` say otherwise. The default mission is s3 because
+s3.pt finishes it there; the shipped s4 and s5 policies mostly time out on the realistic
+vehicle (policies/README.md "In the realistic world"). ``--fidelity env`` flies the env's
+own step, the deterministic twin of ``eval``. Either way the flight is lockstepped (the
+SITL's time stands at every decision), so it is the same flight at any speedup and load."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ import json
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="SITL + fly + log + picture, in one command", description=__doc__)
-    p.add_argument("--mission", default="s4")
+    p.add_argument("--mission", default="s3")
     p.add_argument("--policy", default=None, help="default: the shipped <mission>.pt (with "
                    "--fidelity real its <mission>_real.pt if shipped), else apf")
     p.add_argument("--profile", default="ardupilot", choices=["ardupilot", "px4"])
@@ -25,8 +26,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="world seed (default: the mission's)")
     p.add_argument("--log", default="flight.mcap")
     p.add_argument("--png", default="flight.png")
-    p.add_argument("--fidelity", default="env", choices=["env", "real"],
-                   help="env: the env's step (default); real: the realistic SITL")
+    p.add_argument("--fidelity", default="real", choices=["env", "real"],
+                   help="real: the realistic SITL (default); env: the env's step")
     p.add_argument("--wind", type=float, default=0.0, help="m/s, with --fidelity real (default calm)")
     p.add_argument("--wind-dir", type=float, default=270.0, help="deg, where it blows from")
     p.add_argument("--gusts", type=float, default=0.0, help="m/s, Dryden gust intensity")
