@@ -39,11 +39,15 @@ def test_unset_separation_leaves_the_hash_alone():
     # recorded the mission hash of that time, which must still match.
     import torch
 
+    from uavbridge.sitl.physics import with_wind
     for name in ("s1", "s2", "s3"):
         meta = torch.load(Path(__file__).parents[1] / "policies" / f"{name}.pt",
                           weights_only=True)["meta"]
         assert load_mission(name).targets.motion.separation is None
         assert meta["mission_hash"] == load_mission(name).legacy_content_hash, name
+        # and the same mission with weather (eval in the SITL's weather, reality_gap.py)
+        windy = with_wind(load_mission(name), 5.0, 90.0, 1.5)
+        assert meta["mission_hash"] == windy.legacy_content_hash, name
     text = (MISSIONS_DIR / "s4.yaml").read_text()
     assert "separation: 0.75" in text
     assert (parse_mission(text).content_hash

@@ -286,10 +286,13 @@ class Mission(_Strict):
 
     @property
     def legacy_content_hash(self) -> str:
-        """:attr:`content_hash` without the failure semantics: what a checkpoint written
-        before ``flight_hash`` existed recorded (the failure fields did not exist then
-        either; they are training-only, see :attr:`flight_hash`)."""
-        return self._hash(failure=False)
+        """:attr:`content_hash` without the failure semantics and the realism blocks: what
+        a checkpoint written before ``flight_hash`` existed recorded. Neither existed then;
+        the failure fields are training-only and the weather, response and sensors change
+        the world, not the actor's interface (see :attr:`flight_hash`), so such a
+        checkpoint flies a mission with a wind block as ``eval`` and ``bench/reality_gap.py``
+        give it."""
+        return self._hash(failure=False, realism=False)
 
     def _hash(self, exclude: set[str] | None = None, realism: bool = True,
               failure: bool = True) -> str:
