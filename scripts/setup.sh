@@ -21,8 +21,9 @@ pip install -q -e ".[test,sweep]"
 "$VENV/bin/python" -c "import MAVProxy" 2>/dev/null || pip install -q --no-deps "mavproxy==1.8.75"
 "$VENV/bin/python" -c "import serial" 2>/dev/null || pip install -q "pyserial>=3.5"
 "$VENV/bin/python" -c "import mavsdk" 2>/dev/null || pip install -q "mavsdk>=4.1,<5"
-# Compile the kernels once now (about 40 s of CPU), so the first run is quick; numba
-# caches them beside the sources. Each layer warms its own.
+# Compile the kernels once now (about 11 min on a 2-core machine: the realistic vehicle
+# and the safety shield are large), so the first run is quick; numba caches them beside
+# the sources. Each layer warms its own.
 "$VENV/bin/python" -m uavbridge.sim.warmup
 "$VENV/bin/python" -m uavbridge.sitl.warmup
 "$VENV/bin/python" -m uavbridge.bridge.warmup
