@@ -91,3 +91,11 @@ def test_cli_bad_mission_is_one_line_exit_2(path, capsys):
     assert "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
     assert str(path) in err
+
+
+def test_calm_variant_is_s4_in_calm_air():
+    # missions/variants/s4_calm.yaml: the world of `sitl --wind 0 --gusts 0`; an s4 policy's
+    v, s4 = load_mission(MISSIONS_DIR / "variants" / "s4_calm.yaml"), load_mission("s4")
+    assert v.flight_hash == s4.flight_hash and v.content_hash != s4.content_hash
+    assert v.world.wind.speed.max == 0.0 and v.world.wind.gusts.max == 0.0
+    assert v.sensors is None  # the sensors' and link's default ranges
