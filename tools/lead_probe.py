@@ -40,7 +40,10 @@ def expected_delays(m: Mission) -> tuple[float, float]:
 
 
 def lead(obs: np.ndarray, m: Mission, tau: float, tau_target: float) -> np.ndarray:
-    """``obs`` [..., OBS_DIM] led by ``tau`` (own state, neighbours) and ``tau_target``."""
+    """``obs`` [..., OBS_DIM] led by ``tau`` (own state, neighbours) and ``tau_target``;
+    no lead is ``obs`` itself (recomputed distances would differ in the last bit)."""
+    if tau == 0.0 and tau_target == 0.0:
+        return obs
     o = obs.copy()
     L, vmax = m.extent, m.uav.max_speed
     sp = o[..., 4] * vmax
