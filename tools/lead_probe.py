@@ -2,7 +2,7 @@
 observation would win back: the policy flies the observation led by ``τ`` seconds.
 
     .venv/bin/python tools/lead_probe.py --mission missions/variants/s4_calm.yaml \\
-        --policy s4_real.pt --episodes 200 --leads 0,0.3,0.45,0.6
+        --policy s4_real.pt --episodes 200 --leads 0,0.3,0.425,0.6
 
 A probe, not the product: the env and the bridge give the policy the sensed state, whose
 position is on average ``gps_lag + ½ fix period`` old when the decision is made, and whose
@@ -24,9 +24,17 @@ from uavbridge.mission_realism import Sensors
 from uavbridge.policies.registry import env_policy
 from uavbridge.seeds import HELD_OUT_SEED
 from uavbridge.sim.obs_spec import (
-    K_OBSTACLES, K_TARGETS, K_UAVS, OBS_OFF, OBS_W, TGT_OFF, TGT_W, UAV_OFF, UAV_W,
+    K_OBSTACLES, K_TARGETS, K_UAVS, OBS_OFF, OBS_W, OBSTACLE, OWN, OWN_OFF, TARGET, TGT_OFF,
+    TGT_W, UAV, UAV_OFF, UAV_W,
 )
 from uavbridge.sim.rollout import evaluate
+
+
+def _at(fields, off: int = 0) -> dict[str, int]:
+    return {f.name: off + i for i, f in enumerate(fields)}
+
+
+_O, _T, _U, _B = _at(OWN, OWN_OFF), _at(TARGET), _at(UAV), _at(OBSTACLE)
 
 
 def expected_delays(m: Mission) -> tuple[float, float]:
@@ -46,33 +54,34 @@ def lead(obs: np.ndarray, m: Mission, tau: float, tau_target: float) -> np.ndarr
         return obs
     o = obs.copy()
     L, vmax = m.extent, m.uav.max_speed
-    sp = o[..., 4] * vmax
-    sx, sy = o[..., 2] * sp * tau / L, o[..., 3] * sp * tau / L
-    o[..., 0] += sx
-    o[..., 1] += sy
-    o[..., 5] += sx
-    o[..., 6] -= sx
-    o[..., 7] += sy
-    o[..., 8] -= sy
-    for k in range(K_TARGETS):
-        b = TGT_OFF + k * TGT_W
-        p = o[..., b]
-        o[..., b + 1] += p * (o[..., b + 4] * vmax * tau_target / L - sx)
-        o[..., b + 2] += p * (o[..., b + 5] * vmax * tau_target / L - sy)
-        o[..., b + 3] = p * np.hypot(o[..., b + 1], o[..., b + 2])
-    for k in range(K_UAVS):  # both ends led: the offset moves by the relative velocity
-        b = UAV_OFF + k * UAV_W
-        p = o[..., b]
-        o[..., b + 1] += p * o[..., b + 4] * vmax * tau / L
-        o[..., b + 2] += p * o[..., b + 5] * vmax * tau / L
-        o[..., b + 3] = p * np.hypot(o[..., b + 1], o[..., b + 2])
-    for k in range(K_OBSTACLES):
-        b = OBS_OFF + k * OBS_W
-        p = o[..., b]
-        d0 = np.hypot(o[..., b + 1], o[..., b + 2])
-        o[..., b + 1] -= p * sx
-        o[..., b + 2] -= p * sy
-        o[..., b + 3] += p * (np.hypot(o[..., b + 1], o[..., b + 2]) - d0)
+    sp = o[..., _O["speed"]] * vmax
+    sx, sy = o[..., _O["cos_psi"]] * sp * tau / L, o[..., _O["sin_psi"]] * sp * tau / L
+    o[..., _O["x"]] += sx
+    o[..., _O["y"]] += sy
+    o[..., _O["wall_xmin"]] += sx
+    o[..., _O["wall_xmax"]] -= sx
+    o[..., _O["wall_ymin"]] += sy
+    o[..., _O["wall_ymax"]] -= sy
+    for b in range(TGT_OFF, TGT_OFF + K_TARGETS * TGT_W, TGT_W):
+        p = o[..., b + _T["present"]]
+        dx, dy = b + _T["dx"], b + _T["dy"]
+        o[..., dx] += p * (o[..., b + _T["vx"]] * vmax * tau_target / L - sx)
+        o[..., dy] += p * (o[..., b + _T["vy"]] * vmax * tau_target / L - sy)
+        o[..., b + _T["dist"]] = p * np.hypot(o[..., dx], o[..., dy])
+    for b in range(UAV_OFF, UAV_OFF + K_UAVS * UAV_W, UAV_W):
+        # both ends led: the offset moves by the relative velocity
+        p = o[..., b + _U["present"]]
+        dx, dy = b + _U["dx"], b + _U["dy"]
+        o[..., dx] += p * o[..., b + _U["dvx"]] * vmax * tau / L
+        o[..., dy] += p * o[..., b + _U["dvy"]] * vmax * tau / L
+        o[..., b + _U["dist"]] = p * np.hypot(o[..., dx], o[..., dy])
+    for b in range(OBS_OFF, OBS_OFF + K_OBSTACLES * OBS_W, OBS_W):
+        p = o[..., b + _B["present"]]
+        dx, dy = b + _B["dx"], b + _B["dy"]
+        d0 = np.hypot(o[..., dx], o[..., dy])
+        o[..., dx] -= p * sx
+        o[..., dy] -= p * sy
+        o[..., b + _B["gap"]] += p * (np.hypot(o[..., dx], o[..., dy]) - d0)
     return o
 
 
@@ -82,7 +91,7 @@ def main() -> None:
     ap.add_argument("--policy", default="s4_real.pt", help="a checkpoint")
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--seed", type=int, default=HELD_OUT_SEED)
-    ap.add_argument("--leads", default="0,0.3,0.45,0.6", help="own-state leads τ, seconds")
+    ap.add_argument("--leads", default="0,0.3,0.425,0.6", help="own-state leads τ, seconds")
     a = ap.parse_args()
     torch.set_num_threads(1)
     m = load_mission(a.mission)
