@@ -34,7 +34,8 @@ def set_threads(n: int) -> None:
 # -- arguments and the prologue ---------------------------------------------------------
 def env_world(args) -> dict:
     """The ``UavEnv`` / ``evaluate`` keywords of the world a run trains and evaluates in."""
-    return {"fidelity": args.fidelity, "nominal": args.nominal, "shield": args.shield}
+    return {"fidelity": args.fidelity, "nominal": args.nominal, "shield": args.shield,
+            "lead": args.lead}
 
 
 @dataclass
@@ -55,6 +56,9 @@ class LearnerArgs:
     per episode; ``sim/env_vehicle.py``) or ``env`` (the ideal step)"""
     nominal: bool = False
     """``real`` only: calm air and perfect sensing and link (the airframe's response stays)"""
+    lead: float | None = None
+    """seconds the observation is led over the sensor and link delays (``sim/obs_lead.py``);
+    ``None`` (``--lead auto``): the mission's expected delays on the realistic vehicle"""
     shield: bool = False
     """the safety shield (``sim/shield.py``) in the training envs; off: the shipped policies
     are trained without it and flown through it (``eval``, ``fly``)"""
@@ -211,10 +215,10 @@ def env_step_and_learn(run, args: OffPolicyArgs, env, buf: ReplayBuffer, obs: np
 
 
 # -- exact resume ---------------------------------------------------------------------------
-RESUME_SAME = ("mission", "seed", "envs", "fidelity", "nominal", "actor_hidden",
+RESUME_SAME = ("mission", "seed", "envs", "fidelity", "nominal", "lead", "actor_hidden",
                "critic_hidden", "buffer_size", "batch_size")
 """Arguments a resumed off-policy run must share with the run it continues."""
-BEFORE_FIELD = {"fidelity": "env", "nominal": False, "shield": False}
+BEFORE_FIELD = {"fidelity": "env", "nominal": False, "shield": False, "lead": 0.0}
 """What a run recorded before it had these fields flew (the ideal env step)."""
 
 

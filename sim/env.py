@@ -17,6 +17,9 @@ The safety shield (``sim/shield.py``, on unless ``shield=False``) filters every 
 before the vehicles move; ``info["shield_active"]`` [E, N] says which it changed this step,
 ``info["shield_dpsi"]`` / ``info["shield_dv"]`` [E, N] by how much (rad, u/s).
 
+On the realistic vehicle with sensor effects the observation is led over the expected
+delays (``sim/obs_lead.py``; ``lead=`` sets or turns it off), as the bridge leads its own.
+
 Returned arrays are the env's own buffers, double-buffered for speed: the result of one
 call stays valid through the next call and is overwritten by the one after. ``.copy()``
 what you keep longer (a replay buffer copies anyway).
@@ -31,7 +34,9 @@ from __future__ import annotations
 
 import numpy as np
 from uavbridge.sim import kernels
+from uavbridge.mission_realism import Sensors
 from uavbridge.sim.env_vehicle import FIDELITIES, alloc_real
+from uavbridge.sim.obs_lead import expected_lead, lead_observation
 from uavbridge.sim.obs_spec import OBS_DIM
 from uavbridge.sim.realism_params import PROFILES
 from uavbridge.sim.params import P_CX, P_CY, P_HOLD, P_L, P_UAV_VMAX, Packed, pack
@@ -41,15 +46,30 @@ from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
 from uavbridge.mission import Mission, load_mission
 
 
+def world_lead(mission: Mission, fidelity: str, nominal: bool,
+               lead: float | None = None) -> tuple[float, float]:
+    """(own, target) lead in seconds for this world: ``lead`` (own; targets by the
+    setpoint's share, at most ``lead``), or ``None`` for the mission's expected delays —
+    none on the ideal step or the nominal vehicle, which have no sensor or link delay."""
+    if fidelity != "real" or nominal:
+        auto = (0.0, 0.0)
+    else:
+        auto = expected_lead(mission.sensors or Sensors())
+    if lead is None:
+        return auto
+    return (float(lead), min(float(lead), auto[1]))
+
+
 class UavEnv:
     """See the module docstring. ``seed`` defaults to the mission's. ``with_force=True``
     also computes the potential-field force (Critic2, the apf expert); otherwise it stays
     zero and a step is about a third cheaper. ``shield=False`` turns the safety shield
-    (``sim/shield.py``) off."""
+    (``sim/shield.py``) off. ``lead``: seconds the own state is led by (``None``: the
+    mission's expected delays, 0 on the ideal step and ``nominal``; ``sim/obs_lead.py``)."""
 
     def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
                  with_force: bool = False, fidelity: str = "real", nominal: bool = False,
-                 profile: str = "ardupilot", shield: bool = True):
+                 profile: str = "ardupilot", shield: bool = True, lead: float | None = None):
         if num_envs < 1:
             raise ValueError(f"num_envs must be ≥ 1, got {num_envs}")
         if fidelity not in FIDELITIES:
@@ -74,6 +94,8 @@ class UavEnv:
         self.fidelity, self.nominal, self.profile = fidelity, nominal, profile
         self._real = alloc_real(self.mission, num_envs, pk.n_uavs, fidelity == "real", profile,
                                 nominal)
+        self.lead = world_lead(self.mission, fidelity, nominal, lead)
+        self._lead = (float(pk.P[P_L]), float(pk.P[P_UAV_VMAX]), *self.lead)
         self._cur = 0
         big = num_envs >= kernels.PARALLEL_MIN_ENVS
         self._reset_k = kernels.reset_parallel if big else kernels.reset_serial
@@ -95,6 +117,13 @@ class UavEnv:
         np.copyto(out.obs, prev.obs)
         np.copyto(out.force, prev.force)
         self._reset_k(mask, *self._args, out)
+        if self.lead != (0.0, 0.0):
+            if mask.all():
+                lead_observation(out.obs, *self._lead)
+            else:
+                sub = out.obs[mask]
+                lead_observation(sub, *self._lead)
+                out.obs[mask] = sub
         return out.obs
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -108,6 +137,12 @@ class UavEnv:
             raise ValueError("actions contain NaN or infinity")
         o = self._next()
         self._step_k(a, *self._args, o)
+        if self.lead != (0.0, 0.0):
+            lead_observation(o.obs, *self._lead)
+            if o.done.any():
+                sub = o.final_obs[o.done]
+                lead_observation(sub, *self._lead)
+                o.final_obs[o.done] = sub
         info = {"success": o.success, "collision": o.collision, "out_of_bounds": o.outside,
                 "truncated": o.truncated, "steps": o.ep_len, "force": o.force,
                 "final_obs": o.final_obs, "final_force": o.final_force,

@@ -6,7 +6,8 @@ sensor or link effect at a time, next to ``--nominal`` and to all of them togeth
 Rows (each in calm air; the roll time constant drawn from its range except in the first):
 nominal; no sensor or link effect (GPS at 50 Hz); GPS at the mission's rate; that plus GPS
 noise; plus GPS latency; plus setpoint delay and jitter; all of them (what ``sitl --wind 0
---gusts 0`` flies). Ranges are the mission's ``sensors:`` block (or its defaults).
+--gusts 0`` flies). Ranges are the mission's ``sensors:`` block (or its defaults). Each row's
+observation is led over that row's expected delays (``--lead auto``; ``off``: not led).
 """
 
 from __future__ import annotations
@@ -43,10 +44,11 @@ def main() -> None:
         print(f"| {label} | {r['success_rate']:.3f} | {r['collision_rate']:.3f} | "
               f"{r['timeout_rate']:.3f} | {cost} |", flush=True)
 
-    row("nominal (`--nominal`)", evaluate(m, fly, a.episodes, a.seed, nominal=True).summary())
+    row("nominal (`--nominal`)", evaluate(m, fly, a.episodes, a.seed, nominal=True,
+                                                  lead=a.lead).summary())
     for label, fields in rows:
         mv = m.model_copy(update={"sensors": Sensors(**{**d, **fields})})
-        row(label, evaluate(mv, fly, a.episodes, a.seed).summary())
+        row(label, evaluate(mv, fly, a.episodes, a.seed, lead=a.lead).summary())
 
 
 if __name__ == "__main__":

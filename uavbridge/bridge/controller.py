@@ -29,6 +29,7 @@ from uavbridge.bridge.worldview import WorldView
 from uavbridge.mavlink.geo import Geo
 from uavbridge.mavlink.modes import Mode, Profile
 from uavbridge.mission import Mission
+from uavbridge.sim.env import world_lead
 from uavbridge.sim.outcome import episode_outcome
 from uavbridge.sim.realism_params import lateral_accel_limit
 from uavbridge.sim.vehicle import S_X, pack_limits
@@ -55,6 +56,7 @@ class FlyOptions:
     scenario: tuple[int, int, int] | None = None  # (episode i, of, seed): SITL scenario reset
     lockstep: bool = True            # with a scenario: hold the SITL's time at every decision
     shield: bool = True              # the safety shield between policy and setpoints
+    lead: float | None = None        # s the observation is led by; None: as eval (obs_lead)
 
 
 class Flight:
@@ -235,6 +237,8 @@ class Flight:
         o = self.opt
         # the shield predicts the vehicle that flies: the env twin's step, else an autopilot
         self.view.set_vehicle_model(None if self.env_twin else self.profile)
+        # the lead eval gives the same world: none for the env step, else the mission's delays
+        self.view.set_lead(world_lead(self.m, "env" if self.env_twin else "real", False, o.lead))
         loop = ControlLoop(self.cmd, self.view, self.m, self.act, self.lim, self.stream,
                            self.lockstep, shield=o.shield, rate_hz=o.rate_hz,
                            max_steps=o.max_steps or self.m.world.max_steps,

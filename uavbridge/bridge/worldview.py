@@ -11,7 +11,8 @@ import numpy as np
 
 from uavbridge.mission import Mission
 from uavbridge.sim import kernels
-from uavbridge.sim.params import pack
+from uavbridge.sim.obs_lead import lead_observation
+from uavbridge.sim.params import P_L, P_UAV_VMAX, pack
 from uavbridge.sim.shield import KN_DIM, ideal_model, realistic_model, shield_batch
 from uavbridge.sim.world import formation_holds, hazards
 
@@ -33,6 +34,7 @@ class WorldView:
         self.obs, self.force = self._out.obs[0], self._out.force[0]
         self.kin = np.zeros((N, KN_DIM))
         self.sq, self.sk = ideal_model()
+        self.lead = (0.0, 0.0)
         o = self._out
         self.shield_active, self.shield_dpsi, self.shield_dv = (
             o.shield_active[0], o.shield_dpsi[0], o.shield_dv[0])
@@ -41,6 +43,11 @@ class WorldView:
         """What the shield predicts: the realistic vehicle of an ArduPilot / PX4 ``profile``
         (it reads :attr:`kin`, ``Fleet.fill_kin``), or the env's ideal step (``None``)."""
         self.sq, self.sk = ideal_model() if profile is None else realistic_model(self.mission, profile)
+
+    def set_lead(self, lead: tuple[float, float]) -> None:
+        """(own, target) seconds :meth:`observe` leads the observation by (``sim/obs_lead.py``;
+        the env's ``world_lead`` of the same world)."""
+        self.lead = (float(lead[0]), float(lead[1]))
 
     def new_episode(self) -> None:
         """Forget the field's last allocation (its hysteresis), as the env does at a reset."""
@@ -66,9 +73,12 @@ class WorldView:
         return bool(holds), bool(self.collided.any()), bool(self.outside.any())
 
     def observe(self, hold: int) -> np.ndarray:
-        """After :meth:`geometry`: the observation ``[N, OBS_DIM]`` and ``self.force``."""
+        """After :meth:`geometry`: the observation ``[N, OBS_DIM]`` (led by :attr:`lead`)
+        and ``self.force``."""
         self._st.hold[0] = hold
         kernels._observe(0, self.pk.P, self._st, self._sc, self._out.obs, self._out.force)
+        lead_observation(self.obs, float(self.pk.P[P_L]), float(self.pk.P[P_UAV_VMAX]),
+                         *self.lead)
         return self.obs
 
     def shield(self, cmd: np.ndarray, age: np.ndarray) -> np.ndarray:

@@ -36,12 +36,29 @@ def check_episode_args(args: argparse.Namespace) -> None:
 
 
 def add_world_args(p: argparse.ArgumentParser) -> None:
-    """``--fidelity`` / ``--nominal``: the env's vehicle (``sim/env_vehicle.py``)."""
+    """``--fidelity`` / ``--nominal``: the env's vehicle (``sim/env_vehicle.py``);
+    ``--lead``: how far its observation is led."""
     p.add_argument("--fidelity", choices=["real", "env"], default=None,
                    help="real (default; train: the recipe's): the realistic response, wind and "
                    "sensors, drawn per episode from the mission's ranges; env: the ideal step")
     p.add_argument("--nominal", action="store_true", help="with --fidelity real: calm air and "
                    "perfect sensing and link; the airframe's response stays")
+    add_lead_arg(p)
+
+
+def add_lead_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--lead", default="auto", help="auto|off|SECONDS: the observation led over "
+                   "the sensor and link delays (sim/obs_lead.py); auto: the mission's expected "
+                   "delays on the realistic vehicle, none on the ideal step or --nominal")
+
+
+def lead_of(args: argparse.Namespace) -> float | None:
+    """``--lead`` → seconds, or ``None`` for ``auto``."""
+    from uavbridge.sim.obs_lead import parse_lead
+    try:
+        return parse_lead(getattr(args, "lead", "auto"))
+    except ValueError as e:
+        raise UserError(f"--{e}") from None
 
 
 def world_of(args: argparse.Namespace) -> dict:
@@ -50,4 +67,4 @@ def world_of(args: argparse.Namespace) -> dict:
     if args.nominal and fidelity != "real":
         raise UserError("--nominal: only with --fidelity real (the ideal step has no wind or "
                         "sensors to turn off)")
-    return {"fidelity": fidelity, "nominal": args.nominal}
+    return {"fidelity": fidelity, "nominal": args.nominal, "lead": lead_of(args)}

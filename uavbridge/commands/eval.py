@@ -56,15 +56,21 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--png-episodes must be in 1…64, got {args.png_episodes}")
     mission = load_mission(args.mission or ("s4" if builtin else checkpoint_mission(args.policy)))
     policy, meta = env_policy(args.policy, mission, seed=args.seed, device=args.device)
-    res = evaluate(mission, policy, args.episodes, args.seed, shield=shield, **world_of(args))
+    world = world_of(args)
+    res = evaluate(mission, policy, args.episodes, args.seed, shield=shield, **world)
     if args.png:
         draw_samples(args, mission, policy, shield)
+    from uavbridge.sim.env import world_lead
+    lead = world_lead(mission, world["fidelity"], world["nominal"], world["lead"])
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
-               **world_of(args), **res.summary()}
+               **world, "lead": lead[0], "lead_targets": lead[1], **res.summary()}
         if not builtin:
             out["trained_env_steps"] = meta.get("env_steps")
         print(json.dumps(out))
         return 0
     print(res.text(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}"))
+    if lead != (0.0, 0.0):
+        print(f"  observation    led {lead[0]:.3f} s (targets {lead[1]:.3f} s) over the "
+              f"sensor and link delays{'' if world['lead'] is None else ' (--lead)'}")
     return 0

@@ -14,7 +14,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf") -> None:
-    from uavbridge.commands.episodes import add_shield_arg
+    from uavbridge.commands.episodes import add_lead_arg, add_shield_arg
     p.add_argument("--policy", default=policy_default,
                    help="a checkpoint (s4.pt: packaged policies/) or 'apf' (the potential-field expert)")
     p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
@@ -40,6 +40,7 @@ def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf")
                    help="fly a checkpoint on a mission other than the one it was trained for")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     add_shield_arg(p)
+    add_lead_arg(p)
     p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the flight live over the Foxglove WebSocket protocol (default "
                         "port 8765, on --live-host)")
@@ -54,7 +55,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     policy loaded, kernels compiled — so no vehicle time passes while the bridge warms up
     (``connect`` is then read from it)."""
     from uavbridge.bridge.policy import make_policy
-    from uavbridge.commands.episodes import shield_on
+    from uavbridge.commands.episodes import lead_of, shield_on
     from uavbridge.errors import UserError
     from uavbridge.mission import load_mission
     from uavbridge.seeds import HELD_OUT_SEED
@@ -71,6 +72,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     if not hasattr(args, "shield"):
         args.shield = "on"
     shield = shield_on(args)
+    lead = lead_of(args)
     mission = load_mission(args.mission)
     key = None
     if args.signing_key_file:
@@ -88,7 +90,8 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         opt = FlyOptions(connect=connect, profile=args.profile, rate_hz=args.rate,
                          end_mode=args.end, signing_key=key, heartbeat_timeout_s=args.heartbeat_timeout,
                          scenario=(i, args.episodes, seed) if many else None,
-                         lockstep=not getattr(args, "no_lockstep", False), shield=shield)
+                         lockstep=not getattr(args, "no_lockstep", False), shield=shield,
+                         lead=lead)
         fl = Flight(mission, act, label, opt, stop=stop)
         fl.on_handover = on_handover
         if note:

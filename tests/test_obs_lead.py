@@ -1,0 +1,119 @@
+"""The observation led over the sensor and link delays (``sim/obs_lead.py``): what it
+predicts, when the env applies it, and that the bridge applies the same one."""
+
+import numpy as np
+import pytest
+from uavbridge.bridge.worldview import WorldView
+from uavbridge.mission import load_mission
+from uavbridge.mission_realism import Sensors
+from uavbridge.sim.env import UavEnv, world_lead
+from uavbridge.sim.obs_lead import expected_lead, lead_observation, parse_lead
+from uavbridge.sim.obs_spec import field_names
+from uavbridge.sim.params import P_L, P_UAV_VMAX
+from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y
+
+M = load_mission("s4")
+NAMES = field_names()
+IX = {n: i for i, n in enumerate(NAMES)}
+
+
+def _scale(env):
+    return float(env.packed.P[P_L]), float(env.packed.P[P_UAV_VMAX])
+
+
+def test_expected_lead_is_the_middle_of_the_sensor_ranges():
+    own, sp = expected_lead(Sensors())
+    # GPS lag 100–250 ms, half of a 5 Hz fix period, setpoint delay 0–250 ms, half of 50 ms jitter
+    assert sp == pytest.approx(0.125 + 0.025)
+    assert own == pytest.approx(0.175 + 0.1 + 0.15)
+    assert world_lead(M, "real", False) == pytest.approx((own, sp))
+    assert world_lead(M, "real", True) == (0.0, 0.0)   # nominal: no delay to lead over
+    assert world_lead(M, "env", False) == (0.0, 0.0)   # the ideal step: none either
+    assert world_lead(M, "real", False, 0.3) == pytest.approx((0.3, sp))
+    assert world_lead(M, "real", True, 0.3) == (0.3, 0.0)
+
+
+@pytest.mark.parametrize("bad", ["soon", "-0.1", "3", "nan"])
+def test_a_bad_lead_is_refused(bad):
+    with pytest.raises(ValueError, match="lead must be auto, off or 0–2 seconds"):
+        parse_lead(bad)
+    assert parse_lead("auto") is None and parse_lead("off") == 0.0 and parse_lead("0.4") == 0.4
+
+
+def test_the_lead_predicts_one_ideal_step_of_straight_flight():
+    """On the ideal step a UAV flying straight at constant speed moves by v·dt: its
+    observation led by dt is (up to the slots' re-sorting and the hold counter) the next one."""
+    env = UavEnv(M, num_envs=32, seed=5, fidelity="env", shield=False)
+    assert env.lead == (0.0, 0.0)
+    obs = env.reset()
+
+    def ahead(o):  # full speed along the current heading
+        return np.stack([o[..., IX["own.cos_psi"]], o[..., IX["own.sin_psi"]]], -1)
+
+    live = np.ones(env.num_envs, bool)  # no episode ended (a restart is not straight flight)
+    for _ in range(8):  # until the speed has settled at its maximum
+        obs, _, done, _ = env.step(ahead(obs))
+        live &= ~done
+    obs = obs.copy()
+    nxt, _, done, _ = env.step(ahead(obs))
+    live &= ~done
+    assert live.sum() >= 4
+    obs, nxt = obs[live], nxt[live]
+    assert np.allclose(obs[..., IX["own.speed"]], 1.0)
+    led = obs.copy()
+    lead_observation(led, *_scale(env), M.world.dt, M.world.dt)
+    assert np.abs(nxt[..., IX["own.y"]] - obs[..., IX["own.y"]]).min() > 1e-2  # it moved
+    for f in ("own.x", "own.y", "own.wall_xmin", "own.wall_xmax", "own.wall_ymin",
+              "own.wall_ymax"):
+        np.testing.assert_allclose(led[..., IX[f]], nxt[..., IX[f]], atol=1e-5, err_msg=f)
+
+
+def test_the_env_leads_what_it_would_otherwise_observe():
+    """Same seed, same actions: the led env's observations (reset, step, the final one of a
+    finished episode) are the unled env's, led — the world itself does not change."""
+    led_env = UavEnv(M, num_envs=6, seed=9, shield=False)
+    raw_env = UavEnv(M, num_envs=6, seed=9, shield=False, lead=0.0)
+    assert led_env.lead[0] > 0.4 and raw_env.lead == (0.0, 0.0)
+    scale = (*_scale(led_env), *led_env.lead)
+
+    def check(a, b):
+        b = b.copy()
+        lead_observation(b, *scale)
+        np.testing.assert_allclose(a, b, atol=1e-6)
+
+    check(led_env.obs, raw_env.obs)
+    assert np.abs(led_env.obs - raw_env.obs).max() > 1e-3
+    rng = np.random.default_rng(0)
+    ended = 0
+    for t in range(60):
+        a = rng.uniform(-1, 1, (6, M.uav.count, 2)).astype(np.float32)
+        o1, _, d1, i1 = led_env.step(a)
+        o2, _, d2, i2 = raw_env.step(a)
+        assert np.array_equal(d1, d2) and np.array_equal(led_env.uav, raw_env.uav)
+        check(o1, o2)
+        if d1.any():
+            ended += int(d1.sum())
+            check(i1["final_obs"][d1], i2["final_obs"][d2])
+        if t == 30:  # a partial reset leads only the envs it restarts
+            mask = np.arange(6) % 2 == 0
+            check(led_env.reset(mask), raw_env.reset(mask))
+    assert ended > 0
+
+
+def test_the_bridge_view_leads_its_observation_as_the_env_does():
+    view = WorldView(M)
+    rng = np.random.default_rng(3)
+    n = M.uav.count
+    view.uav[:, S_X], view.uav[:, S_Y] = rng.uniform(-0.5, 0.5, (2, n))
+    view.uav[:, S_PSI], view.uav[:, S_V] = rng.uniform(-3, 3, n), M.uav.max_speed
+    view.uav_ok[:] = True
+    view.geometry()
+    raw = view.observe(0).copy()
+    view.set_lead(world_lead(M, "real", False))
+    view.geometry()
+    led = view.observe(0).copy()
+    want = raw.copy()
+    lead_observation(want, float(view.pk.P[P_L]), float(view.pk.P[P_UAV_VMAX]),
+                     *world_lead(M, "real", False))
+    np.testing.assert_array_equal(led, want)
+    assert np.abs(led - raw).max() > 1e-3
