@@ -125,6 +125,10 @@ class Args(OffPolicyArgs):
     init_actor: str | None = None
     """a policy checkpoint (of this mission, same actor sizes and frame) whose actor starts
     the actor and its target (fine-tuning in another world); the critics start fresh"""
+    actor_starts: int = 0
+    """env-steps before the actor's first update: the critics learn the value of the actor
+    as it is first (fine-tuning from ``init_actor``, whose fresh critics would otherwise
+    steer a good actor by a random gradient)"""
 
     def check(self) -> None:
         self.beta_value()
@@ -149,6 +153,8 @@ class Args(OffPolicyArgs):
             raise UserError("--set c2_obstacle_weight must be ≥ 0 and c2_obstacle_range > 0")
         if self.c2_obstacle_weight > 0 and self.critic2 != "velocity":
             raise UserError("--set c2_obstacle_weight: only with --set critic2=velocity")
+        if self.actor_starts < 0:
+            raise UserError(f"--set actor_starts={self.actor_starts}: must be ≥ 0")
         if self.actor_frame not in ACTOR_FRAMES:
             raise UserError(f"--set actor_frame={self.actor_frame}: must be one of "
                             f"{', '.join(ACTOR_FRAMES)}")
@@ -366,6 +372,11 @@ def train(args: Args, log=print) -> dict:
             g_c = float(nn.utils.clip_grad_norm_(critic.parameters(), args.max_grad_norm))
             opt_c.step()
             last["loss_c"], last["q"], last["g1"] = float(loss_c.detach()), float(q.detach().mean()), g_c
+        if c["env_steps"] < args.actor_starts:
+            if use_c1:
+                soft_update(critic_t, critic, args.tau)
+            c["updates"] += 1
+            return
         # actor: per-sample action gradients of both critics, combined per Eq. 33
         a_pi = actor(o)
         a_leaf = a_pi.detach().requires_grad_(True)

@@ -17,8 +17,8 @@ The safety shield (``sim/shield.py``, on unless ``shield=False``) filters every 
 before the vehicles move; ``info["shield_active"]`` [E, N] says which it changed this step,
 ``info["shield_dpsi"]`` / ``info["shield_dv"]`` [E, N] by how much (rad, u/s).
 
-On the realistic vehicle with sensor effects the observation is led over the expected
-delays (``sim/obs_lead.py``; ``lead=`` sets or turns it off), as the bridge leads its own.
+On the realistic vehicle the observation is led over the expected delays and response lag
+(``sim/obs_lead.py``; ``lead=`` sets or turns it off), as the bridge leads its own.
 
 Returned arrays are the env's own buffers, double-buffered for speed: the result of one
 call stays valid through the next call and is overwritten by the one after. ``.copy()``
@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 from uavbridge.sim import kernels
-from uavbridge.mission_realism import Sensors
+from uavbridge.mission_realism import Response, Sensors
 from uavbridge.sim.env_vehicle import FIDELITIES, alloc_real
 from uavbridge.sim.obs_lead import expected_lead, lead_observation
 from uavbridge.sim.obs_spec import OBS_DIM
@@ -46,15 +46,21 @@ from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
 from uavbridge.mission import Mission, load_mission
 
 
-def world_lead(mission: Mission, fidelity: str, nominal: bool,
-               lead: float | None = None) -> tuple[float, float]:
-    """(own, target) lead in seconds for this world: ``lead`` (own; targets by the
-    setpoint's share, at most ``lead``), or ``None`` for the mission's expected delays —
-    none on the ideal step or the nominal vehicle, which have no sensor or link delay."""
-    if fidelity != "real" or nominal:
+def world_lead(mission: Mission, fidelity: str, nominal: bool, lead: float | None = None,
+               profile: str = "ardupilot") -> tuple[float, float]:
+    """(own, target) lead in seconds for this world (``sim/obs_lead.py``). ``None``: the
+    own state by the middle of the sensor and link delays (none when ``nominal``) plus
+    the response lag — the middle of the roll time constant and half a decision; targets
+    by the setpoint's delay; nothing on the ideal step. A number leads the own state by
+    that, targets by the setpoint's share (at most the number)."""
+    if fidelity != "real":
         auto = (0.0, 0.0)
     else:
-        auto = expected_lead(mission.sensors or Sensors())
+        r = mission.uav.response or Response()
+        tau = r.px4_roll_tau if profile == "px4" else r.roll_tau
+        lag = 0.5 * (tau.min + tau.max) + 0.5 * mission.world.dt
+        own, sp = (0.0, 0.0) if nominal else expected_lead(mission.sensors or Sensors())
+        auto = (own + lag, sp)
     if lead is None:
         return auto
     return (float(lead), min(float(lead), auto[1]))
@@ -65,7 +71,7 @@ class UavEnv:
     also computes the potential-field force (Critic2, the apf expert); otherwise it stays
     zero and a step is about a third cheaper. ``shield=False`` turns the safety shield
     (``sim/shield.py``) off. ``lead``: seconds the own state is led by (``None``: the
-    mission's expected delays, 0 on the ideal step and ``nominal``; ``sim/obs_lead.py``)."""
+    mission's expected delays and response lag, none on the ideal step; ``world_lead``)."""
 
     def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
                  with_force: bool = False, fidelity: str = "real", nominal: bool = False,
@@ -94,7 +100,7 @@ class UavEnv:
         self.fidelity, self.nominal, self.profile = fidelity, nominal, profile
         self._real = alloc_real(self.mission, num_envs, pk.n_uavs, fidelity == "real", profile,
                                 nominal)
-        self.lead = world_lead(self.mission, fidelity, nominal, lead)
+        self.lead = world_lead(self.mission, fidelity, nominal, lead, profile)
         self._lead = (float(pk.P[P_L]), float(pk.P[P_UAV_VMAX]), *self.lead)
         self._cur = 0
         big = num_envs >= kernels.PARALLEL_MIN_ENVS
@@ -118,12 +124,7 @@ class UavEnv:
         np.copyto(out.force, prev.force)
         self._reset_k(mask, *self._args, out)
         if self.lead != (0.0, 0.0):
-            if mask.all():
-                lead_observation(out.obs, *self._lead)
-            else:
-                sub = out.obs[mask]
-                lead_observation(sub, *self._lead)
-                out.obs[mask] = sub
+            lead_observation(out.obs, *self._lead, rows=mask)
         return out.obs
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -140,9 +141,7 @@ class UavEnv:
         if self.lead != (0.0, 0.0):
             lead_observation(o.obs, *self._lead)
             if o.done.any():
-                sub = o.final_obs[o.done]
-                lead_observation(sub, *self._lead)
-                o.final_obs[o.done] = sub
+                lead_observation(o.final_obs, *self._lead, rows=o.done)
         info = {"success": o.success, "collision": o.collision, "out_of_bounds": o.outside,
                 "truncated": o.truncated, "steps": o.ep_len, "force": o.force,
                 "final_obs": o.final_obs, "final_force": o.final_force,

@@ -346,3 +346,18 @@ def test_default_out_is_the_run_folder_and_nstep_gate(tmp_path):
     out = train(small_args(tmp_path, out=None, nstep=5, learning_starts=0))
     assert out["out"] == str(tmp_path / "run" / "policy.pt") and out["updates"] > 0
     assert (tmp_path / "run" / "policy.pt").is_file()
+
+
+@pytest.mark.parametrize("starts", [10**9, 0])
+def test_actor_starts_holds_the_actor_while_the_critics_learn(tmp_path, starts):
+    """``actor_starts``: before it the actor stays as it began (its critics do learn);
+    without it the same run moves the actor."""
+    torch.manual_seed(0)
+    init = actor_net([32, 32])
+    out = train(small_args(tmp_path, actor_starts=starts), log=lambda *x: None)
+    assert out["updates"] > 0
+    final = torch.load(tmp_path / "run" / "final_actor.pt", weights_only=True)
+    changed = sum(float((final[k] - v).abs().sum()) for k, v in init.state_dict().items())
+    assert (changed == 0) is (starts > 0)
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    assert math.isfinite(float(rows[-1]["critic_loss"]))  # Critic1 trained all along

@@ -3,6 +3,7 @@ predicts, when the env applies it, and that the bridge applies the same one."""
 
 import numpy as np
 import pytest
+from calm import calm_mission
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.mission import load_mission
 from uavbridge.mission_realism import Sensors
@@ -21,16 +22,22 @@ def _scale(env):
     return float(env.packed.P[P_L]), float(env.packed.P[P_UAV_VMAX])
 
 
-def test_expected_lead_is_the_middle_of_the_sensor_ranges():
+def test_the_lead_is_the_middle_of_the_delays_and_the_response_lag():
     own, sp = expected_lead(Sensors())
     # GPS lag 100–250 ms, half of a 5 Hz fix period, setpoint delay 0–250 ms, half of 50 ms jitter
     assert sp == pytest.approx(0.125 + 0.025)
     assert own == pytest.approx(0.175 + 0.1 + 0.15)
-    assert world_lead(M, "real", False) == pytest.approx((own, sp))
-    assert world_lead(M, "real", True) == (0.0, 0.0)   # nominal: no delay to lead over
-    assert world_lead(M, "env", False) == (0.0, 0.0)   # the ideal step: none either
+    lag = 0.55 + 0.5 * M.world.dt  # roll time constant 0.3–0.8 s, half a decision
+    assert world_lead(M, "real", False) == pytest.approx((own + lag, sp))
+    assert world_lead(M, "real", True) == pytest.approx((lag, 0.0))  # nominal: the airframe's
+    assert world_lead(M, "env", False) == (0.0, 0.0)   # the ideal step answers at once
     assert world_lead(M, "real", False, 0.3) == pytest.approx((0.3, sp))
     assert world_lead(M, "real", True, 0.3) == (0.3, 0.0)
+    fixed = calm_mission("s4")  # roll τ 0.5 s on ArduPilot, 0.4 s on PX4; no GPS noise
+    assert world_lead(fixed, "real", True)[0] == pytest.approx(0.5 + 0.25)
+    assert world_lead(fixed, "real", True, profile="px4")[0] == pytest.approx(0.4 + 0.25)
+    assert UavEnv(fixed, nominal=True, profile="px4").lead == pytest.approx((0.65, 0.0))
+    assert UavEnv(load_mission("p3")).lead == (0.0, 0.0)  # a point mass has the ideal step
 
 
 @pytest.mark.parametrize("bad", ["soon", "-0.1", "3", "nan"])
@@ -73,7 +80,7 @@ def test_the_env_leads_what_it_would_otherwise_observe():
     finished episode) are the unled env's, led — the world itself does not change."""
     led_env = UavEnv(M, num_envs=6, seed=9, shield=False)
     raw_env = UavEnv(M, num_envs=6, seed=9, shield=False, lead=0.0)
-    assert led_env.lead[0] > 0.4 and raw_env.lead == (0.0, 0.0)
+    assert led_env.lead[0] > 1.0 and raw_env.lead == (0.0, 0.0)
     scale = (*_scale(led_env), *led_env.lead)
 
     def check(a, b):
@@ -117,3 +124,27 @@ def test_the_bridge_view_leads_its_observation_as_the_env_does():
                      *world_lead(M, "real", False))
     np.testing.assert_array_equal(led, want)
     assert np.abs(led - raw).max() > 1e-3
+
+
+@pytest.mark.parametrize("flag,own", [("auto", 1.225), ("off", 0.0), ("0.3", 0.3)])
+def test_eval_reports_the_lead_it_flew(flag, own, capsys):
+    import json
+
+    from uavbridge.cli import main
+    assert main(["eval", "--policy", "random", "--mission", "s4", "--episodes", "2",
+                 "--lead", flag, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["lead"] == pytest.approx(own)
+    assert main(["sim", "--policy", "random", "--mission", "s4", "--episodes", "1",
+                 "--nominal", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["lead"] == pytest.approx(0.8)  # response lag only
+
+
+@pytest.mark.parametrize("cmd", [["eval", "--policy", "random", "--episodes", "1"],
+                                 ["train", "--minutes", "1"],
+                                 ["fly", "--policy", "apf", "--heartbeat-timeout", "0.1"]])
+def test_a_bad_lead_flag_is_one_line_and_exit_2(cmd, capsys):
+    from uavbridge.cli import main
+    assert main([*cmd, "--lead", "soon"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--lead must be auto, off or 0–2 seconds" in err[0], err

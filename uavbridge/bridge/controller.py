@@ -237,8 +237,10 @@ class Flight:
         o = self.opt
         # the shield predicts the vehicle that flies: the env twin's step, else an autopilot
         self.view.set_vehicle_model(None if self.env_twin else self.profile)
-        # the lead eval gives the same world: none for the env step, else the mission's delays
-        self.view.set_lead(world_lead(self.m, "env" if self.env_twin else "real", False, o.lead))
+        # the lead eval gives the same world: none for the env step, else the mission's
+        # delays and this autopilot's response lag
+        self.view.set_lead(world_lead(self.m, "env" if self.env_twin else "real", False, o.lead,
+                                      self.profile))
         loop = ControlLoop(self.cmd, self.view, self.m, self.act, self.lim, self.stream,
                            self.lockstep, shield=o.shield, rate_hz=o.rate_hz,
                            max_steps=o.max_steps or self.m.world.max_steps,

@@ -68,3 +68,15 @@ def world_of(args: argparse.Namespace) -> dict:
         raise UserError("--nominal: only with --fidelity real (the ideal step has no wind or "
                         "sensors to turn off)")
     return {"fidelity": fidelity, "nominal": args.nominal, "lead": lead_of(args)}
+
+
+def world_report(mission, world: dict) -> tuple[dict, str | None]:
+    """The world of ``world_of`` as a report gives it: (JSON fields — the effective lead in
+    seconds — , a line on the lead for the text report, or None when there is none)."""
+    from uavbridge.sim.env import world_lead
+    own, tgt = world_lead(mission, world["fidelity"], world["nominal"], world["lead"])
+    line = None
+    if (own, tgt) != (0.0, 0.0):
+        line = (f"  observation    led {own:.3f} s (targets {tgt:.3f} s) over the sensor and "
+                f"link delays{'' if world['lead'] is None else ' (--lead)'}")
+    return {**world, "lead": own, "lead_targets": tgt}, line

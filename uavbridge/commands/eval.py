@@ -11,6 +11,7 @@ from uavbridge.commands.episodes import (
     check_episode_args,
     shield_on,
     world_of,
+    world_report,
 )
 from uavbridge.errors import UserError
 from uavbridge.seeds import HELD_OUT_SEED
@@ -60,17 +61,15 @@ def run(args: argparse.Namespace) -> int:
     res = evaluate(mission, policy, args.episodes, args.seed, shield=shield, **world)
     if args.png:
         draw_samples(args, mission, policy, shield)
-    from uavbridge.sim.env import world_lead
-    lead = world_lead(mission, world["fidelity"], world["nominal"], world["lead"])
+    fields, lead_line = world_report(mission, world)
     if args.json:
         out = {"mission": mission.name, "policy": args.policy, "seed": args.seed,
-               **world, "lead": lead[0], "lead_targets": lead[1], **res.summary()}
+               **fields, **res.summary()}
         if not builtin:
             out["trained_env_steps"] = meta.get("env_steps")
         print(json.dumps(out))
         return 0
     print(res.text(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}"))
-    if lead != (0.0, 0.0):
-        print(f"  observation    led {lead[0]:.3f} s (targets {lead[1]:.3f} s) over the "
-              f"sensor and link delays{'' if world['lead'] is None else ' (--lead)'}")
+    if lead_line:
+        print(lead_line)
     return 0

@@ -11,6 +11,7 @@ from uavbridge.commands.episodes import (
     check_episode_args,
     shield_on,
     world_of,
+    world_report,
 )
 from uavbridge.errors import UserError
 from uavbridge.mission import load_mission
@@ -35,8 +36,10 @@ def run(args: argparse.Namespace) -> int:
     shield = shield_on(args)
     mission = load_mission(args.mission)
     policy, _ = env_policy(args.policy, mission, seed=args.seed)
+    world = world_of(args)
     res = evaluate(mission, policy, args.episodes, args.seed, record=bool(args.png),
-                   shield=shield, **world_of(args))
+                   shield=shield, **world)
+    fields, lead_line = world_report(mission, world)
     if args.png:
         from uavbridge.sim.render import draw_episode
         try:
@@ -44,10 +47,12 @@ def run(args: argparse.Namespace) -> int:
         except OSError as e:
             raise UserError(f"{args.png}: cannot write: {e.strerror}") from None
     if args.json:
-        print(json.dumps({"mission": mission.name, "policy": args.policy, **world_of(args),
+        print(json.dumps({"mission": mission.name, "policy": args.policy, **fields,
                           **res.summary()}))
         return 0
     print(res.text(f"{mission.name} · {args.policy} · {res.episodes} episodes · seed {args.seed}"))
+    if lead_line:
+        print(lead_line)
     if args.png:
         print(f"  drew the last episode of env 0 to {args.png}")
     return 0
