@@ -36,6 +36,8 @@ CONDITIONS: dict[str, tuple[str, dict]] = {
     "real-calm": ("realistic kinematic, calm", {"fidelity": "real", "wind": 0.0, "gusts": 0.0}),
     "real-wind3": (f"realistic kinematic, 3 m/s + {GUSTS:g} m/s gusts",
                    {"fidelity": "real", "wind": 3.0, "gusts": GUSTS}),
+    "real-wind5": (f"realistic kinematic, 5 m/s + {GUSTS:g} m/s gusts",
+                   {"fidelity": "real", "wind": 5.0, "gusts": GUSTS}),
     "real-wind6": (f"realistic kinematic, 6 m/s + {GUSTS:g} m/s gusts",
                    {"fidelity": "real", "wind": 6.0, "gusts": GUSTS}),
     "jsbsim-calm": ("JSBSim Aerosonde, calm", {"fidelity": "real", "model": "jsbsim",

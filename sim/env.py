@@ -110,6 +110,10 @@ class UavEnv:
                       pk.fixed_obstacles, self._st, self._sc, self._real)
         self.reset()
 
+    def _vel(self) -> np.ndarray | None:
+        """The sensed ground velocity [E, N, ≥2] the lead follows (the shield's ``kin``)."""
+        return self._real.kin if self.fidelity == "real" else None
+
     def _next(self) -> Out:
         self._cur ^= 1
         return self._bufs[self._cur]
@@ -124,7 +128,7 @@ class UavEnv:
         np.copyto(out.force, prev.force)
         self._reset_k(mask, *self._args, out)
         if self.lead != (0.0, 0.0):
-            lead_observation(out.obs, *self._lead, rows=mask)
+            lead_observation(out.obs, *self._lead, rows=mask, vel=self._vel())
         return out.obs
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -139,8 +143,8 @@ class UavEnv:
         o = self._next()
         self._step_k(a, *self._args, o)
         if self.lead != (0.0, 0.0):
-            lead_observation(o.obs, *self._lead)
-            if o.done.any():
+            lead_observation(o.obs, *self._lead, vel=self._vel())
+            if o.done.any():  # its ground velocity went with the reset: along the heading
                 lead_observation(o.final_obs, *self._lead, rows=o.done)
         info = {"success": o.success, "collision": o.collision, "out_of_bounds": o.outside,
                 "truncated": o.truncated, "steps": o.ep_len, "force": o.force,

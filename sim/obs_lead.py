@@ -7,8 +7,9 @@ the turn does, where the ideal step the policies learn on turns at once and flie
 heading over the whole decision. A memoryless policy then steers for where it was. Led by
 ``τ``, the observation is predicted to the middle of the interval its setpoint acts over —
 the ground-station side of what an EKF's delayed-fusion horizon does for GPS lag
-(ArduPilot EKF3 ``EK3_GPS_DELAY``): own position and the walls move along the own velocity
-(heading × airspeed), every neighbour along its own velocity, targets (telemetry sends them
+(ArduPilot EKF3 ``EK3_GPS_DELAY``): own position and the walls move along the own ground
+velocity (the GPS fix's, so the track in wind; heading × speed where there is none),
+every neighbour along its own velocity, targets (telemetry sends them
 as truth) by the setpoint's delay only, obstacles stay. Slots are not re-sorted.
 
 The lead comes from the mission (``sim/env.py``'s ``world_lead``: the middle of its
@@ -70,14 +71,18 @@ _BP, _BDX, _BDY, _BG = (_B[k] for k in ("present", "dx", "dy", "gap"))
 
 
 @jit
-def _lead_rows(o, rows, k_own, k_tgt):
+def _lead_rows(o, rows, k_own, k_tgt, vel, use_vel, t_ext):
     """``o`` [R, OBS_DIM] in place, the rows where ``rows`` [R] is true; ``k_*``: lead ×
-    max speed / extent (a unit velocity field's displacement)."""
+    max speed / extent (a unit velocity field's displacement); with ``use_vel`` the own
+    displacement is ``vel[r, 0:2]`` (u/s) × ``t_ext`` (lead / extent) instead."""
     for r in range(o.shape[0]):
         if not rows[r]:
             continue
-        sp = o[r, _SPEED] * k_own
-        sx, sy = o[r, _COS] * sp, o[r, _SIN] * sp
+        if use_vel:
+            sx, sy = vel[r, 0] * t_ext, vel[r, 1] * t_ext
+        else:
+            sp = o[r, _SPEED] * k_own
+            sx, sy = o[r, _COS] * sp, o[r, _SIN] * sp
         o[r, _X] += sx
         o[r, _Y] += sy
         o[r, _WX0] += sx
@@ -106,10 +111,14 @@ def _lead_rows(o, rows, k_own, k_tgt):
 
 
 def lead_observation(obs: np.ndarray, extent: float, max_speed: float, tau: float,
-                     tau_target: float, rows: np.ndarray | None = None) -> None:
+                     tau_target: float, rows: np.ndarray | None = None,
+                     vel: np.ndarray | None = None) -> None:
     """Lead ``obs`` [..., OBS_DIM] (C-contiguous float32; lengths / ``extent``, speeds /
     ``max_speed``) in place: own state and neighbours by ``tau`` s, targets by
-    ``tau_target`` s; with ``rows`` (a bool mask of ``obs``'s leading axis) only those."""
+    ``tau_target`` s; with ``rows`` (a bool mask of ``obs``'s leading axis) only those.
+    ``vel`` [..., ≥ 2] (columns 0, 1: the own ground velocity, u/s, as the GPS reports it):
+    the own state moves along it — in wind the track, not the nose — else along heading ×
+    speed."""
     if tau == 0.0 and tau_target == 0.0:
         return  # bit for bit the observation itself
     o = obs.reshape(-1, OBS_DIM)
@@ -119,4 +128,6 @@ def lead_observation(obs: np.ndarray, extent: float, max_speed: float, tau: floa
     mask = (np.ones(o.shape[0], np.bool_) if rows is None
             else np.repeat(np.asarray(rows, np.bool_), per))
     k = max_speed / extent
-    _lead_rows(o, mask, k * tau, k * tau_target)
+    v = (np.zeros((1, 2)) if vel is None
+         else np.ascontiguousarray(vel, np.float64).reshape(o.shape[0], -1))
+    _lead_rows(o, mask, k * tau, k * tau_target, v, vel is not None, tau / extent)

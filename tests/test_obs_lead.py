@@ -75,6 +75,25 @@ def test_the_lead_predicts_one_ideal_step_of_straight_flight():
         np.testing.assert_allclose(led[..., IX[f]], nxt[..., IX[f]], atol=1e-5, err_msg=f)
 
 
+def test_in_wind_the_own_state_is_led_along_its_track():
+    """Given the GPS's ground velocity the own position moves along it, not the nose."""
+    o = np.zeros((2, len(NAMES)), np.float32)
+    o[:, IX["own.cos_psi"]], o[:, IX["own.speed"]] = 1.0, 0.5   # nose east, half speed
+    o[:, IX["obstacle0.present"]], o[:, IX["obstacle0.dx"]] = 1.0, 0.2
+    o[:, IX["obstacle0.gap"]] = 0.15
+    vel = np.array([[0.0, 0.04], [0.03, 0.03]])  # u/s: north (a crosswind), north-east
+    led = o.copy()
+    lead_observation(led, 1.0, 0.08, 1.0, 0.0, vel=vel)
+    np.testing.assert_allclose(led[:, IX["own.x"]], vel[:, 0], atol=1e-7)
+    np.testing.assert_allclose(led[:, IX["own.y"]], vel[:, 1], atol=1e-7)
+    np.testing.assert_allclose(led[:, IX["obstacle0.dx"]], 0.2 - vel[:, 0], atol=1e-7)
+    gap = 0.15 + np.hypot(0.2 - vel[:, 0], vel[:, 1]) - 0.2
+    np.testing.assert_allclose(led[:, IX["obstacle0.gap"]], gap, atol=1e-6)
+    nose = o.copy()
+    lead_observation(nose, 1.0, 0.08, 1.0, 0.0)  # no ground velocity: heading × speed
+    assert nose[0, IX["own.x"]] == pytest.approx(0.04) and nose[0, IX["own.y"]] == 0.0
+
+
 def test_the_env_leads_what_it_would_otherwise_observe():
     """Same seed, same actions: the led env's observations (reset, step, the final one of a
     finished episode) are the unled env's, led — the world itself does not change."""
@@ -83,9 +102,9 @@ def test_the_env_leads_what_it_would_otherwise_observe():
     assert led_env.lead[0] > 1.0 and raw_env.lead == (0.0, 0.0)
     scale = (*_scale(led_env), *led_env.lead)
 
-    def check(a, b):
+    def check(a, b, vel=None):
         b = b.copy()
-        lead_observation(b, *scale)
+        lead_observation(b, *scale, vel=raw_env._real.kin if vel is None else vel)
         np.testing.assert_allclose(a, b, atol=1e-6)
 
     check(led_env.obs, raw_env.obs)
@@ -100,7 +119,11 @@ def test_the_env_leads_what_it_would_otherwise_observe():
         check(o1, o2)
         if d1.any():
             ended += int(d1.sum())
-            check(i1["final_obs"][d1], i2["final_obs"][d2])
+            # a finished episode's last observation: along its heading (the reset took its
+            # ground velocity)
+            fin = i2["final_obs"][d2].copy()
+            lead_observation(fin, *scale)
+            np.testing.assert_allclose(i1["final_obs"][d1], fin, atol=1e-6)
         if t == 30:  # a partial reset leads only the envs it restarts
             mask = np.arange(6) % 2 == 0
             check(led_env.reset(mask), raw_env.reset(mask))
@@ -113,6 +136,7 @@ def test_the_bridge_view_leads_its_observation_as_the_env_does():
     n = M.uav.count
     view.uav[:, S_X], view.uav[:, S_Y] = rng.uniform(-0.5, 0.5, (2, n))
     view.uav[:, S_PSI], view.uav[:, S_V] = rng.uniform(-3, 3, n), M.uav.max_speed
+    view.kin[:, :2] = rng.uniform(-1, 1, (n, 2)) * M.uav.max_speed  # ground velocity
     view.uav_ok[:] = True
     view.geometry()
     raw = view.observe(0).copy()
@@ -121,7 +145,7 @@ def test_the_bridge_view_leads_its_observation_as_the_env_does():
     led = view.observe(0).copy()
     want = raw.copy()
     lead_observation(want, float(view.pk.P[P_L]), float(view.pk.P[P_UAV_VMAX]),
-                     *world_lead(M, "real", False))
+                     *world_lead(M, "real", False), vel=view.kin)
     np.testing.assert_array_equal(led, want)
     assert np.abs(led - raw).max() > 1e-3
 

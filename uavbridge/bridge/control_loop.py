@@ -81,6 +81,7 @@ class ControlLoop:
             if (ls.snapshot_in(t_k) if ls.active else f.clock > t_k + 1e-6):
                 rx_wall = max((w for _, _, w in got), default=time.monotonic())
                 f.fill(t_k, v.uav, v.uav_ok, v.tgt, v.tgt_ok)
+                f.fill_kin(v.kin, stream.sp)  # the lead's and the shield's, before new setpoints
                 v.geometry()
                 if k > 0:
                     holds, col, out = v.check()
@@ -131,7 +132,6 @@ class ControlLoop:
             sp[i] = action_to_setpoint(float(act[i, 0]), float(act[i, 1]), v.uav[i, S_PSI],
                                        self.lim) if v.uav_ok[i] else (0.0, 0.0)
         if self.shield_on:
-            self.cmd.fleet.fill_kin(v.kin, self.stream.sp)  # before the new setpoints replace them
             on = v.shield(sp, age)[v.uav_ok]
             self.shield_n += on.size
             self.shield_k += int(on.sum())

@@ -73,12 +73,14 @@ class WorldView:
         return bool(holds), bool(self.collided.any()), bool(self.outside.any())
 
     def observe(self, hold: int) -> np.ndarray:
-        """After :meth:`geometry`: the observation ``[N, OBS_DIM]`` (led by :attr:`lead`)
-        and ``self.force``."""
+        """After :meth:`geometry`: the observation ``[N, OBS_DIM]`` (led by :attr:`lead`
+        along the ground velocity in :attr:`kin`, which ``Fleet.fill_kin`` fills first) and
+        ``self.force``."""
         self._st.hold[0] = hold
         kernels._observe(0, self.pk.P, self._st, self._sc, self._out.obs, self._out.force)
+        # a lost vehicle's row stays empty
         lead_observation(self.obs, float(self.pk.P[P_L]), float(self.pk.P[P_UAV_VMAX]),
-                         *self.lead)
+                         *self.lead, rows=self.uav_ok.reshape(-1), vel=self.kin)
         return self.obs
 
     def shield(self, cmd: np.ndarray, age: np.ndarray) -> np.ndarray:

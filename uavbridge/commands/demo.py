@@ -3,17 +3,22 @@ a moving target, obstacles), fly its shipped policy at a speedup, write flight.m
 flight.png, print the report (with the SITL's fidelity and weather); exit 0 on success.
 
 ``--fidelity real`` (the default) flies the realistic SITL: ArduPlane's guided-heading
-controller, roll and airspeed lags, GPS latency and noise (docs/sitl.md), in
-calm air unless ``--wind`` / ``--gusts`` say otherwise. The default mission is s3 because
-s3.pt finishes it there; the shipped s4 and s5 policies mostly time out on the realistic
-vehicle (policies/README.md "In the realistic world"). ``--fidelity env`` flies the env's
-own step, the deterministic twin of ``eval``. Either way the flight is lockstepped (the
+controller, roll and airspeed lags, GPS latency and noise (docs/sitl.md), in a 5 m/s west
+wind with 1.5 m/s Dryden gusts (``--wind 0 --gusts 0``: calm air). The default mission is
+s3 because s3.pt finishes it there; in wind the shipped s4 and s5 policies mostly time
+out (policies/README.md "In the realistic world"). ``--fidelity env`` flies the env's own
+step, the deterministic twin of ``eval``, in calm air. Either way the flight is lockstepped (the
 SITL's time stands at every decision), so it is the same flight at any speedup and load."""
 
 from __future__ import annotations
 
 import argparse
 import json
+
+
+DEMO_WIND = (5.0, 1.5)
+"""The realistic demo's weather: mean wind and gusts, m/s (``bench/reality_gap.py``'s
+``real-wind5``)."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -28,9 +33,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--png", default="flight.png")
     p.add_argument("--fidelity", default="real", choices=["env", "real"],
                    help="real: the realistic SITL (default); env: the env's step")
-    p.add_argument("--wind", type=float, default=0.0, help="m/s, with --fidelity real (default calm)")
+    p.add_argument("--wind", type=float, default=None,
+                   help=f"m/s, with --fidelity real (default {DEMO_WIND[0]:g}; 0: calm)")
     p.add_argument("--wind-dir", type=float, default=270.0, help="deg, where it blows from")
-    p.add_argument("--gusts", type=float, default=0.0, help="m/s, Dryden gust intensity")
+    p.add_argument("--gusts", type=float, default=None,
+                   help=f"m/s, Dryden gust intensity (default {DEMO_WIND[1]:g})")
     p.add_argument("--json", action="store_true")
     p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the flight live over the Foxglove WebSocket protocol (as fly)")
@@ -55,7 +62,9 @@ def run(args: argparse.Namespace) -> int:
         policy, note = default_policy(mission, realistic=args.fidelity == "real")
     weather = {}
     if args.fidelity == "real":
-        weather = dict(wind=args.wind, wind_dir=args.wind_dir, gusts=args.gusts)
+        weather = dict(wind=DEMO_WIND[0] if args.wind is None else args.wind,
+                       wind_dir=args.wind_dir,
+                       gusts=DEMO_WIND[1] if args.gusts is None else args.gusts)
     elif args.wind or args.gusts:
         raise UserError("--wind / --gusts need --fidelity real (the env twin flies in calm air)")
     st = SitlThread(n=mission.uav.count, mission=args.mission, profile=args.profile,
