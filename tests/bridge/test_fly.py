@@ -80,12 +80,12 @@ def test_json_report(sitl_env, capsys):
 
 def test_demo_writes_log_and_picture(tmp_path, monkeypatch, capsys):
     # the README's main job: s3 on the realistic SITL in a 5 m/s wind with gusts, the
-    # shipped s3.pt, succeeds (exit 0) — lockstep makes it the same flight at any speedup
-    # and machine load (100 steps)
+    # shipped s3_real.pt, succeeds (exit 0) — lockstep makes it the same flight at any
+    # speedup and machine load (121 steps)
     monkeypatch.chdir(tmp_path)
     rc = main(["demo", "--json"])
     rep = json.loads(capsys.readouterr().out)
-    assert rep["mission"] == "s3" and "s3.pt" in rep["policy"], rep["policy"]
+    assert rep["mission"] == "s3" and "s3_real.pt" in rep["policy"], rep["policy"]
     assert rc == 0 and rep["success"], (rep["outcome"], rep["steps"], rep["notes"])
     assert rep["sitl"]["fidelity"] == "real" and rep["sitl"]["wind_mps"] == 5.0
     assert rep["sitl"]["gusts_mps"] == 1.5

@@ -5,8 +5,8 @@ flight.png, print the report (with the SITL's fidelity and weather); exit 0 on s
 ``--fidelity real`` (the default) flies the realistic SITL: ArduPlane's guided-heading
 controller, roll and airspeed lags, GPS latency and noise (docs/sitl.md), in a 5 m/s west
 wind with 1.5 m/s Dryden gusts (``--wind 0 --gusts 0``: calm air). The default mission is
-s3 because s3.pt finishes it there; in wind the shipped s4 and s5 policies mostly time
-out (policies/README.md "In the realistic world"). ``--fidelity env`` flies the env's own
+s3 because its realistic policy, s3_real.pt, finishes it there; in wind the shipped s4 and
+s5 policies mostly time out (policies/README.md "In the realistic world"). ``--fidelity env`` flies the env's own
 step, the deterministic twin of ``eval``, in calm air. Either way the flight is lockstepped (the
 SITL's time stands at every decision), so it is the same flight at any speedup and load."""
 
