@@ -72,11 +72,13 @@ _BP, _BDX, _BDY, _BG = (_B[k] for k in ("present", "dx", "dy", "gap"))
 
 @jit
 def _lead_rows(o, rows, k_own, k_tgt, vel, use_vel, t_ext):
-    """``o`` [R, OBS_DIM] in place, the rows where ``rows`` [R] is true; ``k_*``: lead ×
+    """``o`` [R, OBS_DIM] in place, the rows where ``rows`` [R] is true (all: ``rows``
+    empty); ``k_*``: lead ×
     max speed / extent (a unit velocity field's displacement); with ``use_vel`` the own
     displacement is ``vel[r, 0:2]`` (u/s) × ``t_ext`` (lead / extent) instead."""
+    every = rows.shape[0] == 0
     for r in range(o.shape[0]):
-        if not rows[r]:
+        if not every and not rows[r]:
             continue
         if use_vel:
             sx, sy = vel[r, 0] * t_ext, vel[r, 1] * t_ext
@@ -121,13 +123,23 @@ def lead_observation(obs: np.ndarray, extent: float, max_speed: float, tau: floa
     speed."""
     if tau == 0.0 and tau_target == 0.0:
         return  # bit for bit the observation itself
-    o = obs.reshape(-1, OBS_DIM)
-    if not np.shares_memory(o, obs):
+    if not obs.flags.c_contiguous:
         raise ValueError("lead_observation needs a C-contiguous observation array")
-    per = o.shape[0] // (obs.shape[0] if obs.ndim > 1 else 1)
-    mask = (np.ones(o.shape[0], np.bool_) if rows is None
-            else np.repeat(np.asarray(rows, np.bool_), per))
+    o = obs.reshape(-1, OBS_DIM)  # a view: the kernel writes through it
+    if rows is None:
+        mask = _EVERY
+    else:
+        per = o.shape[0] // (obs.shape[0] if obs.ndim > 1 else 1)
+        mask = np.repeat(np.asarray(rows, np.bool_), per)
+    if vel is None:
+        v = _NO_VEL
+    else:
+        v = vel.reshape(o.shape[0], -1)
+        if v.dtype != np.float64 or not v.flags.c_contiguous:
+            v = np.ascontiguousarray(v, np.float64)
     k = max_speed / extent
-    v = (np.zeros((1, 2)) if vel is None
-         else np.ascontiguousarray(vel, np.float64).reshape(o.shape[0], -1))
     _lead_rows(o, mask, k * tau, k * tau_target, v, vel is not None, tau / extent)
+
+
+_EVERY = np.zeros(0, np.bool_)  # an empty row mask: every row
+_NO_VEL = np.zeros((1, 2))
