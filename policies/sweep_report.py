@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from uavbridge.policies.sweep import PAPER_MCDDPG, write_json
+from uavbridge.policies.sweep import PAPER_MCDDPG, PAPER_TABLE_V, write_json
 
 BETA_LABEL = {"ddp": "DDP (Eq. 32)", "0": "0 (no Critic1)", "1": "1 (no Critic2)"}
 
@@ -130,13 +130,26 @@ def figures_table(rows: list[tuple[str, dict[str, dict]]], missions: list[str],
     return lines
 
 
-def paper_row(missions: list[str]) -> str:
-    cells = []
-    for m in missions:
-        p = PAPER_MCDDPG.get(m)
-        cells += ["—", "—"] if p is None else [f"{p['success_rate']:.2f}",
-                                               f"{p['avg_step_cost']:.1f}"]
-    return "| MCDDPG (paper, Table V) | " + " | ".join(cells) + " |"
+def budget_text(plan: dict) -> str:
+    """The sweep's per-cell budget in words."""
+    if plan.get("minutes") is not None:
+        return f"{plan['minutes']:g} min of wall-clock"
+    return f"{plan['env_steps']:,} env-steps"
+
+
+def paper_rows(missions: list[str], algos: list[str]) -> list[str]:
+    """The paper's Table V row of each algo of the sweep that it reports (s3–s5 and p3–p5
+    both read its scenarios 3–5)."""
+    rows = []
+    for a in algos:
+        have = PAPER_TABLE_V.get(a, {})
+        cells = []
+        for m in missions:
+            p = have.get(int(m[1])) if len(m) == 2 and m[0] in "sp" and m[1].isdigit() else None
+            cells += ["—", "—"] if p is None else [f"{p[0]:.2f}", f"{p[1]:.1f}"]
+        if any(c != "—" for c in cells):
+            rows.append(f"| {a.upper()} (paper, Table V) | " + " | ".join(cells) + " |")
+    return rows
 
 
 def differs_table(main: dict[str, dict[str, dict]], missions: list[str]) -> list[str]:
@@ -264,12 +277,13 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
                 for m in missions} for a in algos}
     ttt = {m: {a: time_to_target(res_of(plan["main"][m][a]), PAPER_MCDDPG[m]["success_rate"])
                for a in algos} for m in missions if m in PAPER_MCDDPG}
-    head = [f"Budget: {plan['env_steps']:,} env-steps per cell; held-out evaluation: "
+    head = [f"Budget: {budget_text(plan)} per cell; held-out evaluation: "
             f"{plan['eval_episodes']} episodes, env seed {plan['eval_seed']} (the same "
             f"episodes for every cell); seeds {', '.join(map(str, plan['seeds']))}; mean ± "
             "std over seeds. Step cost: mean steps of the successful episodes.", ""]
     md = ["# Table V analogue (`uavbridge compare`)", "", *head,
-          *figures_table([(a, main[a]) for a in algos], missions, "algo"), paper_row(missions)]
+          *figures_table([(a, main[a]) for a in algos], missions, "algo"),
+          *paper_rows(missions, list(dict.fromkeys(algos + ["mcddpg"])))]
     diff = differs_table(main, missions)
     if diff:
         md += ["", "## MCDDPG: differs from the paper", "", *diff]
@@ -288,7 +302,7 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         p = out / f"curves_{m}.png"
         try:
             plot_groups({a: res_of(plan["main"][m][a]) for a in algos},
-                        f"{m}: success during training ({plan['env_steps']:,} env-steps)", p,
+                        f"{m}: success during training ({budget_text(plan)})", p,
                         PAPER_MCDDPG.get(m, {}).get("success_rate"))
             written.append(p)
         except Exception as e:  # a plot must never lose a sweep

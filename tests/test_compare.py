@@ -266,3 +266,29 @@ def test_one_sweep_per_folder(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "another compare is running" in err, err
     held.close()
+
+
+def test_minutes_budget_and_the_papers_point_mass_rows(tmp_path, capsys):
+    """--minutes: every cell trains the same wall-clock (env_steps unbounded); the report
+    says so, and p3 reads the paper's scenario 3 for MCDDPG and MAPPO."""
+    from uavbridge.cli import build_parser
+    from uavbridge.commands.compare import build_plan
+    from uavbridge.policies.sweep_report import write_report
+
+    args = build_parser().parse_args([
+        "compare", "--missions", "p3", "--algos", "mappo,mcddpg", "--seeds", "2",
+        "--minutes", "15", "--out", str(tmp_path)])
+    plan, specs = build_plan(args)
+    assert {(s["args"]["minutes"], s["args"]["env_steps"]) for s in specs} == {(15.0, None)}
+    assert plan["minutes"] == 15.0 and plan["env_steps"] is None
+    res = {"p3-mappo-s0": _fake_cell(tmp_path, "p3-mappo-s0", "p3", "mappo", 0, 0.8, 70.0,
+                                     [(1e6, 300, 0.5), (2e6, 900, 0.8)])}
+    write_report(tmp_path, plan, res)
+    t = (tmp_path / "table.md").read_text()
+    assert "Budget: 15 min of wall-clock per cell" in t
+    assert "| MAPPO (paper, Table V) | 0.90 | 70.4 |" in t
+    assert "| MCDDPG (paper, Table V) | 0.97 | 56.3 |" in t
+    assert "| p3 | 0.97 | mappo | 0/1 | not reached | not reached |" in t
+    rc = main(["compare", "--algos", "mcddpg", "--out", str(tmp_path / "x"), "--minutes", "0"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--minutes must be > 0" in err and "Traceback" not in err, err

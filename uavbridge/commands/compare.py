@@ -24,12 +24,17 @@ DEFAULT_BETAS = "ddp,0.3,0.5,0.7,0,1"
 def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from uavbridge.policies.algos import ALGOS
     p = sub.add_parser("compare", help="train and evaluate every mission × algo × seed at one "
-                       "env-step budget (Ray or local processes); Table V, curves, ablations")
+                       "budget, env-steps or minutes (Ray or local processes); Table V, "
+                       "curves, ablations")
     p.add_argument("--missions", default="s3,s4,s5", help="comma-separated (default s3,s4,s5)")
     p.add_argument("--algos", default=",".join(ALGOS),
                    help=f"comma-separated, from: {', '.join(ALGOS)} (default: all)")
     p.add_argument("--seeds", default="3", help="a count N (seeds 0…N−1) or a list '0,4,5'")
-    p.add_argument("--env-steps", type=int, required=True, help="env-step budget of every cell")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--env-steps", type=int, help="env-step budget of every cell")
+    g.add_argument("--minutes", type=float, help="wall-clock budget of every cell (its "
+                   "training, periodic evaluations included, on --threads threads): the "
+                   "equal-time comparison")
     p.add_argument("--out", default="docs/results", help="sweep folder (default docs/results)")
     p.add_argument("--eval-episodes", type=int, default=500,
                    help="held-out episodes per cell after training (default 500)")
@@ -148,8 +153,10 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     from uavbridge.policies.algos import ALGOS, algo_module
     from uavbridge.policies.sweep import make_spec
 
-    if args.env_steps < 1:
+    if args.env_steps is not None and args.env_steps < 1:
         raise UserError(f"--env-steps must be ≥ 1, got {args.env_steps}")
+    if args.minutes is not None and not args.minutes > 0:
+        raise UserError(f"--minutes must be > 0, got {args.minutes:g}")
     if args.eval_episodes < 1:
         raise UserError(f"--eval-episodes must be ≥ 1, got {args.eval_episodes}")
     if args.threads < 1:
@@ -186,7 +193,8 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
 
     def make_args(algo: str, mission: str, seed: int, beta: str | None):
         mod = mods[algo]
-        common = dict(mission=marg[mission], seed=seed, env_steps=args.env_steps, minutes=None,
+        common = dict(mission=marg[mission], seed=seed, env_steps=args.env_steps,
+                      minutes=args.minutes,
                       device=args.device, threads=args.threads, progress=False)
         if args.eval_every_s is not None:
             common["eval_every_s"] = args.eval_every_s
@@ -219,7 +227,8 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     ablation = {mnames[m]: {b: [add("mcddpg", m, s, b) for s in seeds] for b in betas}
                 for m in abl_missions}
     plan = {"missions": [mnames[m] for m in missions], "algos": algos, "seeds": seeds,
-            "env_steps": args.env_steps, "eval_episodes": args.eval_episodes,
+            "env_steps": args.env_steps, "minutes": args.minutes,
+            "eval_episodes": args.eval_episodes,
             "eval_seed": args.eval_seed, "device": args.device,
             "settings": [f"{only + ':' if only else ''}{a}.{kv}" for a in used
                          for only, kv in sets[a]],
@@ -292,7 +301,7 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
     from uavbridge.policies.sweep import (
         record, result_path, run_local, run_ray, stored_result, write_json,
     )
-    from uavbridge.policies.sweep_report import write_report
+    from uavbridge.policies.sweep_report import budget_text, write_report
 
     results: dict[str, dict] = {}
     todo = []
@@ -312,7 +321,7 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
     print(f"compare: {n} cells ({len(plan['missions'])} missions × {len(plan['algos'])} algos "
           f"× {len(plan['seeds'])} seeds" + (f", β ablation on "
           f"{','.join(plan['ablation_missions'])}" if plan["betas"] else "") + f") at "
-          f"{args.env_steps:,} env-steps; {n - len(todo)} done before, {len(todo)} to run"
+          f"{budget_text(plan)}; {n - len(todo)} done before, {len(todo)} to run"
           + ("" if not todo else f" on the Ray cluster at {args.ray_address}" if args.ray_address
              else f" on {backend} ({workers} at a time)"), flush=True)
     if args.dry_run:
