@@ -72,15 +72,18 @@ Spec = dict[str, Any]
 Result = dict[str, Any]
 
 
-def cell_name(mission: str, algo: str, seed: int, beta: str | None = None) -> str:
+def cell_name(mission: str, algo: str, seed: int, beta: str | None = None,
+              critic2: str | None = None) -> str:
     return "-".join([mission, algo] + ([f"beta{beta}"] if beta is not None else [])
+                    + ([f"c2{critic2}"] if critic2 is not None else [])
                     + [f"s{seed}"])
 
 
 def make_spec(out: Path, mission: str, mission_hash: str, algo: str, seed: int, args: Any,
-              eval_episodes: int, eval_seed: int, beta: str | None = None) -> Spec:
+              eval_episodes: int, eval_seed: int, beta: str | None = None,
+              critic2: str | None = None) -> Spec:
     """The spec of one cell; ``args`` is the learner's ``Args`` (its paths are set here)."""
-    name = cell_name(mission, algo, seed, beta)
+    name = cell_name(mission, algo, seed, beta, critic2)
     out = out.resolve()
     args.run_dir = str(out / "runs" / name)
     args.out = str(out / "cells" / f"{name}.pt")

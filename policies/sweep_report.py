@@ -298,15 +298,17 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         md += ["", "Settings: " + ", ".join(f"`{s}`" for s in plan["settings"])]
     (out / "table.md").write_text("\n".join(md) + "\n")
     written.append(out / "table.md")
-    for m in missions:
-        p = out / f"curves_{m}.png"
+    def draw(name: str, title: str, m: str, groups: dict[str, list[dict]]) -> None:
+        p = out / name
         try:
-            plot_groups({a: res_of(plan["main"][m][a]) for a in algos},
-                        f"{m}: success during training ({budget_text(plan)})", p,
-                        PAPER_MCDDPG.get(m, {}).get("success_rate"))
+            plot_groups(groups, title, p, PAPER_MCDDPG.get(m, {}).get("success_rate"))
             written.append(p)
         except Exception as e:  # a plot must never lose a sweep
             log(f"{p}: not drawn ({e})")
+
+    for m in missions:
+        draw(f"curves_{m}.png", f"{m}: success during training ({budget_text(plan)})", m,
+             {a: res_of(plan["main"][m][a]) for a in algos})
     abl = None
     if plan.get("ablation"):
         am, betas = plan["ablation_missions"], plan["betas"]
@@ -318,18 +320,28 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         (out / "ablation.md").write_text("\n".join(md) + "\n")
         written.append(out / "ablation.md")
         for m in am:
-            p = out / f"ablation_{m}.png"
-            try:
-                plot_groups({beta_label(b): res_of(plan["ablation"][m][b]) for b in betas},
-                            f"{m}: MCDDPG β ablation", p,
-                            PAPER_MCDDPG.get(m, {}).get("success_rate"))
-                written.append(p)
-            except Exception as e:
-                log(f"{p}: not drawn ({e})")
+            draw(f"ablation_{m}.png", f"{m}: MCDDPG β ablation", m,
+                 {beta_label(b): res_of(plan["ablation"][m][b]) for b in betas})
+    c2 = None
+    if plan.get("critic2_ablation"):
+        c2abl = plan["critic2_ablation"]
+        forms = list(dict.fromkeys(c for m in c2abl for c in c2abl[m]))
+        c2 = {c: {m: group_figures(res_of(c2abl[m][c]), len(c2abl[m][c]))
+                  for m in c2abl if c in c2abl[m]} for c in forms}
+        md = ["# MCDDPG Critic2 ablation (Fig. 12–13 analogue)", "", *head,
+              "Critic2 in place of the field model: `arima` (a statistical forecast of the "
+              "target), `lstm` (a recurrent Q); `docs/mcddpg.md`.", "",
+              *figures_table([(c, c2[c]) for c in forms], list(c2abl), "Critic2")]
+        (out / "critic2.md").write_text("\n".join(md) + "\n")
+        written.append(out / "critic2.md")
+        for m in c2abl:
+            draw(f"critic2_{m}.png", f"{m}: MCDDPG Critic2 ablation", m,
+                 {c: res_of(names) for c, names in c2abl[m].items()})
     write_json(out / "results.json", {
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "plan": plan, "paper_mcddpg": PAPER_MCDDPG, "summary": _jsonable(main),
-        "ablation": _jsonable(abl), "time_to_target": _jsonable(ttt),
+        "ablation": _jsonable(abl), "critic2_ablation": _jsonable(c2),
+        "time_to_target": _jsonable(ttt),
         "cells": [results[n] for n in plan["cells"] if n in results]})
     written.insert(1, out / "results.json")
     return written

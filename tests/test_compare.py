@@ -292,3 +292,32 @@ def test_minutes_budget_and_the_papers_point_mass_rows(tmp_path, capsys):
     rc = main(["compare", "--algos", "mcddpg", "--out", str(tmp_path / "x"), "--minutes", "0"])
     err = capsys.readouterr().err
     assert rc == 2 and "--minutes must be > 0" in err and "Traceback" not in err, err
+
+
+def test_critic2_ablation_cells_and_table(tmp_path, capsys):
+    """--critic2 arima,lstm: MCDDPG cells with those Critic2 forms beside the main
+    (velocity) cell on the ablation missions; critic2.md tabulates them."""
+    from uavbridge.cli import build_parser
+    from uavbridge.commands.compare import build_plan
+    from uavbridge.policies.sweep_report import write_report
+
+    args = build_parser().parse_args([
+        "compare", "--missions", "p3", "--algos", "mcddpg", "--seeds", "1", "--minutes", "15",
+        "--critic2", "arima,lstm", "--ablation-missions", "p3", "--out", str(tmp_path)])
+    plan, specs = build_plan(args)
+    assert plan["critic2_ablation"] == {"p3": {"velocity": ["p3-mcddpg-s0"],
+                                               "arima": ["p3-mcddpg-c2arima-s0"],
+                                               "lstm": ["p3-mcddpg-c2lstm-s0"]}}
+    assert {s["cell"]: s["args"]["critic2"] for s in specs} == {
+        "p3-mcddpg-s0": "velocity", "p3-mcddpg-c2arima-s0": "arima",
+        "p3-mcddpg-c2lstm-s0": "lstm"}
+    res = {c: _fake_cell(tmp_path, c, "p3", "mcddpg", 0, sr, 60.0, [(1e5, 60, sr)])
+           for c, sr in (("p3-mcddpg-s0", 0.5), ("p3-mcddpg-c2arima-s0", 0.25))}
+    write_report(tmp_path, plan, res)
+    t = (tmp_path / "critic2.md").read_text()
+    assert "| velocity | 0.500 (1 seed) | 60.0 (1 seed) |" in t and "| arima | 0.250 (1 seed) |" in t
+    assert "| lstm | not run yet | — |" in t
+    rc = main(["compare", "--algos", "mcddpg", "--minutes", "1", "--critic2", "gru",
+               "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--critic2: unknown gru" in err, err

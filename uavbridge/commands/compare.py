@@ -47,8 +47,11 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--betas", help="MCDDPG β₁ ablation variants, e.g. 'ddp,0.3,0.5,0.7,0,1' "
                    "(0 = no Critic1, 1 = no Critic2)")
     b.add_argument("--ablations", action="store_true", help=f"--betas {DEFAULT_BETAS}")
-    p.add_argument("--ablation-missions", default="s3,s4", help="missions of the β ablation "
-                   "(default s3,s4)")
+    p.add_argument("--critic2", metavar="FORMS", help="MCDDPG Critic2 ablation variants, e.g. "
+                   "'arima,lstm' (the paper's Fig. 12–13: a statistical or recurrent Critic2 "
+                   "in place of the field model; docs/mcddpg.md)")
+    p.add_argument("--ablation-missions", default="s3,s4", help="missions of the β and "
+                   "Critic2 ablations (default s3,s4)")
     p.add_argument("--set", action="append", default=[], metavar="[MISSION:][ALGO.]FIELD=VALUE",
                    help="override a learner's Args field: 'mcddpg.nstep=5' for one algo, "
                    "'envs=128' for every algo of the sweep, 's4:mcddpg.critic2=velocity' "
@@ -109,6 +112,16 @@ def _betas(text: str) -> list[str]:
         if not 0.0 <= v <= 1.0:
             raise UserError(f"--betas: {b} is outside [0, 1]")
         out.append(format(v, "g"))
+    return out
+
+
+def _critic2s(text: str) -> list[str]:
+    from uavbridge.policies.mcddpg import CRITIC2_CHOICES
+    out = _names(text, "critic2")
+    bad = [c for c in out if c not in CRITIC2_CHOICES]
+    if bad:
+        raise UserError(f"--critic2: unknown {', '.join(bad)} (choose from "
+                        f"{', '.join(CRITIC2_CHOICES)})")
     return out
 
 
@@ -176,8 +189,10 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
                         "episodes; choose another")
     betas = _betas(DEFAULT_BETAS if args.ablations else args.betas) \
         if (args.ablations or args.betas) else []
+    critic2s = _critic2s(args.critic2) if args.critic2 else []
     missions = _names(args.missions, "missions")
-    abl_missions = _names(args.ablation_missions, "ablation-missions") if betas else []
+    abl_missions = (_names(args.ablation_missions, "ablation-missions")
+                    if betas or critic2s else [])
     mnames, marg, mhash = {}, {}, {}
     for m in dict.fromkeys(missions + abl_missions):
         mi = load_mission(m)  # a bad name fails here, before any training
@@ -186,12 +201,13 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
         marg[m] = m if p.parent == MISSIONS_DIR else str(p.resolve())
     if len(set(mnames.values())) != len(mnames):
         raise UserError("two missions of the sweep have the same name")
-    used = list(dict.fromkeys(algos + (["mcddpg"] if betas else [])))
+    used = list(dict.fromkeys(algos + (["mcddpg"] if betas or critic2s else [])))
     mods = {a: algo_module(a) for a in used}
     sets = _split_sets(args.set, used, {a: list(mods[a].ARG_FIELDS) for a in used},
                        list(mnames.values()))
 
-    def make_args(algo: str, mission: str, seed: int, beta: str | None):
+    def make_args(algo: str, mission: str, seed: int, beta: str | None,
+                  critic2: str | None = None):
         mod = mods[algo]
         common = dict(mission=marg[mission], seed=seed, env_steps=args.env_steps,
                       minutes=args.minutes,
@@ -203,6 +219,8 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
                                        if only in (None, mnames[mission])])
         if beta is not None:
             a.beta = beta
+        if critic2 is not None:
+            a.critic2 = critic2
         if hasattr(a, "beta_value"):
             a.beta_value()  # a bad --set mcddpg.beta fails now, not in every cell
         return a
@@ -211,10 +229,10 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
     specs: dict[str, dict] = {}
     by_args: dict[str, str] = {}
 
-    def add(algo: str, m: str, seed: int, beta: str | None) -> str:
-        a = make_args(algo, m, seed, beta)
+    def add(algo: str, m: str, seed: int, beta: str | None, critic2: str | None = None) -> str:
+        a = make_args(algo, m, seed, beta, critic2)
         spec = make_spec(out, mnames[m], mhash[m], algo, seed, a, args.eval_episodes,
-                         args.eval_seed, beta)
+                         args.eval_seed, beta, critic2)
         key = json.dumps([algo, {k: v for k, v in spec["args"].items()
                                  if k not in ("out", "run_dir")}], sort_keys=True)
         if key in by_args:  # e.g. the β = ddp variant is the main MCDDPG cell
@@ -225,7 +243,11 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
 
     main = {mnames[m]: {a: [add(a, m, s, None) for s in seeds] for a in algos} for m in missions}
     ablation = {mnames[m]: {b: [add("mcddpg", m, s, b) for s in seeds] for b in betas}
-                for m in abl_missions}
+                for m in abl_missions if betas}
+    main_c2 = {m: make_args("mcddpg", m, seeds[0], None).critic2 for m in abl_missions}
+    c2_abl = {mnames[m]: {c: [add("mcddpg", m, s, None, None if c == main_c2[m] else c)
+                              for s in seeds] for c in dict.fromkeys([main_c2[m], *critic2s])}
+              for m in abl_missions if critic2s}
     plan = {"missions": [mnames[m] for m in missions], "algos": algos, "seeds": seeds,
             "env_steps": args.env_steps, "minutes": args.minutes,
             "eval_episodes": args.eval_episodes,
@@ -233,7 +255,8 @@ def build_plan(args: argparse.Namespace) -> tuple[dict, list[dict]]:
             "settings": [f"{only + ':' if only else ''}{a}.{kv}" for a in used
                          for only, kv in sets[a]],
             "cells": list(specs), "main": main, "ablation": ablation,
-            "ablation_missions": [mnames[m] for m in abl_missions], "betas": betas}
+            "ablation_missions": [mnames[m] for m in abl_missions], "betas": betas,
+            "critic2_ablation": c2_abl}
     return plan, list(specs.values())
 
 
@@ -319,8 +342,10 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
     width = max(len(s["cell"]) for s in specs)
     n = len(specs)
     print(f"compare: {n} cells ({len(plan['missions'])} missions × {len(plan['algos'])} algos "
-          f"× {len(plan['seeds'])} seeds" + (f", β ablation on "
-          f"{','.join(plan['ablation_missions'])}" if plan["betas"] else "") + f") at "
+          f"× {len(plan['seeds'])} seeds" + "".join(
+              f", {what} ablation on {','.join(plan['ablation_missions'])}"
+              for what, on in (("β", plan["betas"]), ("Critic2", plan["critic2_ablation"]))
+              if on) + f") at "
           f"{budget_text(plan)}; {n - len(todo)} done before, {len(todo)} to run"
           + ("" if not todo else f" on the Ray cluster at {args.ray_address}" if args.ray_address
              else f" on {backend} ({workers} at a time)"), flush=True)
@@ -364,7 +389,8 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
     ok = sum(r.get("status") == "ok" for r in results.values())
     print(f"compare: {ok}/{n} cells ok, {len(failed)} failed, {mins:.1f} min → {out}/table.md, "
           f"results.json, curves_*.png" + (", ablation.md, ablation_*.png" if plan["betas"]
-                                           else ""))
+                                           else "")
+          + (", critic2.md, critic2_*.png" if plan["critic2_ablation"] else ""))
     for c in failed:
         print(f"  failed: {c}: {results[c].get('error')}")
     return 1 if failed else 0
