@@ -90,8 +90,13 @@ def test_local_backend_resume_and_changed_config(tmp_path, capsys):
     assert "| mcddpg | " in (out / "table.md").read_text()
     assert (out / "runs" / "s3-mcddpg-s1" / "eval.csv").is_file()
 
-    # a killed sweep: one cell done, one not → only that one trains again
+    # a killed sweep: one cell done, one not → --report-only trains nothing and reports
+    # the one, a re-run trains only the other
     (out / "cells" / "s3-mcddpg-s1.json").unlink()
+    rc, stdout, err = compare_here(capsys, *args, "--report-only")
+    assert rc == 0 and "report of 1/2 cells" in stdout and not cell_lines(stdout), stdout + err
+    assert "(1 not run yet)" in (out / "table.md").read_text()
+    assert not (out / "cells" / "s3-mcddpg-s1.json").exists()
     rc, stdout, err = compare_here(capsys, *args)
     assert rc == 0, stdout + err
     assert "1 done before, 1 to run" in stdout
@@ -130,6 +135,8 @@ def test_failed_cell_is_a_line_not_a_lost_sweep(tmp_path, capsys):
     (["--set", "mcddpg.no_such=1"], "unknown field"),
     (["--set", "mappo.lr=1"], "not an algo of this sweep"),
     (["--ray-address", "127.0.0.1:1", "--backend", "local"], "--ray-address"),
+    (["--report-only"], "no finished cell of this plan"),
+    (["--report-only", "--rerun"], "not with --rerun"),
 ])
 def test_bad_input_exits_2_with_one_line(extra, msg, capsys, tmp_path):
     rc = main(["compare", "--algos", "mcddpg", "--env-steps", "100", "--out",

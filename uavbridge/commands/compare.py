@@ -72,6 +72,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--rerun", action="store_true", help="train again cells already done in "
                    "--out (default: skip them)")
     p.add_argument("--dry-run", action="store_true", help="list the cells and exit")
+    p.add_argument("--report-only", action="store_true", help="train nothing: write the "
+                   "report of the cells already done (a sweep that runs over several days)")
     return p
 
 
@@ -310,7 +312,10 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"--device {args.device}: no CUDA device on this machine")
     plan, specs = build_plan(args)
     out = Path(args.out)
-    lock = None if args.dry_run else _lock(out)
+    if args.report_only and (args.rerun or args.dry_run):
+        raise UserError("--report-only trains nothing: not with --rerun or --dry-run")
+    # --report-only takes no lock: it reads what a running sweep has finished so far
+    lock = None if args.dry_run or args.report_only else _lock(out)
     try:
         return _sweep(args, plan, specs, backend, workers, out)
     finally:
@@ -349,6 +354,13 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
           f"{budget_text(plan)}; {n - len(todo)} done before, {len(todo)} to run"
           + ("" if not todo else f" on the Ray cluster at {args.ray_address}" if args.ray_address
              else f" on {backend} ({workers} at a time)"), flush=True)
+    if args.report_only:
+        if not results:
+            raise UserError(f"--report-only: no finished cell of this plan in {out}/cells")
+        write_json(out / "plan.json", plan)
+        write_report(out, plan, results)
+        print(f"compare: report of {len(results)}/{n} cells → {out}/table.md", flush=True)
+        return 0
     if args.dry_run:
         for s in specs:
             print(f"  {s['cell']:<{width}}  {'done' if s['cell'] in results else 'to run'}")
