@@ -130,6 +130,36 @@ def figures_table(rows: list[tuple[str, dict[str, dict]]], missions: list[str],
     return lines
 
 
+def pooled_table(main: dict[str, dict[str, list[dict]]], missions: list[str],
+                 algos: list[str]) -> list[str]:
+    """The held-out episodes of a group's seeds pooled: success with its 95 % Wilson
+    interval, and how the rest ended (collision, out of bounds, timeout)."""
+    from uavbridge.sim.rollout import wilson
+
+    lines = ["| mission | algo | episodes | success (95 % CI) | collision | out of bounds "
+             "| timeout | step cost |", "|" + " --- |" * 8]
+    for m in missions:
+        for a in algos:
+            hs = [r["heldout"] for r in main[m][a] if r.get("status") == "ok"]
+            if not hs:
+                continue
+            n = sum(h["episodes"] for h in hs)
+            k = sum(round(h["success_rate"] * h["episodes"]) for h in hs)
+
+            def rate(key: str) -> str:
+                return f"{sum(h.get(key, math.nan) * h['episodes'] for h in hs) / n:.3f}"
+            won = [(h["avg_step_cost"], round(h["success_rate"] * h["episodes"]))
+                   for h in hs if h["avg_step_cost"] is not None]
+            k_cost = sum(w for _, w in won)
+            lo, hi = wilson(k, n)
+            lines.append(f"| {m} | {a} | {n} | {k / n:.3f} ({lo:.3f}–{hi:.3f}) | "
+                         f"{rate('collision_rate')} | {rate('out_of_bounds_rate')} | "
+                         f"{rate('timeout_rate')} | "
+                         + (f"{sum(c * w for c, w in won) / k_cost:.1f}" if k_cost
+                            else "n/a") + " |")
+    return lines
+
+
 def budget_text(plan: dict) -> str:
     """The sweep's per-cell budget in words."""
     if plan.get("minutes") is not None:
@@ -283,7 +313,10 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
             "std over seeds. Step cost: mean steps of the successful episodes.", ""]
     md = ["# Table V analogue (`uavbridge compare`)", "", *head,
           *figures_table([(a, main[a]) for a in algos], missions, "algo"),
-          *paper_rows(missions, list(dict.fromkeys(algos + ["mcddpg"])))]
+          *paper_rows(missions, list(dict.fromkeys(algos + ["mcddpg"]))), "",
+          "## Held-out episodes pooled over seeds", "",
+          *pooled_table({m: {a: res_of(plan["main"][m][a]) for a in algos} for m in missions},
+                        missions, algos)]
     diff = differs_table(main, missions)
     if diff:
         md += ["", "## MCDDPG: differs from the paper", "", *diff]

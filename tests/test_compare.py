@@ -221,7 +221,10 @@ def _fake_cell(out, cell, mission, algo, seed, success, cost, evals, beta=None):
     (run_dir / "eval.csv").write_text("\n".join(rows) + "\n")
     return {"cell": cell, "mission": mission, "algo": algo, "seed": seed, "beta": beta,
             "status": "ok", "args": {"run_dir": str(run_dir)}, "train_wall_s": 60.0,
-            "eval_wall_s": 1.0, "heldout": {"success_rate": success, "avg_step_cost": cost}}
+            "eval_wall_s": 1.0, "heldout": {"episodes": 500, "success_rate": success,
+                                             "avg_step_cost": cost,
+                                             "collision_rate": 1 - success,
+                                             "out_of_bounds_rate": 0.0, "timeout_rate": 0.0}}
 
 
 def test_report_figures_and_time_to_target(tmp_path):
@@ -252,6 +255,11 @@ def test_report_figures_and_time_to_target(tmp_path):
     assert "| s3 | 0.97 | mcddpg | 2/2 | 1.50 M ± 0.71 M | 1.5 ± 0.7 |" in t
     assert "| s3 | 0.97 | base | 0/1 | not reached | not reached |" in t
     assert "best baseline base: not reached" in t
+    # pooled over seeds: 950 of 1000 episodes, the step cost weighted by successes
+    from uavbridge.sim.rollout import wilson
+    lo, hi = wilson(950, 1000)
+    assert f"| s3 | mcddpg | 1000 | 0.950 ({lo:.3f}–{hi:.3f}) | 0.050 | 0.000 | 0.000 | 54.7 |" in t
+    assert "| s3 | base | 500 | 0.500 (" in t and "| 0.000 | n/a |" in t
     summary = json.loads((out / "results.json").read_text(), parse_constant=pytest.fail)["summary"]
     assert summary["base"]["s3"]["success"] == {"mean": 0.5, "std": None}
     assert summary["mcddpg"]["s3"]["success"] == {"mean": 0.95, "std": pytest.approx(0.0707, 1e-3)}
