@@ -90,8 +90,17 @@ def make_spec(out: Path, mission: str, mission_hash: str, algo: str, seed: int, 
     args.resume, args.progress = None, False
     return {"cell": name, "mission": mission, "mission_hash": mission_hash, "algo": algo,
             "seed": seed, "beta": beta,
-            "args": asdict(args), "eval": {"episodes": eval_episodes, "seed": eval_seed},
+            "args": asdict(args),
+            "eval": {"episodes": eval_episodes, "seed": eval_seed, "world": eval_world(args)},
             "out_dir": str(out)}
+
+
+def eval_world(args: Any) -> dict:
+    """The world of a cell's held-out evaluation: the one it trained in (vehicle, weather,
+    shield, lead). The MDP a learner learned is the one it is measured on; `uavbridge eval`
+    with the same flags gives the same figures."""
+    from uavbridge.policies.learner import env_world
+    return env_world(args)
 
 
 def config_of(d: dict) -> dict:
@@ -132,6 +141,9 @@ def stored_result(spec: Spec) -> Result | None:
     if res.get("status") != "ok":
         return None
     have, want = config_of(res), config_of(spec)
+    if have != want and {**have, "eval": None} == {**want, "eval": None} \
+            and Path(spec["args"]["out"]).is_file():
+        return {**res, "stale_eval": True}  # trained alike, evaluated otherwise: evaluate again
     if have != want:
         ha, wa = have.pop("args"), want.pop("args")
         diff = [f"{k}={ha.get(k)!r} (now {wa.get(k)!r})" for k in sorted(set(ha) | set(wa))
@@ -159,6 +171,34 @@ def _can_resume(run_dir: Path, args: dict, algo: str) -> bool:
     return all(saved.get(k) == args[k] for k in keep)
 
 
+def evaluate_cell(spec: Spec, checkpoint: str) -> dict:
+    """The held-out figures of a cell's checkpoint (``spec["eval"]``)."""
+    from uavbridge.mission import load_mission
+    from uavbridge.policies.checkpoint import load_policy
+    from uavbridge.policies.evaluation import eval_figures, torch_policy
+    from uavbridge.sim.rollout import evaluate
+
+    ev, dev = spec["eval"], spec["args"]["device"]
+    mission = load_mission(spec["args"]["mission"])
+    actor, _ = load_policy(checkpoint, mission, device=dev)
+    return eval_figures(evaluate(mission, torch_policy(actor, dev), ev["episodes"],
+                                 ev["seed"], **ev.get("world", {})))
+
+
+def reevaluate(spec: Spec, res: Result) -> Result:
+    """A finished cell evaluated again under ``spec["eval"]`` (its training stands)."""
+    t0 = time.perf_counter()
+    try:
+        heldout = evaluate_cell(spec, spec["args"]["out"])
+    except Exception as e:  # noqa: BLE001 — one cell's failure must not end the sweep
+        return {**res, "status": "error", "error": f"evaluation: {_one_line(e)}",
+                "traceback": traceback.format_exc()}
+    out = {k: v for k, v in res.items() if k != "stale_eval"}
+    return {**out, "eval": spec["eval"], "heldout": heldout,
+            "eval_wall_s": time.perf_counter() - t0,
+            "reevaluated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+
+
 def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
     """Train and evaluate one cell; never raises (a failure is a ``status: error`` result)."""
     t0 = time.perf_counter()
@@ -167,11 +207,7 @@ def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
     base["host"] = socket.gethostname()
     phase = "setup"
     try:
-        from uavbridge.mission import load_mission
         from uavbridge.policies.algos import algo_module
-        from uavbridge.policies.checkpoint import load_policy
-        from uavbridge.policies.evaluation import eval_figures, torch_policy
-        from uavbridge.sim.rollout import evaluate
 
         mod = algo_module(spec["algo"])
         a = mod.Args(**spec["args"])
@@ -184,13 +220,10 @@ def run_cell(spec: Spec, log: Callable[..., Any] = print) -> Result:
         summary = mod.train(a, log=log)
         t1 = time.perf_counter()
         phase = "evaluation"
-        mission = load_mission(a.mission)
-        actor, meta = load_policy(summary["out"], mission, device=a.device)
-        res = evaluate(mission, torch_policy(actor, a.device), spec["eval"]["episodes"],
-                       spec["eval"]["seed"])
+        heldout = evaluate_cell(spec, summary["out"])
         t2 = time.perf_counter()
         return {**base, "status": "ok", "resumed": resumed, "train": summary,
-                "heldout": eval_figures(res), "train_wall_s": t1 - t0, "eval_wall_s": t2 - t1,
+                "heldout": heldout, "train_wall_s": t1 - t0, "eval_wall_s": t2 - t1,
                 "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     except BaseException as e:  # noqa: BLE001 — a cell's failure must not end the sweep
         if isinstance(e, KeyboardInterrupt):

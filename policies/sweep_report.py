@@ -160,6 +160,20 @@ def pooled_table(main: dict[str, dict[str, list[dict]]], missions: list[str],
     return lines
 
 
+def world_text(results: list[dict]) -> str:
+    """The world(s) the held-out episodes were flown in (each cell's training world)."""
+    def one(w: dict) -> str:
+        if not w:
+            return "the realistic randomized vehicle, shield on"  # cells from before
+        lead = "auto" if w["lead"] is None else f"{w['lead']} s"
+        return (("the ideal step" if w["fidelity"] == "env" else "the realistic vehicle, "
+                 + ("nominal" if w["nominal"] else "randomized"))
+                + f", shield {'on' if w['shield'] else 'off'}"
+                + ("" if w["fidelity"] == "env" else f", lead {lead}"))
+    return "; ".join(dict.fromkeys(one(r.get("eval", {}).get("world", {})) for r in results
+                                   if r.get("status") == "ok"))
+
+
 def budget_text(plan: dict) -> str:
     """The sweep's per-cell budget in words."""
     if plan.get("minutes") is not None:
@@ -309,7 +323,8 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
                for a in algos} for m in missions if m in PAPER_MCDDPG}
     head = [f"Budget: {budget_text(plan)} per cell; held-out evaluation: "
             f"{plan['eval_episodes']} episodes, env seed {plan['eval_seed']} (the same "
-            f"episodes for every cell); seeds {', '.join(map(str, plan['seeds']))}; mean ± "
+            f"episodes for every cell), in the world each cell trained in "
+            f"({world_text(list(results.values()))}); seeds {', '.join(map(str, plan['seeds']))}; mean ± "
             "std over seeds. Step cost: mean steps of the successful episodes.", ""]
     md = ["# Table V analogue (`uavbridge compare`)", "", *head,
           *figures_table([(a, main[a]) for a in algos], missions, "algo"),

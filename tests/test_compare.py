@@ -3,6 +3,7 @@ Ray backend on a local Ray instance and through local processes; resume; bad inp
 
 import json
 import os
+import re
 
 import pytest
 
@@ -24,7 +25,8 @@ def compare_here(capsys, *args):
 
 
 def cell_lines(stdout):
-    return [ln for ln in stdout.splitlines() if ln.startswith("[")]
+    """The lines of trained cells ("[ 1/2] s3-mcddpg-s0  success …")."""
+    return [ln for ln in stdout.splitlines() if re.match(r"\[\s*\d+/\d+\]", ln)]
 
 
 def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
@@ -103,6 +105,24 @@ def test_local_backend_resume_and_changed_config(tmp_path, capsys):
     assert [ln.split()[1] for ln in cell_lines(stdout)] == ["s3-mcddpg-s1"]
     again = json.loads((out / "results.json").read_text())
     assert again["cells"][0] == first["cells"][0]
+
+    # a cell evaluated in another world than its spec's (the evaluation changed, not the
+    # training): evaluated again from its checkpoint, not trained again
+    cj = out / "cells" / "s3-mcddpg-s0.json"
+    stored = json.loads(cj.read_text())
+    assert stored["eval"]["world"] == {"fidelity": "real", "nominal": False, "shield": False,
+                                       "lead": None}
+    stored["eval"]["world"]["shield"] = True
+    cj.write_text(json.dumps(stored))
+    rc, stdout, err = compare_here(capsys, *args)
+    assert rc == 0 and "(1 to evaluate again: their evaluation changed), 0 to run" in stdout, \
+        stdout + err
+    assert "[evaluated again] s3-mcddpg-s0" in stdout and not cell_lines(stdout)
+    again = json.loads(cj.read_text())
+    assert again["eval"]["world"]["shield"] is False and "reevaluated" in again
+    assert again["train"] == stored["train"]
+    assert ("in the world each cell trained in (the realistic vehicle, randomized, shield off, "
+            "lead auto)") in (out / "table.md").read_text()
 
     # the same folder with another budget is refused, not mixed
     rc = main(["compare", *args, *TINY[:1], "400", *TINY[2:]])

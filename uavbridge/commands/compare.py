@@ -327,7 +327,7 @@ def run(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str,
            workers: int, out: Path) -> int:
     from uavbridge.policies.sweep import (
-        record, result_path, run_local, run_ray, stored_result, write_json,
+        record, reevaluate, result_path, run_local, run_ray, stored_result, write_json,
     )
     from uavbridge.policies.sweep_report import budget_text, write_report
 
@@ -344,6 +344,7 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
                 result_path(spec).unlink(missing_ok=True)  # replaced, not kept if it fails
         else:
             results[spec["cell"]] = res
+    stale = [s for s in specs if results.get(s["cell"], {}).get("stale_eval")]
     width = max(len(s["cell"]) for s in specs)
     n = len(specs)
     print(f"compare: {n} cells ({len(plan['missions'])} missions × {len(plan['algos'])} algos "
@@ -351,22 +352,31 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
               f", {what} ablation on {','.join(plan['ablation_missions'])}"
               for what, on in (("β", plan["betas"]), ("Critic2", plan["critic2_ablation"]))
               if on) + f") at "
-          f"{budget_text(plan)}; {n - len(todo)} done before, {len(todo)} to run"
+          f"{budget_text(plan)}; {n - len(todo)} done before"
+          + (f" ({len(stale)} to evaluate again: their evaluation changed)" if stale else "")
+          + f", {len(todo)} to run"
           + ("" if not todo else f" on the Ray cluster at {args.ray_address}" if args.ray_address
              else f" on {backend} ({workers} at a time)"), flush=True)
-    if args.report_only:
-        if not results:
-            raise UserError(f"--report-only: no finished cell of this plan in {out}/cells")
-        write_json(out / "plan.json", plan)
-        write_report(out, plan, results)
-        print(f"compare: report of {len(results)}/{n} cells → {out}/table.md", flush=True)
-        return 0
     if args.dry_run:
         for s in specs:
-            print(f"  {s['cell']:<{width}}  {'done' if s['cell'] in results else 'to run'}")
+            state = ("to evaluate again" if s in stale else "done" if s["cell"] in results
+                     else "to run")
+            print(f"  {s['cell']:<{width}}  {state}")
         return 0
+    if args.report_only and not results:
+        raise UserError(f"--report-only: no finished cell of this plan in {out}/cells")
     write_json(out / "plan.json", plan)
     failed: list[str] = []
+    for spec in stale:  # minutes at most: the held-out episodes, no training
+        res = results[spec["cell"]] = reevaluate(spec, results[spec["cell"]])
+        record(spec, res)
+        if res.get("status") != "ok":
+            failed.append(spec["cell"])
+        print(f"[evaluated again] {spec['cell']:<{width}}  {_fmt_result(res)}", flush=True)
+    if args.report_only:
+        write_report(out, plan, results)
+        print(f"compare: report of {len(results)}/{n} cells → {out}/table.md", flush=True)
+        return 1 if failed else 0
     t0 = time.perf_counter()
 
     def on_done(spec: dict, res: dict) -> None:
