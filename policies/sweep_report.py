@@ -162,16 +162,23 @@ def pooled_table(main: dict[str, dict[str, list[dict]]], missions: list[str],
 
 def world_text(results: list[dict]) -> str:
     """The world(s) the held-out episodes were flown in (each cell's training world)."""
-    def one(w: dict) -> str:
+    from uavbridge.mission import load_mission
+
+    def one(r: dict) -> str:
+        w = r.get("eval", {}).get("world")
         if not w:
             return "the realistic randomized vehicle, shield on"  # cells from before
-        lead = "auto" if w["lead"] is None else f"{w['lead']} s"
-        return (("the ideal step" if w["fidelity"] == "env" else "the realistic vehicle, "
-                 + ("nominal" if w["nominal"] else "randomized"))
-                + f", shield {'on' if w['shield'] else 'off'}"
-                + ("" if w["fidelity"] == "env" else f", lead {lead}"))
-    return "; ".join(dict.fromkeys(one(r.get("eval", {}).get("world", {})) for r in results
-                                   if r.get("status") == "ok"))
+        m = r.get("args", {}).get("mission")
+        if m is not None and load_mission(m).uav.model == "point_mass":
+            vehicle = "the point mass"  # its one step, whatever the fidelity
+        elif w["fidelity"] == "env":
+            vehicle = "the ideal step"
+        else:
+            lead = "auto" if w["lead"] is None else f"{w['lead']} s"
+            vehicle = (f"the realistic vehicle, {'nominal' if w['nominal'] else 'randomized'}, "
+                       f"lead {lead}")
+        return f"{vehicle}, shield {'on' if w['shield'] else 'off'}"
+    return "; ".join(dict.fromkeys(one(r) for r in results if r.get("status") == "ok"))
 
 
 def budget_text(plan: dict) -> str:

@@ -46,6 +46,12 @@ from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
 from uavbridge.mission import Mission, load_mission
 
 
+def effective_fidelity(mission: Mission, fidelity: str) -> str:
+    """The vehicle a world flies: the realistic vehicle is a fixed wing, so a point mass
+    (p3–p5) has only its one step, whatever was asked."""
+    return "env" if mission.uav.model == "point_mass" else fidelity
+
+
 def world_lead(mission: Mission, fidelity: str, nominal: bool, lead: float | None = None,
                profile: str = "ardupilot") -> tuple[float, float]:
     """(own, target) lead in seconds for this world (``sim/obs_lead.py``). ``None``: the
@@ -53,7 +59,7 @@ def world_lead(mission: Mission, fidelity: str, nominal: bool, lead: float | Non
     the response lag — the middle of the roll time constant and half a decision; targets
     by the setpoint's delay; nothing on the ideal step. A number leads the own state by
     that, targets by the setpoint's share (at most the number)."""
-    if fidelity != "real":
+    if effective_fidelity(mission, fidelity) != "real":
         auto = (0.0, 0.0)
     else:
         r = mission.uav.response or Response()
@@ -95,8 +101,7 @@ class UavEnv:
         self.state_dim = 5 * pk.n_uavs + 4 * pk.n_targets + 4 * pk.n_obstacles + 1
         self._st, self._sc, self._bufs = alloc(num_envs, pk.n_uavs, pk.n_targets,
                                                        pk.n_obstacles)
-        if self.mission.uav.model == "point_mass":
-            fidelity = "env"  # the realistic vehicle is a fixed wing; a point mass has one step
+        fidelity = effective_fidelity(self.mission, fidelity)
         self.fidelity, self.nominal, self.profile = fidelity, nominal, profile
         self._real = alloc_real(self.mission, num_envs, pk.n_uavs, fidelity == "real", profile,
                                 nominal)

@@ -69,10 +69,13 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     assert "| DDP (Eq. 32) |" in abl and "| fixed 0.5 |" in abl
     for png in ("curves_s3.png", "ablation_s3.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # the held-out figures are what `uavbridge eval` measures on the cell's checkpoint
+    # the held-out figures are what `uavbridge eval --shield off` measures on the cell's
+    # checkpoint: the world it trained in
     m = load_mission("s3")
     actor, _ = load_policy(out / "cells" / "s3-mcddpg-beta0.5-s0.pt", m)
-    again = evaluate(m, torch_policy(actor), 8, HELD_OUT_SEED).summary()
+    world = cells["s3-mcddpg-beta0.5-s0"]["eval"]["world"]
+    assert world == {"fidelity": "real", "nominal": False, "shield": False, "lead": None}
+    again = evaluate(m, torch_policy(actor), 8, HELD_OUT_SEED, shield=False).summary()
     assert again["success_rate"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["success_rate"]
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
@@ -121,8 +124,8 @@ def test_local_backend_resume_and_changed_config(tmp_path, capsys):
     again = json.loads(cj.read_text())
     assert again["eval"]["world"]["shield"] is False and "reevaluated" in again
     assert again["train"] == stored["train"]
-    assert ("in the world each cell trained in (the realistic vehicle, randomized, shield off, "
-            "lead auto)") in (out / "table.md").read_text()
+    assert ("in the world each cell trained in (the realistic vehicle, randomized, lead auto, "
+            "shield off)") in (out / "table.md").read_text()
 
     # the same folder with another budget is refused, not mixed
     rc = main(["compare", *args, *TINY[:1], "400", *TINY[2:]])
@@ -322,6 +325,12 @@ def test_minutes_budget_and_the_papers_point_mass_rows(tmp_path, capsys):
     t = (tmp_path / "table.md").read_text()
     assert "Budget: 15 min of wall-clock per cell" in t
     assert "| MAPPO (paper, Table V) | 0.90 | 70.4 |" in t
+    res["p3-mappo-s0"].update(args={**res["p3-mappo-s0"]["args"], "mission": "p3"},
+                              eval={"world": {"fidelity": "real", "nominal": False,
+                                              "shield": False, "lead": None}})
+    write_report(tmp_path, plan, res)
+    assert "in the world each cell trained in (the point mass, shield off)" in \
+        (tmp_path / "table.md").read_text()
     assert "| MCDDPG (paper, Table V) | 0.97 | 56.3 |" in t
     assert "| p3 | 0.97 | mappo | 0/1 | not reached | not reached |" in t
     rc = main(["compare", "--algos", "mcddpg", "--out", str(tmp_path / "x"), "--minutes", "0"])

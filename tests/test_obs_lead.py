@@ -38,6 +38,7 @@ def test_the_lead_is_the_middle_of_the_delays_and_the_response_lag():
     assert world_lead(fixed, "real", True, profile="px4")[0] == pytest.approx(0.4 + 0.25)
     assert UavEnv(fixed, nominal=True, profile="px4").lead == pytest.approx((0.65, 0.0))
     assert UavEnv(load_mission("p3")).lead == (0.0, 0.0)  # a point mass has the ideal step
+    assert world_lead(load_mission("p3"), "real", False) == (0.0, 0.0)  # and says so
 
 
 @pytest.mark.parametrize("bad", ["soon", "-0.1", "3", "nan"])
@@ -162,6 +163,10 @@ def test_eval_reports_the_lead_it_flew(flag, own, capsys):
     assert main(["sim", "--policy", "random", "--mission", "s4", "--episodes", "1",
                  "--nominal", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["lead"] == pytest.approx(0.8)  # response lag only
+    assert main(["eval", "--policy", "random", "--mission", "p3", "--episodes", "1",
+                 "--json"]) == 0  # a point mass: its one step, nothing to lead over
+    d = json.loads(capsys.readouterr().out)
+    assert (d["fidelity"], d["lead"]) == ("env", 0.0), d
 
 
 @pytest.mark.parametrize("cmd", [["eval", "--policy", "random", "--episodes", "1"],

@@ -73,7 +73,8 @@ def world_of(args: argparse.Namespace) -> dict:
 def world_report(mission, world: dict) -> tuple[dict, str | None]:
     """The world of ``world_of`` as a report gives it: (JSON fields — the effective lead in
     seconds — , a line on the lead for the text report, or None when there is none)."""
-    from uavbridge.sim.env import world_lead
+    from uavbridge.sim.env import effective_fidelity, world_lead
+    world = {**world, "fidelity": effective_fidelity(mission, world["fidelity"])}
     own, tgt = world_lead(mission, world["fidelity"], world["nominal"], world["lead"])
     line = None
     if (own, tgt) != (0.0, 0.0):
