@@ -347,8 +347,12 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
     stale = [s for s in specs if results.get(s["cell"], {}).get("stale_eval")]
     width = max(len(s["cell"]) for s in specs)
     n = len(specs)
-    print(f"compare: {n} cells ({len(plan['missions'])} missions × {len(plan['algos'])} algos "
-          f"× {len(plan['seeds'])} seeds" + "".join(
+
+    def count(what: str) -> str:
+        k = len(plan[what])
+        return f"{k} {what if k != 1 else what[:-1]}"
+    print(f"compare: {n} cell{'s' if n != 1 else ''} ({count('missions')} × {count('algos')} × {count('seeds')}"
+          + "".join(
               f", {what} ablation on {','.join(plan['ablation_missions'])}"
               for what, on in (("β", plan["betas"]), ("Critic2", plan["critic2_ablation"]))
               if on) + f") at "
