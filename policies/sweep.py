@@ -35,20 +35,6 @@ from typing import Any, Callable
 
 from uavbridge.errors import UserError
 
-PAPER_TABLE_V = {
-    "isac": {3: (0.43, 172.58)}, "masac": {3: (0.47, 166.29)}, "ippo": {3: (0.50, 106.23)},
-    "maddpg": {3: (0.53, 92.79), 4: (0.43, 101.15), 5: (0.26, 148.13)},
-    "mappo": {3: (0.90, 70.42), 4: (0.75, 89.56), 5: (0.56, 96.77)},
-    "mcddpg": {3: (0.97, 56.30), 4: (0.86, 62.22), 5: (0.73, 75.85)}}
-"""The paper's Table V, (success, step cost) per algo and scenario (MADDPG's scenario-5 cost
-is printed "14813" there; read as 148.13)."""
-
-PAPER_MCDDPG = {f"{fam}{k}": {"success_rate": sr, "avg_step_cost": c}
-                for fam in "sp" for k, (sr, c) in PAPER_TABLE_V["mcddpg"].items()}
-"""The paper's MCDDPG row per mission: s3–s5 fly its scenarios with fixed wings, p3–p5 in
-its own point-mass world."""
-
-
 SWEEP_FIELDS = ("mission", "seed", "env_steps", "minutes", "out", "run_dir", "resume",
                 "progress", "threads", "device")
 """Args fields ``compare`` sets itself (``--set`` may not)."""
@@ -83,6 +69,7 @@ def make_spec(out: Path, mission: str, mission_hash: str, algo: str, seed: int, 
               eval_episodes: int, eval_seed: int, beta: str | None = None,
               critic2: str | None = None) -> Spec:
     """The spec of one cell; ``args`` is the learner's ``Args`` (its paths are set here)."""
+    from uavbridge.policies.learner import env_world  # torch: not at the driver's import
     name = cell_name(mission, algo, seed, beta, critic2)
     out = out.resolve()
     args.run_dir = str(out / "runs" / name)
@@ -91,16 +78,10 @@ def make_spec(out: Path, mission: str, mission_hash: str, algo: str, seed: int, 
     return {"cell": name, "mission": mission, "mission_hash": mission_hash, "algo": algo,
             "seed": seed, "beta": beta,
             "args": asdict(args),
-            "eval": {"episodes": eval_episodes, "seed": eval_seed, "world": eval_world(args)},
+            # held out in the world it trained in (vehicle, weather, shield, lead): the MDP
+            # it learned; `uavbridge eval` with the same flags gives the same figures
+            "eval": {"episodes": eval_episodes, "seed": eval_seed, "world": env_world(args)},
             "out_dir": str(out)}
-
-
-def eval_world(args: Any) -> dict:
-    """The world of a cell's held-out evaluation: the one it trained in (vehicle, weather,
-    shield, lead). The MDP a learner learned is the one it is measured on; `uavbridge eval`
-    with the same flags gives the same figures."""
-    from uavbridge.policies.learner import env_world
-    return env_world(args)
 
 
 def config_of(d: dict) -> dict:

@@ -16,7 +16,20 @@ from typing import Any
 
 import numpy as np
 
-from uavbridge.policies.sweep import PAPER_MCDDPG, PAPER_TABLE_V, write_json
+from uavbridge.policies.sweep import write_json
+
+PAPER_TABLE_V = {
+    "isac": {3: (0.43, 172.58)}, "masac": {3: (0.47, 166.29)}, "ippo": {3: (0.50, 106.23)},
+    "maddpg": {3: (0.53, 92.79), 4: (0.43, 101.15), 5: (0.26, 148.13)},
+    "mappo": {3: (0.90, 70.42), 4: (0.75, 89.56), 5: (0.56, 96.77)},
+    "mcddpg": {3: (0.97, 56.30), 4: (0.86, 62.22), 5: (0.73, 75.85)}}
+"""The paper's Table V, (success, step cost) per algo and scenario (MADDPG's scenario-5 cost
+is printed "14813" there; read as 148.13)."""
+
+PAPER_MCDDPG = {f"{fam}{k}": {"success_rate": sr, "avg_step_cost": c}
+                for fam in "sp" for k, (sr, c) in PAPER_TABLE_V["mcddpg"].items()}
+"""The paper's MCDDPG row per mission: s3–s5 fly its scenarios with fixed wings, p3–p5 in
+its own point-mass world."""
 
 BETA_LABEL = {"ddp": "DDP (Eq. 32)", "0": "0 (no Critic1)", "1": "1 (no Critic2)"}
 
