@@ -241,6 +241,9 @@ def ttt_table(ttt: dict[str, dict[str, dict]], missions: list[str], algos: list[
             t = ttt.get(m, {}).get(a)
             if t is None:
                 continue
+            if not t["seeds"]:
+                lines.append(f"| {m} | {t['target']:.2f} | {a} | — | not run yet | — |")
+                continue
             if not t["reached"]:
                 lines.append(f"| {m} | {t['target']:.2f} | {a} | 0/{t['seeds']} | not reached "
                              "| not reached |")

@@ -333,6 +333,7 @@ def test_minutes_budget_and_the_papers_point_mass_rows(tmp_path, capsys):
         (tmp_path / "table.md").read_text()
     assert "| MCDDPG (paper, Table V) | 0.97 | 56.3 |" in t
     assert "| p3 | 0.97 | mappo | 0/1 | not reached | not reached |" in t
+    assert "| p3 | 0.97 | mcddpg | — | not run yet | — |" in t  # no cell finished yet
     rc = main(["compare", "--algos", "mcddpg", "--out", str(tmp_path / "x"), "--minutes", "0"])
     err = capsys.readouterr().err
     assert rc == 2 and "--minutes must be > 0" in err and "Traceback" not in err, err
