@@ -177,12 +177,15 @@ def world_text(results: list[dict]) -> str:
     """The world(s) the held-out episodes were flown in (each cell's training world)."""
     from uavbridge.mission import load_mission
 
+    models = {m: load_mission(m).uav.model
+              for m in {r.get("args", {}).get("mission") for r in results if r.get("status") == "ok"}
+              if m is not None}
+
     def one(r: dict) -> str:
         w = r.get("eval", {}).get("world")
         if not w:
             return "the realistic randomized vehicle, shield on"  # cells from before
-        m = r.get("args", {}).get("mission")
-        if m is not None and load_mission(m).uav.model == "point_mass":
+        if models.get(r.get("args", {}).get("mission")) == "point_mass":
             vehicle = "the point mass"  # its one step, whatever the fidelity
         elif w["fidelity"] == "env":
             vehicle = "the ideal step"

@@ -348,10 +348,10 @@ def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str
     width = max(len(s["cell"]) for s in specs)
     n = len(specs)
 
-    def count(what: str) -> str:
-        k = len(plan[what])
+    def count(k: int, what: str) -> str:
         return f"{k} {what if k != 1 else what[:-1]}"
-    print(f"compare: {n} cell{'s' if n != 1 else ''} ({count('missions')} × {count('algos')} × {count('seeds')}"
+    print(f"compare: {count(n, 'cells')} ("
+          + " × ".join(count(len(plan[w]), w) for w in ("missions", "algos", "seeds"))
           + "".join(
               f", {what} ablation on {','.join(plan['ablation_missions'])}"
               for what, on in (("β", plan["betas"]), ("Critic2", plan["critic2_ablation"]))
