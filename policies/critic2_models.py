@@ -155,6 +155,7 @@ class LstmCritic:
         self.net = LstmQ(obs_dim, hidden, head).to(device)
         self.net_t = copy.deepcopy(self.net)
         self.opt = torch.optim.Adam(self.net.parameters(), lr=lr)
+        self.loss = float("nan")  # the last TD loss, for the training log (Fig. 12(a))
 
     def windows(self, buf: ReplayBuffer, b: dict) -> tuple[torch.Tensor, torch.Tensor]:
         """(this step's window, the bootstrap step's) [n, N, k, O] for a sampled batch."""
@@ -181,6 +182,7 @@ class LstmCritic:
         g = float(nn.utils.clip_grad_norm_(self.net.parameters(), max_grad_norm))
         self.opt.step()
         soft_update(self.net_t, self.net, tau)
+        self.loss = float(loss.detach())
         return (g if math.isfinite(g) else float("nan")), h.detach()
 
     def q(self, h: torch.Tensor, act: torch.Tensor) -> torch.Tensor:

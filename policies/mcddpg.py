@@ -298,7 +298,7 @@ def train(args: Args, log=print) -> dict:
 
     run = Run("mcddpg", args, mission, E, tag=str(args.beta), log=log,
               extra_prog_cols=("beta1", "ddp_beta1", "critic_loss", "q_mean", "grad_c1",
-                               "grad_c2", "noise"))
+                               "grad_c2", "noise", "c2_loss"))
     c = run.counters  # mcddpg's own running values ride along in the resume state
     c.update({"upd_acc": 0.0, "n1": None, "n2": None})
     last = {"loss_c": float("nan"), "q": float("nan"), "g1": float("nan"),
@@ -420,7 +420,8 @@ def train(args: Args, log=print) -> dict:
         run.maybe_log(lambda: {
             "beta1": round(cur_beta(), 5), "ddp_beta1": round(ddp.beta1, 5),
             "critic_loss": last["loss_c"], "q_mean": last["q"], "grad_c1": last["g1"],
-            "grad_c2": last["g2"], "noise": round(noise_std(), 4)},
+            "grad_c2": last["g2"], "noise": round(noise_std(), 4),
+            "c2_loss": lstm.loss if lstm is not None else float("nan")},
             lambda: f"β₁ {cur_beta():.2f}")
         run.maybe_eval(actor, dev, learning, beta1=cur_beta())
         run.maybe_checkpoint(write_resume)

@@ -60,17 +60,23 @@ def group_figures(results: list[dict], planned: int | None = None) -> dict:
             "train_min": _mean_std([r["train_wall_s"] / 60 for r in ok])}
 
 
-def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
-    """env_steps, wall_s, success_rate of a run's periodic evaluations (empty if none).
+def read_run_csv(run_dir: str | Path, name: str, cols: tuple[str, ...],
+                 strict: bool = True) -> dict[str, np.ndarray]:
+    """``env_steps`` and ``cols`` of a run's ``name`` (eval.csv, progress.csv), one float
+    array each (empty if the file is missing). A row with a field missing or not a number
+    is skipped if ``strict``, else that field reads as NaN (a column a learner does not
+    log, or an older run's file without it).
 
-    A run continued from its resume.pt redoes the evaluations logged after that checkpoint:
-    a row whose env_steps do not grow drops the earlier rows it replaces."""
-    rows: list[tuple[float, float, float]] = []
+    A run continued from its resume.pt redoes the rows logged after that checkpoint: a row
+    whose env_steps do not grow drops the earlier rows it replaces."""
+    keys = ("env_steps", *cols)
+    rows: list[tuple[float, ...]] = []
     try:
-        with (Path(run_dir) / "eval.csv").open() as fh:
+        with (Path(run_dir) / name).open() as fh:
             for r in csv.DictReader(fh):
                 try:
-                    row = (float(r["env_steps"]), float(r["wall_s"]), float(r["success_rate"]))
+                    row = (float(r["env_steps"]),
+                           *(float(r[k] if strict else (r.get(k) or "nan")) for k in cols))
                 except (KeyError, TypeError, ValueError):
                     continue
                 while rows and rows[-1][0] >= row[0]:
@@ -78,8 +84,13 @@ def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
                 rows.append(row)
     except OSError:
         pass
-    a = np.array(rows, np.float64).reshape(-1, 3)
-    return {"env_steps": a[:, 0], "wall_s": a[:, 1], "success_rate": a[:, 2]}
+    a = np.array(rows, np.float64).reshape(-1, len(keys))
+    return {k: a[:, i] for i, k in enumerate(keys)}
+
+
+def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
+    """env_steps, wall_s, success_rate of a run's periodic evaluations (empty if none)."""
+    return read_run_csv(run_dir, "eval.csv", ("wall_s", "success_rate"))
 
 
 def first_reach(curve: dict[str, np.ndarray], target: float) -> tuple[float, float] | None:
@@ -286,16 +297,30 @@ def fastest_lines(main: dict, ttt: dict, missions: list[str]) -> list[str]:
 
 
 # -- plots --------------------------------------------------------------------------------
-def _mean_curve(curves: list[dict], key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                       np.ndarray] | None:
-    """Mean, min and max over seeds on the x-range all seeds cover (x = ``key``)."""
-    curves = [c for c in curves if len(c[key])]
+def _mean_curve(curves: list[dict], key: str, y: str = "success_rate"
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Mean, min and max of ``y`` over seeds on the x-range all seeds cover (x = ``key``);
+    a seed's NaN rows (a column it does not log) are left out."""
+    curves = [{key: c[key][ok], y: c[y][ok]} for c in curves if y in c
+              for ok in [np.isfinite(c[y])] if ok.any()]
     if not curves:
         return None
     x_end = min(c[key].max() for c in curves)
     xs = np.unique(np.concatenate([c[key][c[key] <= x_end] for c in curves]))
-    ys = np.stack([np.interp(xs, c[key], c["success_rate"]) for c in curves])
+    ys = np.stack([np.interp(xs, c[key], c[y]) for c in curves])
     return xs, ys.mean(0), ys.min(0), ys.max(0)
+
+
+def _save(fig, title: str, path: Path) -> None:
+    """Title, lay out and write a figure; a half-written file never takes the name."""
+    import matplotlib.pyplot as plt
+
+    fig.suptitle(title)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    tmp.replace(path)
 
 
 def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
@@ -325,12 +350,48 @@ def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
         a.set_xlim(left=0)
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    tmp.replace(path)
+    _save(fig, title, path)
+
+
+TRAIN_PANELS = (("critic_loss", "Critic1 TD loss", True),
+                ("c2_loss", "Critic2 TD loss (the learned forms)", True),
+                ("q_mean", "Critic1 mean Q (replayed actions)", False),
+                ("return", "training return per UAV episode", False))
+"""Fig. 12's panels from each MCDDPG run's progress.csv: (column, title, log scale)."""
+
+
+def plot_training(groups: dict[str, list[dict]], title: str, path: Path) -> None:
+    """Fig. 12 analogue: the critics' losses, Critic1's value and the training return
+    against env-steps, one line per group (mean over seeds, band: min–max)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cols = tuple(c for c, _, _ in TRAIN_PANELS)
+    fig, axs = plt.subplots(1, len(TRAIN_PANELS), figsize=(16, 4))
+    for i, (label, results) in enumerate(groups.items()):
+        curves = [read_run_csv(run_dir_of(r), "progress.csv", cols, strict=False) for r in results
+                  if r.get("status") == "ok"]
+        for a, (col, _, logy) in zip(axs, TRAIN_PANELS):
+            mc = _mean_curve(curves, "env_steps", col)
+            if mc is None:
+                continue
+            xs, mean, lo, hi = mc
+            if logy and (mean <= 0).any():
+                continue  # a TD loss is ≥ 0; a non-positive one is not a loss to plot
+            a.plot(xs / 1e6, mean, "-", c=f"C{i}", label=f"{label} (n={len(curves)})")
+            a.fill_between(xs / 1e6, lo, hi, color=f"C{i}", alpha=0.15)
+    for a, (_, name, logy) in zip(axs, TRAIN_PANELS):
+        a.set(xlabel="env-steps (M)", title=name)
+        if logy:
+            a.set_yscale("log")
+        a.set_xlim(left=0)
+        a.grid(alpha=0.3)
+        if a.has_data():
+            a.legend(fontsize=8)
+        else:
+            a.text(0.5, 0.5, "not logged by these forms", ha="center", transform=a.transAxes)
+    _save(fig, title, path)
 
 
 # -- the whole report ---------------------------------------------------------------------
@@ -372,10 +433,14 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         md += ["", "Settings: " + ", ".join(f"`{s}`" for s in plan["settings"])]
     (out / "table.md").write_text("\n".join(md) + "\n")
     written.append(out / "table.md")
-    def draw(name: str, title: str, m: str, groups: dict[str, list[dict]]) -> None:
+    def draw(name: str, title: str, m: str, groups: dict[str, list[dict]],
+             plot=None) -> None:
         p = out / name
         try:
-            plot_groups(groups, title, p, PAPER_MCDDPG.get(m, {}).get("success_rate"))
+            if plot is None:
+                plot_groups(groups, title, p, PAPER_MCDDPG.get(m, {}).get("success_rate"))
+            else:
+                plot(groups, title, p)
             written.append(p)
         except Exception as e:  # a plot must never lose a sweep
             log(f"{p}: not drawn ({e})")
@@ -409,8 +474,10 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         (out / "critic2.md").write_text("\n".join(md) + "\n")
         written.append(out / "critic2.md")
         for m in c2abl:
-            draw(f"critic2_{m}.png", f"{m}: MCDDPG Critic2 ablation", m,
-                 {c: res_of(names) for c, names in c2abl[m].items()})
+            groups = {c: res_of(names) for c, names in c2abl[m].items()}
+            draw(f"critic2_{m}.png", f"{m}: MCDDPG Critic2 ablation", m, groups)
+            draw(f"critic2_train_{m}.png", f"{m}: MCDDPG Critic2 ablation, training",
+                 m, groups, plot_training)
     write_json(out / "results.json", {
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "plan": plan, "paper_mcddpg": PAPER_MCDDPG, "summary": _jsonable(main),

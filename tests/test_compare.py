@@ -5,6 +5,7 @@ import json
 import os
 import re
 
+import numpy as np
 import pytest
 
 from uavbridge.cli import main
@@ -358,10 +359,26 @@ def test_critic2_ablation_cells_and_table(tmp_path, capsys):
         "p3-mcddpg-c2lstm-s0": "lstm"}
     res = {c: _fake_cell(tmp_path, c, "p3", "mcddpg", 0, sr, 60.0, [(1e5, 60, sr)])
            for c, sr in (("p3-mcddpg-s0", 0.5), ("p3-mcddpg-c2arima-s0", 0.25))}
+    # Fig. 12's panels come from progress.csv; an older run's file has no c2_loss column
+    runs = tmp_path / "runs"
+    (runs / "p3-mcddpg-s0" / "progress.csv").write_text(
+        "env_steps,return,critic_loss,q_mean\n1000,-30,2.0,-3\n2000,-20,1.0,-2\n")
+    (runs / "p3-mcddpg-c2arima-s0" / "progress.csv").write_text(
+        "env_steps,return,critic_loss,q_mean,c2_loss\n1000,-35,3.0,-4,nan\n2000,-25,1.5,-3,\n")
     write_report(tmp_path, plan, res)
     t = (tmp_path / "critic2.md").read_text()
     assert "| velocity | 0.500 (1 seed) | 60.0 (1 seed) |" in t and "| arima | 0.250 (1 seed) |" in t
     assert "| lstm | not run yet | — |" in t
+    assert (tmp_path / "critic2_train_p3.png").read_bytes()[:4] == b"\x89PNG"
+    from uavbridge.policies.sweep_report import _mean_curve, read_run_csv
+    cols = ("return", "critic_loss", "c2_loss")
+    old_run = read_run_csv(runs / "p3-mcddpg-s0", "progress.csv", cols, strict=False)
+    arima = read_run_csv(runs / "p3-mcddpg-c2arima-s0", "progress.csv", cols, strict=False)
+    assert old_run["critic_loss"].tolist() == [2.0, 1.0] and np.isnan(old_run["c2_loss"]).all()
+    assert _mean_curve([old_run, arima], "env_steps", "c2_loss") is None  # neither logs it
+    xs, mean, lo, hi = _mean_curve([old_run, arima], "env_steps", "return")
+    assert xs.tolist() == [1000, 2000] and mean.tolist() == [-32.5, -22.5] and lo[0] == -35
+    assert read_run_csv(runs / "p3-mcddpg-s0", "progress.csv", cols)["env_steps"].size == 0
     rc = main(["compare", "--algos", "mcddpg", "--minutes", "1", "--critic2", "gru",
                "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err

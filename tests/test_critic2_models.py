@@ -113,6 +113,8 @@ def test_train_resume_exactly_then_eval(tmp_path, critic2, capsys):
     assert torch.equal(ra["buffer"]["force"], rb["buffer"]["force"])
     rows = list(csv.DictReader(open(tmp_path / "a" / "run" / "progress.csv")))
     assert math.isfinite(float(rows[-1]["grad_c2"]))
+    # Fig. 12(a): the learned Critic2 logs its TD loss; the statistical one has none
+    assert math.isfinite(float(rows[-1]["c2_loss"])) == (critic2 == "lstm")
     capsys.readouterr()
     assert main(["eval", "--policy", str(tmp_path / "a" / "p.pt"), "--episodes", "4",
                  "--json"]) == 0
