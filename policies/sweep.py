@@ -94,6 +94,11 @@ def result_path(spec: Spec) -> Path:
     return Path(spec["out_dir"]) / "cells" / f"{spec['cell']}.json"
 
 
+def run_dir_of(r: dict) -> Path:
+    """A cell's run folder (its stored args: where the driver keeps it)."""
+    return Path(r["args"]["run_dir"])
+
+
 def write_json(path: Path, obj: Any) -> None:
     """Atomically: a temp file beside it, then a rename."""
     path.parent.mkdir(parents=True, exist_ok=True)

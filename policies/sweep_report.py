@@ -8,7 +8,6 @@ table says over how many seeds the cost is averaged when that is fewer than all)
 
 from __future__ import annotations
 
-import csv
 import math
 import time
 from pathlib import Path
@@ -16,7 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from uavbridge.policies.sweep import write_json
+from uavbridge.policies.curves import read_eval_csv
+from uavbridge.policies.sweep import run_dir_of, write_json
+from uavbridge.policies.sweep_plots import plot_groups, plot_training
 
 PAPER_TABLE_V = {
     "isac": {3: (0.43, 172.58)}, "masac": {3: (0.47, 166.29)}, "ippo": {3: (0.50, 106.23)},
@@ -60,50 +61,12 @@ def group_figures(results: list[dict], planned: int | None = None) -> dict:
             "train_min": _mean_std([r["train_wall_s"] / 60 for r in ok])}
 
 
-def read_run_csv(run_dir: str | Path, name: str, cols: tuple[str, ...],
-                 strict: bool = True) -> dict[str, np.ndarray]:
-    """``env_steps`` and ``cols`` of a run's ``name`` (eval.csv, progress.csv), one float
-    array each (empty if the file is missing). A row with a field missing or not a number
-    is skipped if ``strict``, else that field reads as NaN (a column a learner does not
-    log, or an older run's file without it).
-
-    A run continued from its resume.pt redoes the rows logged after that checkpoint: a row
-    whose env_steps do not grow drops the earlier rows it replaces."""
-    keys = ("env_steps", *cols)
-    rows: list[tuple[float, ...]] = []
-    try:
-        with (Path(run_dir) / name).open() as fh:
-            for r in csv.DictReader(fh):
-                try:
-                    row = (float(r["env_steps"]),
-                           *(float(r[k] if strict else (r.get(k) or "nan")) for k in cols))
-                except (KeyError, TypeError, ValueError):
-                    continue
-                while rows and rows[-1][0] >= row[0]:
-                    rows.pop()
-                rows.append(row)
-    except OSError:
-        pass
-    a = np.array(rows, np.float64).reshape(-1, len(keys))
-    return {k: a[:, i] for i, k in enumerate(keys)}
-
-
-def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
-    """env_steps, wall_s, success_rate of a run's periodic evaluations (empty if none)."""
-    return read_run_csv(run_dir, "eval.csv", ("wall_s", "success_rate"))
-
-
 def first_reach(curve: dict[str, np.ndarray], target: float) -> tuple[float, float] | None:
     """(env-steps, wall-clock s) of the first periodic evaluation with success ≥ target."""
     hit = np.flatnonzero(curve["success_rate"] >= target - 1e-12)
     if not len(hit):
         return None
     return float(curve["env_steps"][hit[0]]), float(curve["wall_s"][hit[0]])
-
-
-def run_dir_of(r: dict) -> Path:
-    """A cell's run folder (its stored args: where the driver keeps it)."""
-    return Path(r["args"]["run_dir"])
 
 
 def time_to_target(results: list[dict], target: float) -> dict:
@@ -294,104 +257,6 @@ def fastest_lines(main: dict, ttt: dict, missions: list[str]) -> list[str]:
             line += "; no baseline had a held-out success"
         out.append(line)
     return out
-
-
-# -- plots --------------------------------------------------------------------------------
-def _mean_curve(curves: list[dict], key: str, y: str = "success_rate"
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """Mean, min and max of ``y`` over seeds on the x-range all seeds cover (x = ``key``);
-    a seed's NaN rows (a column it does not log) are left out."""
-    curves = [{key: c[key][ok], y: c[y][ok]} for c in curves if y in c
-              for ok in [np.isfinite(c[y])] if ok.any()]
-    if not curves:
-        return None
-    x_end = min(c[key].max() for c in curves)
-    xs = np.unique(np.concatenate([c[key][c[key] <= x_end] for c in curves]))
-    ys = np.stack([np.interp(xs, c[key], c[y]) for c in curves])
-    return xs, ys.mean(0), ys.min(0), ys.max(0)
-
-
-def _save(fig, title: str, path: Path) -> None:
-    """Title, lay out and write a figure; a half-written file never takes the name."""
-    import matplotlib.pyplot as plt
-
-    fig.suptitle(title)
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    tmp.replace(path)
-
-
-def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
-                target: float | None) -> None:
-    """Success vs env-steps and vs wall-clock, one line per group (mean over seeds, band:
-    min–max over seeds), from each run's eval.csv."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
-    for label, results in groups.items():
-        curves = [read_eval_csv(run_dir_of(r)) for r in results
-                  if r.get("status") == "ok"]
-        for a, key, scale in ((ax[0], "env_steps", 1e6), (ax[1], "wall_s", 60.0)):
-            mc = _mean_curve(curves, key)
-            if mc is None:
-                continue
-            xs, mean, lo, hi = mc
-            line, = a.plot(xs / scale, mean, "o-" if len(xs) < 4 else "-", ms=3,
-                           label=f"{label} (n={len(curves)})")
-            a.fill_between(xs / scale, lo, hi, color=line.get_color(), alpha=0.15)
-    for a, xl in ((ax[0], "env-steps (M)"), (ax[1], "wall-clock per cell (min)")):
-        if target is not None:
-            a.axhline(target, ls="--", c="k", lw=0.8, label=f"paper MCDDPG {target:.2f}")
-        a.set(xlabel=xl, ylabel="success rate (periodic eval)", ylim=(0, 1.02))
-        a.set_xlim(left=0)
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    _save(fig, title, path)
-
-
-TRAIN_PANELS = (("critic_loss", "Critic1 TD loss", True),
-                ("c2_loss", "Critic2 TD loss (the learned forms)", True),
-                ("q_mean", "Critic1 mean Q (replayed actions)", False),
-                ("return", "training return per UAV episode", False))
-"""Fig. 12's panels from each MCDDPG run's progress.csv: (column, title, log scale)."""
-
-
-def plot_training(groups: dict[str, list[dict]], title: str, path: Path) -> None:
-    """Fig. 12 analogue: the critics' losses, Critic1's value and the training return
-    against env-steps, one line per group (mean over seeds, band: min–max)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    cols = tuple(c for c, _, _ in TRAIN_PANELS)
-    fig, axs = plt.subplots(1, len(TRAIN_PANELS), figsize=(16, 4))
-    for i, (label, results) in enumerate(groups.items()):
-        curves = [read_run_csv(run_dir_of(r), "progress.csv", cols, strict=False) for r in results
-                  if r.get("status") == "ok"]
-        for a, (col, _, logy) in zip(axs, TRAIN_PANELS):
-            mc = _mean_curve(curves, "env_steps", col)
-            if mc is None:
-                continue
-            xs, mean, lo, hi = mc
-            if logy and (mean <= 0).any():
-                continue  # a TD loss is ≥ 0; a non-positive one is not a loss to plot
-            a.plot(xs / 1e6, mean, "-", c=f"C{i}", label=f"{label} (n={len(curves)})")
-            a.fill_between(xs / 1e6, lo, hi, color=f"C{i}", alpha=0.15)
-    for a, (_, name, logy) in zip(axs, TRAIN_PANELS):
-        a.set(xlabel="env-steps (M)", title=name)
-        if logy:
-            a.set_yscale("log")
-        a.set_xlim(left=0)
-        a.grid(alpha=0.3)
-        if a.has_data():
-            a.legend(fontsize=8)
-        else:
-            a.text(0.5, 0.5, "not logged by these forms", ha="center", transform=a.transAxes)
-    _save(fig, title, path)
 
 
 # -- the whole report ---------------------------------------------------------------------

@@ -252,7 +252,8 @@ def _fake_cell(out, cell, mission, algo, seed, success, cost, evals, beta=None):
 
 
 def test_report_figures_and_time_to_target(tmp_path):
-    from uavbridge.policies.sweep_report import read_eval_csv, write_report
+    from uavbridge.policies.curves import read_eval_csv
+    from uavbridge.policies.sweep_report import write_report
 
     out = tmp_path
     res = {
@@ -370,13 +371,14 @@ def test_critic2_ablation_cells_and_table(tmp_path, capsys):
     assert "| velocity | 0.500 (1 seed) | 60.0 (1 seed) |" in t and "| arima | 0.250 (1 seed) |" in t
     assert "| lstm | not run yet | — |" in t
     assert (tmp_path / "critic2_train_p3.png").read_bytes()[:4] == b"\x89PNG"
-    from uavbridge.policies.sweep_report import _mean_curve, read_run_csv
+    from uavbridge.policies.curves import read_run_csv
+    from uavbridge.policies.sweep_plots import mean_curve
     cols = ("return", "critic_loss", "c2_loss")
     old_run = read_run_csv(runs / "p3-mcddpg-s0", "progress.csv", cols, strict=False)
     arima = read_run_csv(runs / "p3-mcddpg-c2arima-s0", "progress.csv", cols, strict=False)
     assert old_run["critic_loss"].tolist() == [2.0, 1.0] and np.isnan(old_run["c2_loss"]).all()
-    assert _mean_curve([old_run, arima], "env_steps", "c2_loss") is None  # neither logs it
-    xs, mean, lo, hi = _mean_curve([old_run, arima], "env_steps", "return")
+    assert mean_curve([old_run, arima], "env_steps", "c2_loss") is None  # neither logs it
+    xs, mean, lo, hi = mean_curve([old_run, arima], "env_steps", "return")
     assert xs.tolist() == [1000, 2000] and mean.tolist() == [-32.5, -22.5] and lo[0] == -35
     assert read_run_csv(runs / "p3-mcddpg-s0", "progress.csv", cols)["env_steps"].size == 0
     rc = main(["compare", "--algos", "mcddpg", "--minutes", "1", "--critic2", "gru",
