@@ -47,6 +47,18 @@ def read_eval_csv(run_dir: str | Path) -> dict[str, np.ndarray]:
     return read_run_csv(run_dir, "eval.csv", ("wall_s", "success_rate"))
 
 
+def save_figure(fig, title: str, path: Path) -> None:
+    """Title, lay out and write a figure; a half-written file never takes the name."""
+    import matplotlib.pyplot as plt
+
+    fig.suptitle(title)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    tmp.replace(path)
+
+
 def plot_curves(run_dir: Path) -> Path:
     """runs/<name>/learning_curve.png from progress.csv and eval.csv."""
     import matplotlib
@@ -70,9 +82,6 @@ def plot_curves(run_dir: Path) -> Path:
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:  # a learner without β leaves the third empty
             a.legend()
-    fig.suptitle(run_dir.name)
-    fig.tight_layout()
     out = run_dir / "learning_curve.png"
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
+    save_figure(fig, run_dir.name, out)
     return out

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavbridge.policies.curves import read_eval_csv, read_run_csv
+from uavbridge.policies.curves import read_eval_csv, read_run_csv, save_figure
 from uavbridge.policies.sweep import run_dir_of
 
 
@@ -24,18 +24,6 @@ def mean_curve(curves: list[dict], key: str, y: str = "success_rate"
     xs = np.unique(np.concatenate([c[key][c[key] <= x_end] for c in curves]))
     ys = np.stack([np.interp(xs, c[key], c[y]) for c in curves])
     return xs, ys.mean(0), ys.min(0), ys.max(0)
-
-
-def save_figure(fig, title: str, path: Path) -> None:
-    """Title, lay out and write a figure; a half-written file never takes the name."""
-    import matplotlib.pyplot as plt
-
-    fig.suptitle(title)
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    tmp.replace(path)
 
 
 def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
