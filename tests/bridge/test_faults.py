@@ -31,13 +31,17 @@ def test_lost_vehicle_is_masked_and_the_others_fly_on(sitl_env, tmp_path):
     from uavbridge.bridge.mcaplog import FlightLog
     log = FlightLog(str(tmp_path / "f.mcap"))
     try:
-        r = fly(connect, max_steps=60, log=log, lost_after_s=0.5)
+        # 1.5 s of silence marks a link lost: a busy 2-core host can hold a live vehicle's
+        # telemetry back 0.5 s, which then reads as three lost links instead of one.
+        # end_on_outcome=False: fly all 60 steps, so an early collision or exit (the
+        # field's business) cannot end the flight before the loss is seen
+        r = fly(connect, max_steps=60, log=log, lost_after_s=1.5, end_on_outcome=False)
     finally:
         done.set()
         t.join(5)
         log.close()
     assert r["lost"] == [2] and r["links"][1]["lost"], (r["outcome"], r["steps"], r["wall_s"], relay.muted)
-    assert r["outcome"] in ("timeout", "collision", "out_of_bounds") and r["steps"] > 5
+    assert r["steps"] == 60, (r["outcome"], r["steps"])  # flew on to the end
     assert any("vehicle 2 lost" in n for n in r["notes"])
     steps = [d for tp, _, d in read(str(tmp_path / "f.mcap"), {"/bridge/step"})]
     after = [s for s in steps if not s["uav_ok"][1]]
