@@ -9,8 +9,8 @@ No learning: each row flies one fixed policy for ``--episodes`` episodes of env 
 real``: the fixed-wing missions' randomized realistic vehicle; point masses as they are),
 shield off, as the learners train. Policies: ``uniform`` — actions uniform in [−1, 1];
 ``gauss σ`` — N(0, σ²) clipped to [−1, 1], which is MAPPO's and IPPO's policy before any
-update (their actor's 0.01-gain output layer puts its mean within ±0.03 of 0; σ = 0.61 is
-``log_std_init`` −0.5) and, at σ = 1.2, where their σ ends on p3 after 15 min under the
+update (their actor's output layer starts at gain 0.01, so its mean starts near 0; σ = 0.61
+is ``log_std_init`` −0.5) and, at σ = 1.2, where their σ ends on p3 after 15 min under the
 entropy bonus. ``apf`` — the potential-field expert (deterministic, the prior MCDDPG,
 ``mappo_shaped`` and ``mappo_bc`` get) for scale. Prints successes / episodes, the 95 %
 Wilson interval and the failure mix.
