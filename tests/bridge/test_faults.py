@@ -41,6 +41,7 @@ def test_lost_vehicle_is_masked_and_the_others_fly_on(sitl_env, tmp_path):
         t.join(5)
         log.close()
     assert r["lost"] == [2] and r["links"][1]["lost"], (r["outcome"], r["steps"], r["wall_s"], relay.muted)
+    assert r["outcome"] in ("timeout", "collision", "out_of_bounds"), r["outcome"]
     assert r["steps"] == 60, (r["outcome"], r["steps"])  # flew on to the end
     assert any("vehicle 2 lost" in n for n in r["notes"])
     steps = [d for tp, _, d in read(str(tmp_path / "f.mcap"), {"/bridge/step"})]
