@@ -44,23 +44,40 @@ AF_DIM = STATE_DIM + 4
 
 
 @jit(inline="always")
-def _first_order(x, target, tau, h, step_max):
-    """``x`` one step ``h`` toward ``target`` with time constant ``tau``, the change capped
-    at ``step_max`` (≤ 0: uncapped)."""
-    d = (target - x) * (1.0 - math.exp(-h / tau))
+def _first_order(x, target, frac, step_max):
+    """``x`` one step toward ``target``, ``frac`` of the way (``1 − e^(−h/τ)``), the change
+    capped at ``step_max`` (≤ 0: uncapped)."""
+    d = (target - x) * frac
     if step_max > 0.0:
         d = min(max(d, -step_max), step_max)
     return x + d
 
 
 @jit(inline="always")
+def airframe_gains(q):
+    """The row's per-step constants: ``1 − e^(−h/τ)`` of the bank, airspeed and height lags.
+    A loop flying many steps of one row computes them once (``airframe_advance``): three
+    ``exp`` a step were a third of the realistic env's physics time."""
+    h = q[Q_H]
+    return (1.0 - math.exp(-h / q[Q_ROLL_TAU]), 1.0 - math.exp(-h / q[Q_V_TAU]),
+            1.0 - math.exp(-h / q[Q_ALT_TAU]))
+
+
+@jit(inline="always")
 def airframe_step(s, bank_d, v_d, alt_d, wind_e, wind_n, q):
     """Advance one vehicle's row ``s`` by one physics step toward the demands; the wind
     (u/s, east / north) is the one felt during the step."""
+    airframe_advance(s, bank_d, v_d, alt_d, wind_e, wind_n, q, airframe_gains(q))
+
+
+@jit(inline="always")
+def airframe_advance(s, bank_d, v_d, alt_d, wind_e, wind_n, q, gains):
+    """:func:`airframe_step` with the row's :func:`airframe_gains` given."""
     h = q[Q_H]
+    k_roll, k_v, k_alt = gains
     phi0, v0 = s[A_PHI], s[S_V]
-    phi1 = _first_order(phi0, bank_d, q[Q_ROLL_TAU], h, q[Q_ROLL_RMAX] * h)
-    v1 = _first_order(v0, v_d, q[Q_V_TAU], h, q[Q_AMAX] * h)
+    phi1 = _first_order(phi0, bank_d, k_roll, q[Q_ROLL_RMAX] * h)
+    v1 = _first_order(v0, v_d, k_v, q[Q_AMAX] * h)
     vm = max(0.5 * (v0 + v1), 1e-9)
     # a right bank turns clockwise: ψ (counter-clockwise) decreases
     w = -q[Q_G] * math.tan(0.5 * (phi0 + phi1)) / vm
@@ -74,7 +91,7 @@ def airframe_step(s, bank_d, v_d, alt_d, wind_e, wind_n, q):
     s[A_PHI] = phi1
     s[A_VGX] = v1 * math.cos(psi1) + wind_e
     s[A_VGY] = v1 * math.sin(psi1) + wind_n
-    alt1 = _first_order(s[S_ALT], alt_d, q[Q_ALT_TAU], h, q[Q_CLIMB] * h)
+    alt1 = _first_order(s[S_ALT], alt_d, k_alt, q[Q_CLIMB] * h)
     s[A_VZ] = (alt1 - s[S_ALT]) / h
     s[S_ALT] = alt1
 

@@ -1,7 +1,7 @@
 """The env's realistic vehicle: ``sim/fleet.py``'s per-vehicle pieces, batched over envs.
 
 Per decision (``world.dt``) each vehicle flies its setpoint through guidance and the
-kinematic airframe (:func:`~uavbridge.sim.fleet.vehicle_fly`) in ``CF_NSUB`` physics
+kinematic airframe (:func:`~uavbridge.sim.fleet.vehicle_fly_with`) in ``CF_NSUB`` physics
 sub-steps; the setpoint of this decision reaches it after the link delay (``Q_SP_DELAY`` +
 a uniform jitter up to ``Q_JITTER``, rounded to a sub-step) and the previous one is flown
 until then. Gusts advance once per decision (their time constants are ~10 s; the
@@ -27,7 +27,7 @@ import numpy as np
 
 from uavbridge.mission import Mission
 from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM
-from uavbridge.sim.fleet import vehicle_fly, vehicle_reset, world_draw
+from uavbridge.sim.fleet import vehicle_constants, vehicle_fly_with, vehicle_reset, world_draw
 from uavbridge.sim.guidance import guided_law
 from uavbridge.sim.jit import jit
 from uavbridge.sim.noise import STREAM_SENSORS, STREAM_WIND, gauss, stream_key
@@ -47,7 +47,7 @@ from uavbridge.sim.shield import (
     KN_DIM, KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, ideal_model, realistic_model,
 )
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM, wrap_angle
-from uavbridge.sim.wind import WS_DIM, wind_advance
+from uavbridge.sim.wind import WS_DIM, WS_E, WS_N, wind_advance
 
 FIDELITIES = ("real", "env")
 SUBSTEPS = 10
@@ -137,24 +137,31 @@ def real_fly(e, step, uav, cmd, rl):
         delay += uniform(rl.keys[e, 0, 1], _JITTER_COUNTER + step, 0.0, q[Q_JITTER])
     k_new = int(round(delay / h))
     t0 = step * n
-    for i in range(uav.shape[0]):
-        s, ws, hist = rl.af[e, i], rl.WS[e, i], rl.hist[e, i]
+    consts = vehicle_constants(q, law, accel)  # the world's row: fixed over the decision
+    N, K = uav.shape[0], rl.hist.shape[2]
+    af, WS, hist = rl.af[e], rl.WS[e], rl.hist[e]
+    for i in range(N):
         for d in range(STATE_DIM):
-            s[d] = uav[i, d]
-        wind_advance(ws, q, s[S_V], rl.keys[e, i, 0], step + 1, n * h)
-        K = hist.shape[0]
-        for k in range(n):
+            af[i, d] = uav[i, d]
+        wind_advance(WS[i], q, af[i, S_V], rl.keys[e, i, 0], step + 1, n * h)
+    # sub-step outermost: the vehicles' steps are independent chains of dependent
+    # transcendentals, so interleaved the CPU overlaps them (one vehicle at a time, each
+    # sub-step waits for its last)
+    for k in range(n):
+        slot = (t0 + k + 1) % K
+        for i in range(N):
+            s = af[i]
             if k < k_new:
                 c, v = rl.prev[e, i, 0], rl.prev[e, i, 1]
             else:
                 c, v = cmd[i, 0], cmd[i, 1]
-            vehicle_fly(s, c, v, alt, law, accel, q, ws)
-            slot = (t0 + k + 1) % K
-            hist[slot, _H_X], hist[slot, _H_Y] = s[S_X], s[S_Y]
-            hist[slot, _H_VX], hist[slot, _H_VY] = s[A_VGX], s[A_VGY]
+            vehicle_fly_with(s, c, v, alt, law, q, WS[i, WS_E], WS[i, WS_N], consts)
+            hist[i, slot, _H_X], hist[i, slot, _H_Y] = s[S_X], s[S_Y]
+            hist[i, slot, _H_VX], hist[i, slot, _H_VY] = s[A_VGX], s[A_VGY]
+    for i in range(N):
         rl.prev[e, i, 0], rl.prev[e, i, 1] = cmd[i, 0], cmd[i, 1]
         for d in range(STATE_DIM):
-            uav[i, d] = s[d]
+            uav[i, d] = af[i, d]
 
 
 @jit(inline="always")

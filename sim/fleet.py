@@ -12,8 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from uavbridge.mission import Mission
-from uavbridge.sim.airframe import AF_DIM, airframe_reset, airframe_step, ground_track
-from uavbridge.sim.guidance import LAW_HOLD_HEADING, guide
+from uavbridge.sim.airframe import (
+    AF_DIM, airframe_advance, airframe_gains, airframe_reset, airframe_step, ground_track,
+)
+from uavbridge.sim.guidance import LAW_HOLD_HEADING, bank_cap, guide_capped
 from uavbridge.sim.jit import jit
 from uavbridge.sim.rng import episode_key
 from uavbridge.sim.noise import STREAM_PARAMS, STREAM_SENSORS, STREAM_WIND, stream_key
@@ -53,18 +55,41 @@ def vehicle_reset(s, x, y, alt, psi, v, q, ws, wind_key):
 @jit(inline="always")
 def vehicle_guide(s, course_cmd, speed_cmd, alt_cmd, law, accel, q):
     """One vehicle's guidance demands (bank, airspeed, altitude) toward its setpoint."""
+    return vehicle_guide_capped(s, course_cmd, speed_cmd, alt_cmd, law, q,
+                                bank_cap(q, law, accel))
+
+
+@jit(inline="always")
+def vehicle_guide_capped(s, course_cmd, speed_cmd, alt_cmd, law, q, bmax):
+    """:func:`vehicle_guide` with its ``guidance.bank_cap`` given."""
     course, vg = ground_track(s)
     if law == LAW_HOLD_HEADING:
         course = s[S_PSI]
-    return guide(course_cmd, speed_cmd, alt_cmd, course, vg, q, law, accel)
+    return guide_capped(course_cmd, speed_cmd, alt_cmd, course, vg, q, law, bmax)
+
+
+@jit(inline="always")
+def vehicle_constants(q, law, accel):
+    """What :func:`vehicle_fly_with` needs of a row and law that stays fixed over many
+    steps: ``(bank cap, airframe gains)``."""
+    return bank_cap(q, law, accel), airframe_gains(q)
 
 
 @jit(inline="always")
 def vehicle_fly(s, course_cmd, speed_cmd, alt_cmd, law, accel, q, ws):
     """One physics step of one vehicle: guidance, then the kinematic airframe in the wind
     ``ws`` it feels."""
-    b, v, a = vehicle_guide(s, course_cmd, speed_cmd, alt_cmd, law, accel, q)
-    airframe_step(s, b, v, a, ws[WS_E], ws[WS_N], q)
+    vehicle_fly_with(s, course_cmd, speed_cmd, alt_cmd, law, q, ws[WS_E], ws[WS_N],
+                     vehicle_constants(q, law, accel))
+
+
+@jit(inline="always")
+def vehicle_fly_with(s, course_cmd, speed_cmd, alt_cmd, law, q, wind_e, wind_n, consts):
+    """:func:`vehicle_fly` in the wind (u/s) ``wind_e``, ``wind_n``, with the row's
+    :func:`vehicle_constants` given."""
+    bmax, gains = consts
+    b, v, a = vehicle_guide_capped(s, course_cmd, speed_cmd, alt_cmd, law, q, bmax)
+    airframe_advance(s, b, v, a, wind_e, wind_n, q, gains)
 
 
 @jit

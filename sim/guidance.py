@@ -67,11 +67,26 @@ def guide(course_cmd, speed_cmd, alt_cmd, course, groundspeed, q, law=LAW_TRACK,
     (u/s², holds only). Returns
     ``(bank_demand_rad, airspeed_demand, altitude_demand)``.
     """
-    bmax = q[Q_BANK_MAX]
+    return guide_capped(course_cmd, speed_cmd, alt_cmd, course, groundspeed, q, law,
+                        bank_cap(q, law, accel_limit))
+
+
+@jit(inline="always")
+def bank_cap(q, law, accel_limit):
+    """The bank demand's limit (rad): ``LIM_ROLL_CD``, and for a hold the command's
+    acceleration limit as a bank, ``atan(accel_limit / g)``."""
+    if law != LAW_TRACK:
+        return min(q[Q_BANK_MAX], math.atan(accel_limit / q[Q_G]))
+    return q[Q_BANK_MAX]
+
+
+@jit(inline="always")
+def guide_capped(course_cmd, speed_cmd, alt_cmd, course, groundspeed, q, law, bmax):
+    """:func:`guide` with its :func:`bank_cap` given (a loop of one row and law computes
+    it once)."""
     err = wrap_angle(course_cmd - course)
     if law != LAW_TRACK:
         bank = -q[Q_HDG_P] * err  # error > 0: turn counter-clockwise = left = negative bank
-        bmax = min(bmax, math.atan(accel_limit / q[Q_G]))
     else:
         eta = min(max(err, -_HALF_PI), _HALF_PI)
         # a vehicle crawling into a headwind still turns: no less than the stall speed

@@ -23,17 +23,17 @@ obstacles", IJRR 17(7), 1998). For each UAV:
    safe, the one with the largest predicted clearance.
 
 **The realistic vehicle** (``sk[SK_ON] = 1``, :func:`realistic_model`): step 1 predicts UAV
-``i`` with the realistic vehicle's own guidance and airframe (``fleet.vehicle_guide``,
-``airframe.airframe_step``) at ``SHIELD_STEP_S`` from what telemetry tells of it (``kin``:
-ground velocity, airspeed, bank, the setpoint it flies now): its position carried
-``SK_LAG`` s forward along its ground velocity (the position's latency), the setpoint now
-flown held for ``SK_DELAY`` s (the link's delay), then the candidate; the wind is its own
-estimate, ground velocity − airspeed along the nose. The vehicle row is the mission's
-nominal one (the middle of each range: the filter knows the autopilot's tuning, not the
-episode's draw). Every other UAV flies its own new setpoint on the same model (the plan of
-each is made once per decision and remade when the filter changes its setpoint, so a later
-UAV avoids an earlier one's final plan). The separation required grows by
-``GROW_SIGMAS`` gust σ per second ahead, for what the model cannot know.
+``i`` with the realistic vehicle's own guidance and airframe (``fleet.vehicle_fly_with``)
+at ``SHIELD_STEP_S`` from what telemetry tells of it (``kin``: ground velocity, airspeed,
+bank, the setpoint it flies now): its position carried ``SK_LAG`` s forward along its
+ground velocity (the position's latency), the setpoint now flown held for ``SK_DELAY`` s
+(the link's delay), then the candidate; the wind is its own estimate, ground velocity −
+airspeed along the nose. The vehicle row is the mission's nominal one (the middle of each
+range: the filter knows the autopilot's tuning, not the episode's draw). Every other UAV
+flies its own new setpoint on the same model (the plan of each is made once per decision
+and remade when the filter changes its setpoint, so a later UAV avoids an earlier one's
+final plan). The separation required grows by ``GROW_SIGMAS`` gust σ per second ahead, for
+what the model cannot know.
 
 The env calls :func:`shield_world` for every env inside its step kernel; the bridge calls
 :func:`shield_batch` on the world it rebuilds from telemetry, with the fleet's ages.
@@ -46,8 +46,8 @@ import math
 import numpy as np
 
 from uavbridge.mission import Mission
-from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM, airframe_step
-from uavbridge.sim.fleet import vehicle_guide
+from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, AF_DIM
+from uavbridge.sim.fleet import vehicle_constants, vehicle_fly_with
 from uavbridge.sim.guidance import guided_law
 from uavbridge.sim.jit import jit
 from uavbridge.sim.params import (
@@ -197,6 +197,7 @@ def _plan(i, psi_t, v_t, uav, kin, sq, sk, s, out) -> None:
     k = kin[i]
     vx, vy, va, psi = k[KN_VX], k[KN_VY], max(k[KN_VAIR], 1e-9), uav[i, S_PSI]
     we, wn = vx - va * math.cos(psi), vy - va * math.sin(psi)  # its wind estimate
+    consts = vehicle_constants(sq, law, accel)
     for d in range(AF_DIM):
         s[d] = 0.0
     s[S_X], s[S_Y] = uav[i, S_X] + vx * lag, uav[i, S_Y] + vy * lag
@@ -208,8 +209,7 @@ def _plan(i, psi_t, v_t, uav, kin, sq, sk, s, out) -> None:
             cc, cv = k[KN_PSI_SP], k[KN_V_SP]
         else:
             cc, cv = psi_t, v_t
-        b, vd, a = vehicle_guide(s, cc, cv, alt, law, accel, sq)
-        airframe_step(s, b, vd, a, we, wn, sq)
+        vehicle_fly_with(s, cc, cv, alt, law, sq, we, wn, consts)
         out[n + 1, 0], out[n + 1, 1] = s[S_X], s[S_Y]
 
 
