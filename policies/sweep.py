@@ -94,9 +94,30 @@ def result_path(spec: Spec) -> Path:
     return Path(spec["out_dir"]) / "cells" / f"{spec['cell']}.json"
 
 
-def run_dir_of(r: dict) -> Path:
-    """A cell's run folder (its stored args: where the driver keeps it)."""
-    return Path(r["args"]["run_dir"])
+def run_dir_of(r: dict, out: Path) -> Path:
+    """A cell's run folder: ``runs/<cell>`` of the sweep folder ``out`` (where
+    :func:`make_spec` puts it), not the path stored in its record — so a sweep folder moved
+    or cloned elsewhere reads the same."""
+    return Path(out) / "runs" / r["cell"]
+
+
+_PATH_FIELDS = (("args", "out"), ("args", "run_dir"), ("train", "out"), ("train", "run_dir"))
+
+
+def portable(res: Result, out: Path | str) -> Result:
+    """``res`` with the paths it records of its files relative to the sweep folder ``out``
+    (absolute ones would tie the folder to the machine and the path it ran in)."""
+    base = Path(out).resolve()
+    res = dict(res)
+    for part, key in _PATH_FIELDS:
+        d = res.get(part)
+        if not isinstance(d, dict) or not isinstance(d.get(key), str):
+            continue
+        p = Path(d[key])
+        if p.is_absolute() and p.is_relative_to(base):
+            res[part] = d = dict(d)
+            d[key] = p.relative_to(base).as_posix()
+    return res
 
 
 def write_json(path: Path, obj: Any) -> None:
@@ -112,7 +133,7 @@ def record(spec: Spec, res: Result) -> None:
     (the replay buffer: hundreds of MB, only needed to continue a killed cell)."""
     if res.get("status") != "ok":
         return
-    write_json(result_path(spec), res)
+    write_json(result_path(spec), portable(res, spec["out_dir"]))
     (Path(spec["args"]["run_dir"]) / "resume.pt").unlink(missing_ok=True)
 
 

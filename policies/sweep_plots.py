@@ -27,16 +27,16 @@ def mean_curve(curves: list[dict], key: str, y: str = "success_rate"
 
 
 def plot_groups(groups: dict[str, list[dict]], title: str, path: Path,
-                target: float | None) -> None:
+                target: float | None, out: Path) -> None:
     """Success vs env-steps and vs wall-clock, one line per group (mean over seeds, band:
-    min–max over seeds), from each run's eval.csv."""
+    min–max over seeds), from each run's eval.csv (in the sweep folder ``out``)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
     for label, results in groups.items():
-        curves = [read_eval_csv(run_dir_of(r)) for r in results
+        curves = [read_eval_csv(run_dir_of(r, out)) for r in results
                   if r.get("status") == "ok"]
         for a, key, scale in ((ax[0], "env_steps", 1e6), (ax[1], "wall_s", 60.0)):
             mc = mean_curve(curves, key)
@@ -63,7 +63,7 @@ TRAIN_PANELS = (("critic_loss", "Critic1 TD loss", True),
 """Fig. 12's panels from each MCDDPG run's progress.csv: (column, title, log scale)."""
 
 
-def plot_training(groups: dict[str, list[dict]], title: str, path: Path) -> None:
+def plot_training(groups: dict[str, list[dict]], title: str, path: Path, out: Path) -> None:
     """Fig. 12 analogue: the critics' losses, Critic1's value and the training return
     against env-steps, one line per group (mean over seeds, band: min–max)."""
     import matplotlib
@@ -73,8 +73,8 @@ def plot_training(groups: dict[str, list[dict]], title: str, path: Path) -> None
     cols = tuple(c for c, _, _ in TRAIN_PANELS)
     fig, axs = plt.subplots(1, len(TRAIN_PANELS), figsize=(16, 4))
     for i, (label, results) in enumerate(groups.items()):
-        curves = [read_run_csv(run_dir_of(r), "progress.csv", cols, strict=False) for r in results
-                  if r.get("status") == "ok"]
+        curves = [read_run_csv(run_dir_of(r, out), "progress.csv", cols, strict=False)
+                  for r in results if r.get("status") == "ok"]
         for a, (col, _, logy) in zip(axs, TRAIN_PANELS):
             mc = mean_curve(curves, "env_steps", col)
             if mc is None:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from uavbridge.policies.curves import read_eval_csv
-from uavbridge.policies.sweep import run_dir_of, write_json
+from uavbridge.policies.sweep import portable, run_dir_of, write_json
 from uavbridge.policies.sweep_plots import plot_groups, plot_training
 
 PAPER_TABLE_V = {
@@ -69,8 +69,8 @@ def first_reach(curve: dict[str, np.ndarray], target: float) -> tuple[float, flo
     return float(curve["env_steps"][hit[0]]), float(curve["wall_s"][hit[0]])
 
 
-def time_to_target(results: list[dict], target: float) -> dict:
-    reach = [first_reach(read_eval_csv(run_dir_of(r)), target)
+def time_to_target(results: list[dict], target: float, out: Path) -> dict:
+    reach = [first_reach(read_eval_csv(run_dir_of(r, out)), target)
              for r in results if r.get("status") == "ok"]
     hit = [x for x in reach if x is not None]
     return {"target": target, "seeds": len(reach), "reached": len(hit),
@@ -271,7 +271,8 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
 
     main = {a: {m: group_figures(res_of(plan["main"][m][a]), len(plan["main"][m][a]))
                 for m in missions} for a in algos}
-    ttt = {m: {a: time_to_target(res_of(plan["main"][m][a]), PAPER_MCDDPG[m]["success_rate"])
+    ttt = {m: {a: time_to_target(res_of(plan["main"][m][a]), PAPER_MCDDPG[m]["success_rate"],
+                                 out)
                for a in algos} for m in missions if m in PAPER_MCDDPG}
     head = [f"Budget: {budget_text(plan)} per cell; held-out evaluation: "
             f"{plan['eval_episodes']} episodes, env seed {plan['eval_seed']} (the same "
@@ -303,9 +304,10 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         p = out / name
         try:
             if plot is None:
-                plot_groups(groups, title, p, PAPER_MCDDPG.get(m, {}).get("success_rate"))
+                plot_groups(groups, title, p, PAPER_MCDDPG.get(m, {}).get("success_rate"),
+                            out)
             else:
-                plot(groups, title, p)
+                plot(groups, title, p, out)
             written.append(p)
         except Exception as e:  # a plot must never lose a sweep
             log(f"{p}: not drawn ({e})")
@@ -348,7 +350,7 @@ def write_report(out: Path, plan: dict, results: dict[str, dict], log=print) -> 
         "plan": plan, "paper_mcddpg": PAPER_MCDDPG, "summary": _jsonable(main),
         "ablation": _jsonable(abl), "critic2_ablation": _jsonable(c2),
         "time_to_target": _jsonable(ttt),
-        "cells": [results[n] for n in plan["cells"] if n in results]})
+        "cells": [portable(results[n], out) for n in plan["cells"] if n in results]})
     written.insert(1, out / "results.json")
     return written
 

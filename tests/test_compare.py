@@ -385,3 +385,29 @@ def test_critic2_ablation_cells_and_table(tmp_path, capsys):
                "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err
     assert rc == 2 and "--critic2: unknown gru" in err, err
+
+
+def test_a_moved_sweep_folder_reports_the_same(tmp_path):
+    """A record keeps its files' paths relative to the sweep folder and the report finds each
+    run under the folder it reads, so a sweep folder moved or cloned elsewhere still reports."""
+    from uavbridge.policies.sweep import record
+    from uavbridge.policies.sweep_report import write_report
+
+    out, cell = tmp_path / "here", "s3-mcddpg-s0"
+    res = _fake_cell(out, cell, "s3", "mcddpg", 0, 1.0, 50.0, [(1e6, 60, 0.5), (2e6, 120, 0.98)])
+    res["train"] = {"run_dir": res["args"]["run_dir"], "out": str(out / "cells" / f"{cell}.pt")}
+    record({"cell": cell, "out_dir": str(out), "args": res["args"]}, res)
+    stored = json.loads((out / "cells" / f"{cell}.json").read_text())
+    assert stored["args"]["run_dir"] == stored["train"]["run_dir"] == f"runs/{cell}"
+    assert stored["train"]["out"] == f"cells/{cell}.pt"
+
+    moved = tmp_path / "elsewhere"
+    out.rename(moved)
+    plan = {"missions": ["s3"], "algos": ["mcddpg"], "seeds": [0], "env_steps": 2_000_000,
+            "eval_episodes": 500, "eval_seed": 7, "settings": [], "cells": [cell],
+            "main": {"s3": {"mcddpg": [cell]}}, "ablation": {}, "ablation_missions": [],
+            "betas": []}
+    write_report(moved, plan, {cell: stored})
+    assert "| s3 | 0.97 | mcddpg | 1/1 |" in (moved / "table.md").read_text()
+    cells = json.loads((moved / "results.json").read_text())["cells"]
+    assert cells[0]["args"]["run_dir"] == f"runs/{cell}"
