@@ -108,9 +108,14 @@ class Args(OffPolicyArgs):
     """DDP mode only: if set, the cap rises linearly from ``beta_cap`` to this between the
     budget fractions ``cap_ramp`` (a Critic1 trained for a while can be given more say;
     on s4 the capped policy inherits the field's slow formation phase)"""
+    beta_floor_final: float | None = None
+    """DDP mode only: if set, the floor rises linearly from ``beta_floor`` to this over the
+    same ``cap_ramp`` (where DDP keeps the field's weight high late in training, a Critic1
+    trained for a while is made to take over)"""
     cap_ramp: list[float] = field(default_factory=lambda: [0.5, 0.9])
     """budget fractions (of --minutes or --env-steps, whichever is further along) where the
-    cap's rise to ``beta_cap_final`` starts and ends"""
+    rise of the cap to ``beta_cap_final`` (and of the floor to ``beta_floor_final``) starts
+    and ends"""
     lr_final: float = 1.0
     """both learning rates fall linearly to this fraction of their value at the budget's
     end (1 = constant, the paper's setting): the late, noisy evaluations settle"""
@@ -145,6 +150,11 @@ class Args(OffPolicyArgs):
         if self.beta_cap_final is not None and not self.beta_floor <= self.beta_cap_final <= 1:
             raise UserError(f"--set beta_cap_final={self.beta_cap_final}: need beta_floor ≤ it "
                             "≤ 1")
+        top = self.beta_cap if self.beta_cap_final is None else self.beta_cap_final
+        if self.beta_floor_final is not None and not self.beta_floor <= self.beta_floor_final \
+                <= top:
+            raise UserError(f"--set beta_floor_final={self.beta_floor_final}: need beta_floor ≤ "
+                            f"it ≤ the final cap ({top})")
         if len(self.cap_ramp) != 2 or not 0.0 <= self.cap_ramp[0] < self.cap_ramp[1] <= 1.0:
             raise UserError(f"--set cap_ramp={self.cap_ramp}: need two fractions 0 ≤ a < b ≤ 1")
         if not 0.0 < self.lr_final <= 1.0:
@@ -327,12 +337,14 @@ def train(args: Args, log=print) -> dict:
         if beta_fixed is not None:
             return beta_fixed
         ramp = min(1.0, c["env_steps"] / max(args.beta_warmup, 1))
-        cap = args.beta_cap
+        a, b = args.cap_ramp
+        w = min(max((run.fraction() - a) / (b - a), 0.0), 1.0)
+        cap, floor = args.beta_cap, args.beta_floor
         if args.beta_cap_final is not None:
-            a, b = args.cap_ramp
-            w = min(max((run.fraction() - a) / (b - a), 0.0), 1.0)
             cap += w * (args.beta_cap_final - args.beta_cap)
-        return ramp * min(max(ddp.beta1, args.beta_floor), cap)
+        if args.beta_floor_final is not None:
+            floor += w * (args.beta_floor_final - args.beta_floor)
+        return ramp * min(max(ddp.beta1, floor), cap)
 
     def set_lr() -> None:
         if args.lr_final < 1.0:

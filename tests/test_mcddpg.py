@@ -280,10 +280,25 @@ def test_beta_cap_ramp_and_lr_decay_follow_the_budget(tmp_path):
     assert lr_end == pytest.approx(a.lr_actor * 0.1, rel=0.05)
 
 
+def test_beta_floor_ramp_forces_critic1_late(tmp_path):
+    # DDP starts β₁ at 0.5: free early, held at the rising floor once it passes 0.5
+    a = small_args(tmp_path, beta_warmup=1, beta_floor_final=0.9, cap_ramp=[0.25, 0.5],
+                   env_steps=1024)
+    train(a, log=lambda *x: None)
+    rows = list(csv.DictReader(open(tmp_path / "run" / "progress.csv")))
+    frac_beta = [(float(r["env_steps"]) / 1024, float(r["beta1"])) for r in rows]
+    early = [b for f, b in frac_beta if 0.07 <= f <= 0.25]
+    late = [b for f, b in frac_beta if f >= 0.6]
+    assert early and all(b < 0.8 for b in early)
+    assert late and all(b >= 0.9 - 1e-9 for b in late)
+
+
 def test_cap_ramp_and_lr_final_checked(tmp_path):
     from uavbridge.errors import UserError
     for kw in ({"beta_cap_final": 1.5}, {"cap_ramp": [0.8, 0.2]}, {"lr_final": 0.0},
-               {"beta_floor": 0.5, "beta_cap_final": 0.3}):
+               {"beta_floor": 0.5, "beta_cap_final": 0.3}, {"beta_floor_final": 1.5},
+               {"beta_cap": 0.35, "beta_floor_final": 0.5},
+               {"beta_cap": 0.35, "beta_cap_final": 1.0, "beta_floor_final": 1.01}):
         with pytest.raises(UserError):
             train(small_args(tmp_path, **kw))
 
