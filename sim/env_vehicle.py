@@ -138,30 +138,24 @@ def real_fly(e, step, uav, cmd, rl):
     k_new = int(round(delay / h))
     t0 = step * n
     consts = vehicle_constants(q, law, accel)  # the world's row: fixed over the decision
-    N, K = uav.shape[0], rl.hist.shape[2]
-    af, WS, hist = rl.af[e], rl.WS[e], rl.hist[e]
-    for i in range(N):
+    for i in range(uav.shape[0]):
+        s, ws, hist = rl.af[e, i], rl.WS[e, i], rl.hist[e, i]
         for d in range(STATE_DIM):
-            af[i, d] = uav[i, d]
-        wind_advance(WS[i], q, af[i, S_V], rl.keys[e, i, 0], step + 1, n * h)
-    # sub-step outermost: the vehicles' steps are independent chains of dependent
-    # transcendentals, so interleaved the CPU overlaps them (one vehicle at a time, each
-    # sub-step waits for its last)
-    for k in range(n):
-        slot = (t0 + k + 1) % K
-        for i in range(N):
-            s = af[i]
+            s[d] = uav[i, d]
+        wind_advance(ws, q, s[S_V], rl.keys[e, i, 0], step + 1, n * h)
+        K = hist.shape[0]
+        for k in range(n):
             if k < k_new:
                 c, v = rl.prev[e, i, 0], rl.prev[e, i, 1]
             else:
                 c, v = cmd[i, 0], cmd[i, 1]
-            vehicle_fly_with(s, c, v, alt, law, q, WS[i, WS_E], WS[i, WS_N], consts)
-            hist[i, slot, _H_X], hist[i, slot, _H_Y] = s[S_X], s[S_Y]
-            hist[i, slot, _H_VX], hist[i, slot, _H_VY] = s[A_VGX], s[A_VGY]
-    for i in range(N):
+            vehicle_fly_with(s, c, v, alt, law, q, ws[WS_E], ws[WS_N], consts)
+            slot = (t0 + k + 1) % K
+            hist[slot, _H_X], hist[slot, _H_Y] = s[S_X], s[S_Y]
+            hist[slot, _H_VX], hist[slot, _H_VY] = s[A_VGX], s[A_VGY]
         rl.prev[e, i, 0], rl.prev[e, i, 1] = cmd[i, 0], cmd[i, 1]
         for d in range(STATE_DIM):
-            uav[i, d] = af[i, d]
+            uav[i, d] = s[d]
 
 
 @jit(inline="always")
