@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from uavbridge.policies.curves import read_eval_csv, read_run_csv, save_figure
-from uavbridge.policies.sweep import run_dir_of
+from uavbridge.policies.sweep_store import run_dir_of
 
 
 def mean_curve(curves: list[dict], key: str, y: str = "success_rate"

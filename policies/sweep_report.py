@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from uavbridge.policies.curves import read_eval_csv
-from uavbridge.policies.sweep import portable, run_dir_of, write_json
+from uavbridge.policies.sweep_store import portable, run_dir_of, write_json
 from uavbridge.policies.sweep_plots import plot_groups, plot_training
 
 PAPER_TABLE_V = {

@@ -390,7 +390,7 @@ def test_critic2_ablation_cells_and_table(tmp_path, capsys):
 def test_a_moved_sweep_folder_reports_the_same(tmp_path):
     """A record keeps its files' paths relative to the sweep folder and the report finds each
     run under the folder it reads, so a sweep folder moved or cloned elsewhere still reports."""
-    from uavbridge.policies.sweep import record
+    from uavbridge.policies.sweep_store import record
     from uavbridge.policies.sweep_report import write_report
 
     out, cell = tmp_path / "here", "s3-mcddpg-s0"

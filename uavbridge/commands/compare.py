@@ -326,9 +326,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _sweep(args: argparse.Namespace, plan: dict, specs: list[dict], backend: str,
            workers: int, out: Path) -> int:
-    from uavbridge.policies.sweep import (
-        record, reevaluate, result_path, run_local, run_ray, stored_result, write_json,
-    )
+    from uavbridge.policies.sweep import reevaluate, run_local, run_ray
+    from uavbridge.policies.sweep_store import record, result_path, stored_result, write_json
     from uavbridge.policies.sweep_report import budget_text, write_report
 
     results: dict[str, dict] = {}
