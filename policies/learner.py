@@ -35,7 +35,7 @@ def set_threads(n: int) -> None:
 def env_world(args) -> dict:
     """The ``UavEnv`` / ``evaluate`` keywords of the world a run trains and evaluates in."""
     return {"fidelity": args.fidelity, "nominal": args.nominal, "shield": args.shield,
-            "lead": args.lead}
+            "lead": args.lead, "speed": args.speed}
 
 
 @dataclass
@@ -59,6 +59,10 @@ class LearnerArgs:
     lead: float | None = None
     """seconds the observation is led over the sensor and link delays (``sim/obs_lead.py``);
     ``None`` (``--lead auto``): the mission's expected delays on the realistic vehicle"""
+    speed: str = "air"
+    """``real`` only: the action's speed is the airspeed sent (``air``, the world every
+    shipped policy and sweep cell trained in) or over the ground through the wind triangle
+    (``ground``, what ``eval`` and ``fly`` fly by default; ``sim/wind_triangle.py``)"""
     shield: bool = False
     """the safety shield (``sim/shield.py``) in the training envs; off: the shipped policies
     are trained without it and flown through it (``eval``, ``fly``)"""
@@ -215,10 +219,10 @@ def env_step_and_learn(run, args: OffPolicyArgs, env, buf: ReplayBuffer, obs: np
 
 
 # -- exact resume ---------------------------------------------------------------------------
-RESUME_SAME = ("mission", "seed", "envs", "fidelity", "nominal", "lead", "actor_hidden",
+RESUME_SAME = ("mission", "seed", "envs", "fidelity", "nominal", "lead", "speed", "actor_hidden",
                "critic_hidden", "buffer_size", "batch_size")
 """Arguments a resumed off-policy run must share with the run it continues."""
-BEFORE_FIELD = {"fidelity": "env", "nominal": False, "shield": False, "lead": 0.0}
+BEFORE_FIELD = {"fidelity": "env", "nominal": False, "shield": False, "lead": 0.0, "speed": "air"}
 """What a run recorded before it had these fields flew (the ideal env step)."""
 
 

@@ -17,10 +17,19 @@ NOT_CONFIG = ("out", "run_dir", "resume", "progress", "device", "threads")
 done when only these differ (another --out path, another device)."""
 
 
+LATER_FIELDS = {"speed": "air"}
+"""Args and eval-world fields added after records were written, at the value those records
+ran with (a record without one ran so)."""
+
+
 def config_of(d: dict) -> dict:
     """What must match for a stored result to stand for a spec (or vice versa)."""
-    return {"algo": d["algo"], "eval": d["eval"], "mission_hash": d.get("mission_hash"),
-            "args": {k: v for k, v in d["args"].items() if k not in NOT_CONFIG}}
+    ev = d["eval"]
+    if isinstance(ev, dict) and isinstance(ev.get("world"), dict):
+        ev = {**ev, "world": {**LATER_FIELDS, **ev["world"]}}
+    args = {**LATER_FIELDS, **d["args"]}
+    return {"algo": d["algo"], "eval": ev, "mission_hash": d.get("mission_hash"),
+            "args": {k: v for k, v in args.items() if k not in NOT_CONFIG}}
 
 
 def result_path(spec: Spec) -> Path:

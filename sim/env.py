@@ -42,6 +42,7 @@ from uavbridge.sim.realism_params import PROFILES
 from uavbridge.sim.params import P_CX, P_CY, P_HOLD, P_L, P_UAV_VMAX, Packed, pack
 from uavbridge.sim.state import Out, alloc
 from uavbridge.sim.vehicle import ACTION_DIM, S_PSI, S_V, S_X, S_Y
+from uavbridge.sim.wind_triangle import SPEEDS
 
 from uavbridge.mission import Mission, load_mission
 
@@ -77,17 +78,23 @@ class UavEnv:
     also computes the potential-field force (Critic2, the apf expert); otherwise it stays
     zero and a step is about a third cheaper. ``shield=False`` turns the safety shield
     (``sim/shield.py``) off. ``lead``: seconds the own state is led by (``None``: the
-    mission's expected delays and response lag, none on the ideal step; ``world_lead``)."""
+    mission's expected delays and response lag, none on the ideal step; ``world_lead``).
+    ``speed``: on the realistic vehicle, whether the action's speed is over the ground
+    (``"ground"``, through the wind triangle, ``sim/wind_triangle.py``) or the airspeed
+    sent as it is (``"air"``)."""
 
     def __init__(self, mission: Mission | str, num_envs: int = 1, seed: int | None = None,
                  with_force: bool = False, fidelity: str = "real", nominal: bool = False,
-                 profile: str = "ardupilot", shield: bool = True, lead: float | None = None):
+                 profile: str = "ardupilot", shield: bool = True, lead: float | None = None,
+                 speed: str = "ground"):
         if num_envs < 1:
             raise ValueError(f"num_envs must be ≥ 1, got {num_envs}")
         if fidelity not in FIDELITIES:
             raise ValueError(f"fidelity must be one of {', '.join(FIDELITIES)}, got {fidelity!r}")
         if profile not in PROFILES:
             raise ValueError(f"profile must be one of {', '.join(PROFILES)}, got {profile!r}")
+        if speed not in SPEEDS:
+            raise ValueError(f"speed must be one of {', '.join(SPEEDS)}, got {speed!r}")
         self.mission = load_mission(mission) if isinstance(mission, str) else mission
         self.packed: Packed = pack(self.mission, with_force, shield)
         self.with_force, self.shield = with_force, shield
@@ -102,9 +109,9 @@ class UavEnv:
         self._st, self._sc, self._bufs = alloc(num_envs, pk.n_uavs, pk.n_targets,
                                                        pk.n_obstacles)
         fidelity = effective_fidelity(self.mission, fidelity)
-        self.fidelity, self.nominal, self.profile = fidelity, nominal, profile
+        self.fidelity, self.nominal, self.profile, self.speed = fidelity, nominal, profile, speed
         self._real = alloc_real(self.mission, num_envs, pk.n_uavs, fidelity == "real", profile,
-                                nominal)
+                                nominal, speed=speed)
         self.lead = world_lead(self.mission, fidelity, nominal, lead, profile)
         self._lead = (float(pk.P[P_L]), float(pk.P[P_UAV_VMAX]), *self.lead)
         self._cur = 0

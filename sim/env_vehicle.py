@@ -55,8 +55,8 @@ SUBSTEPS = 10
 the state error against the SITL's 50 Hz."""
 SITL_TICK_S = 0.02  # the SITL's physics step: its GPS fixes are staggered by one per vehicle
 
-(CF_ON, CF_NSUB, CF_H, CF_LAW, CF_ACCEL, CF_GPS_PERIOD, CF_STAGGER, CF_ALT) = range(8)
-CF_DIM = 8
+(CF_ON, CF_NSUB, CF_H, CF_LAW, CF_ACCEL, CF_GPS_PERIOD, CF_STAGGER, CF_ALT, CF_GROUND) = range(9)
+CF_DIM = 9
 _H_X, _H_Y, _H_VX, _H_VY = range(4)  # ring-buffer columns
 _HDG_COUNTER = 1 << 40  # heading-noise counters, clear of the fixes' 4·fix + 0…3
 _JITTER_COUNTER = 1 << 41
@@ -81,8 +81,9 @@ class Real(NamedTuple):
 
 
 def alloc_real(m: Mission, E: int, N: int, on: bool, profile: str = "ardupilot",
-               nominal: bool = False, substeps: int = SUBSTEPS) -> Real:
-    """Arrays and configuration for ``on`` (else a stub the kernels never touch)."""
+               nominal: bool = False, substeps: int = SUBSTEPS, speed: str = "ground") -> Real:
+    """Arrays and configuration for ``on`` (else a stub the kernels never touch).
+    ``speed``: what the policy's speed means (``sim/wind_triangle.py``)."""
     dt = m.world.dt
     lo, hi = pack_ranges(m, profile, substeps / dt, nominal)
     cfg = np.zeros(CF_DIM)
@@ -91,6 +92,7 @@ def alloc_real(m: Mission, E: int, N: int, on: bool, profile: str = "ardupilot",
     cfg[CF_ON], cfg[CF_NSUB], cfg[CF_H] = float(on), substeps, h
     cfg[CF_LAW], cfg[CF_ACCEL] = guided_law(m, profile)
     cfg[CF_GPS_PERIOD], cfg[CF_STAGGER], cfg[CF_ALT] = period, SITL_TICK_S, m.world.altitude
+    cfg[CF_GROUND] = float(speed == "ground")
     if nominal:  # perfect sensing: a fix of every sub-step, the decision instant's
         cfg[CF_GPS_PERIOD], cfg[CF_STAGGER] = h, 0.0
     depth = int(math.ceil((period + hi[Q_GPS_LAG]) / h)) + 3

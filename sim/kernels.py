@@ -7,7 +7,7 @@ import math
 from numba import prange
 from uavbridge.sim.apf import apf_force
 from uavbridge.sim.jit import jit
-from uavbridge.sim.env_vehicle import CF_NSUB, CF_ON, real_fly, real_reset, real_sense
+from uavbridge.sim.env_vehicle import CF_GROUND, CF_NSUB, CF_ON, real_fly, real_reset, real_sense
 from uavbridge.sim.outcome import (
     COLLISION,
     OUT_OF_BOUNDS,
@@ -33,11 +33,14 @@ from uavbridge.sim.params import (
     P_WITH_FORCE,
 )
 from uavbridge.sim.rng import episode_key
-from uavbridge.sim.shield import shield_world
+from uavbridge.sim.shield import KN_VAIR, KN_VX, KN_VY, shield_world
 from uavbridge.sim.spawn import reset_world
 from uavbridge.sim.state import alloc
 from uavbridge.sim.targets import move_targets
-from uavbridge.sim.vehicle import S_PSI, S_X, S_Y, action_to_setpoint, step_vehicle, wrap_angle
+from uavbridge.sim.vehicle import (
+    L_VMAX, L_VMIN, S_PSI, S_X, S_Y, action_to_setpoint, step_vehicle, wrap_angle,
+)
+from uavbridge.sim.wind_triangle import airspeed_for, wind_estimate
 from uavbridge.sim.world import build_obs, formation_holds, geometry, hazards
 
 # Imported from here by the SITL's world and the bridge's world view.
@@ -106,14 +109,19 @@ def _new_episode(e, seed, P, ulim, tlim, route, fixed, st, sc, rl, obs, force):
 @jit(inline="always")
 def _setpoints(e, actions, P, ulim, st, sc, rl, out):
     """Every UAV's setpoint of this decision into ``sc.cmd[e]`` (heading, speed), from its
-    action and the heading it senses, then through the safety shield, which sees the world
-    as the UAVs sense it."""
+    action and the heading it senses — on the realistic vehicle the speed through the wind
+    triangle when ``CF_GROUND`` is set — then through the safety shield, which sees the
+    world as the UAVs sense it."""
     real = rl.cfg[CF_ON] != 0.0
     seen = rl.sensed[e] if real else st.uav[e]
+    ground = real and rl.cfg[CF_GROUND] != 0.0
+    kin = rl.kin[e] if real else rl.kin[0]  # the ideal step's model does not read it
     for i in range(st.uav.shape[1]):
         psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], seen[i, S_PSI], ulim)
+        if ground:
+            we, wn = wind_estimate(kin[i, KN_VX], kin[i, KN_VY], kin[i, KN_VAIR], seen[i, S_PSI])
+            v_c = airspeed_for(psi_c, v_c, we, wn, ulim[L_VMIN], ulim[L_VMAX])
         sc.cmd[e, i, 0], sc.cmd[e, i, 1] = psi_c, v_c
-    kin = rl.kin[e] if real else rl.kin[0]  # the ideal step's model does not read it
     shield_world(seen, kin, st.uav_ok, sc.age[e], st.obst[e], st.obst_ok[e], P, ulim, rl.sq,
                  rl.sk, sc.cmd[e], out.shield_active[e], out.shield_dpsi[e], out.shield_dv[e])
 

@@ -139,12 +139,13 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
              progress: Callable[[int], None] | None = None,
              with_force: bool | None = None, fidelity: str = "real",
              nominal: bool = False, shield: bool = True,
-             lead: float | None = None) -> EvalResult:
+             lead: float | None = None, speed: str = "ground") -> EvalResult:
     """``with_force``: compute ``env.force`` (default: when the policy has a true
     ``needs_force`` attribute, as :func:`apf_policy` does; others step faster without).
     ``fidelity`` / ``nominal``: the env's vehicle (:class:`~uavbridge.sim.env.UavEnv`).
     ``shield``: the safety shield between policy and vehicles (``sim/shield.py``);
-    ``lead``: the observation's lead (``UavEnv``; ``None``: the mission's expected delays)."""
+    ``lead``: the observation's lead (``UavEnv``; ``None``: the mission's expected delays);
+    ``speed``: what the action's speed means on the realistic vehicle (``UavEnv``)."""
     if with_force is None:
         with_force = bool(getattr(policy, "needs_force", False))
     if episodes < 1:
@@ -152,7 +153,7 @@ def evaluate(mission: Mission, policy: Policy, episodes: int, seed: int,
     E = min(episodes, max_envs)
     rounds = math.ceil(episodes / E)
     env = UavEnv(mission, num_envs=E, seed=seed, with_force=with_force, fidelity=fidelity,
-                 nominal=nominal, shield=shield, lead=lead)
+                 nominal=nominal, shield=shield, lead=lead, speed=speed)
     done_count = np.zeros(E, np.int64)
     slot = np.arange(E)
     decisions, active, dpsi, dv = 0, 0, 0.0, 0.0  # the shield's, over counted episodes

@@ -68,6 +68,7 @@ from uavbridge.sim.realism_params import (
 from uavbridge.sim.vehicle import (
     L_AMAX, L_VMAX, L_VMIN, S_ALT, S_PSI, S_V, S_X, S_Y, max_turn_rate, wrap_angle,
 )
+from uavbridge.sim.wind_triangle import wind_estimate
 
 HEADING_STEP = math.radians(15.0)
 HEADING_STEPS = 12     # each side: 12 × 15° = 180°
@@ -196,7 +197,7 @@ def _plan(i, psi_t, v_t, uav, kin, sq, sk, s, out) -> None:
     law, accel, alt = int(sk[SK_LAW]), sk[SK_ACCEL], uav[i, S_ALT]
     k = kin[i]
     vx, vy, va, psi = k[KN_VX], k[KN_VY], max(k[KN_VAIR], 1e-9), uav[i, S_PSI]
-    we, wn = vx - va * math.cos(psi), vy - va * math.sin(psi)  # its wind estimate
+    we, wn = wind_estimate(vx, vy, va, psi)
     consts = vehicle_constants(sq, law, accel)
     for d in range(AF_DIM):
         s[d] = 0.0

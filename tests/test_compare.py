@@ -75,8 +75,9 @@ def test_ray_backend_tiny_sweep(tmp_path, capsys, monkeypatch):
     m = load_mission("s3")
     actor, _ = load_policy(out / "cells" / "s3-mcddpg-beta0.5-s0.pt", m)
     world = cells["s3-mcddpg-beta0.5-s0"]["eval"]["world"]
-    assert world == {"fidelity": "real", "nominal": False, "shield": False, "lead": None}
-    again = evaluate(m, torch_policy(actor), 8, HELD_OUT_SEED, shield=False).summary()
+    assert world == {"fidelity": "real", "nominal": False, "shield": False, "lead": None,
+                     "speed": "air"}
+    again = evaluate(m, torch_policy(actor), 8, HELD_OUT_SEED, shield=False, speed="air").summary()
     assert again["success_rate"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["success_rate"]
     assert again["mean_steps"] == cells["s3-mcddpg-beta0.5-s0"]["heldout"]["mean_steps"]
     assert not list(out.rglob("resume.pt")) and not (out / ".sweep-token").exists()
@@ -115,7 +116,7 @@ def test_local_backend_resume_and_changed_config(tmp_path, capsys):
     cj = out / "cells" / "s3-mcddpg-s0.json"
     stored = json.loads(cj.read_text())
     assert stored["eval"]["world"] == {"fidelity": "real", "nominal": False, "shield": False,
-                                       "lead": None}
+                                       "lead": None, "speed": "air"}
     stored["eval"]["world"]["shield"] = True
     cj.write_text(json.dumps(stored))
     rc, stdout, err = compare_here(capsys, *args)
@@ -411,3 +412,16 @@ def test_a_moved_sweep_folder_reports_the_same(tmp_path):
     assert "| s3 | 0.97 | mcddpg | 1/1 |" in (moved / "table.md").read_text()
     cells = json.loads((moved / "results.json").read_text())["cells"]
     assert cells[0]["args"]["run_dir"] == f"runs/{cell}"
+
+
+def test_a_record_from_before_a_field_stands_for_the_value_it_ran_with():
+    """Records written before ``speed`` existed flew the airspeed as sent: they stand for a
+    spec with ``speed=air`` and not for one with ``ground``."""
+    from uavbridge.policies.sweep_store import config_of
+    old = {"algo": "mcddpg", "mission_hash": "h", "args": {"mission": "s3", "seed": 0},
+           "eval": {"episodes": 5, "seed": 9, "world": {"fidelity": "real", "lead": None}}}
+    now = {**old, "args": {**old["args"], "speed": "air"},
+           "eval": {**old["eval"], "world": {**old["eval"]["world"], "speed": "air"}}}
+    assert config_of(old) == config_of(now)
+    other = {**now, "args": {**now["args"], "speed": "ground"}}
+    assert config_of(old) != config_of(other)

@@ -26,13 +26,15 @@ from uavbridge.bridge.worldview import WorldView
 from uavbridge.mission import Mission
 from uavbridge.sim.outcome import OUTCOME_NAMES, episode_outcome
 from uavbridge.sim.rollout import shield_figures
-from uavbridge.sim.vehicle import S_PSI, action_to_setpoint
+from uavbridge.sim.shield import KN_VAIR, KN_VX, KN_VY
+from uavbridge.sim.vehicle import L_VMAX, L_VMIN, S_PSI, action_to_setpoint
+from uavbridge.sim.wind_triangle import airspeed_for, wind_estimate
 
 
 class ControlLoop:
     def __init__(self, cmd: Commander, view: WorldView, mission: Mission, act, lim,
                  stream: SetpointStream, lockstep: Lockstep, *, shield: bool = True,
-                 rate_hz: float, max_steps: int,
+                 ground_speed: bool = False, rate_hz: float, max_steps: int,
                  lost_after_s: float, end_on_outcome: bool, kill_after_steps: int | None,
                  log_step: Callable, progress: Callable | None, notes: list[str]) -> None:
         self.cmd, self.view, self.m, self.act, self.lim = cmd, view, mission, act, lim
@@ -45,6 +47,7 @@ class ControlLoop:
         self.steps = 0
         self.ack_failures = 0
         self.shield_on = shield
+        self.ground_speed = ground_speed  # the action's speed over the ground (wind_triangle)
         self.cmd_sp = np.zeros((view.N, 2))  # this decision's setpoints (heading, speed)
         # the shield's tally: UAV-decisions, interventions, Σ|Δψ|, Σ|Δv|
         self.shield_n, self.shield_k, self.shield_dpsi, self.shield_dv = 0, 0, 0.0, 0.0
@@ -126,11 +129,20 @@ class ControlLoop:
                                      self.shield_dv, mpu))
 
     def setpoints(self, act: np.ndarray, age: np.ndarray) -> None:
-        """The policy's actions → every present vehicle's setpoint, through the shield."""
-        v, sp = self.view, self.cmd_sp
+        """The policy's actions → every present vehicle's setpoint (its speed through the
+        wind triangle when :attr:`ground_speed`, as the env's ``kernels._setpoints``), through
+        the shield."""
+        v, sp, lim = self.view, self.cmd_sp, self.lim
         for i in range(v.N):
-            sp[i] = action_to_setpoint(float(act[i, 0]), float(act[i, 1]), v.uav[i, S_PSI],
-                                       self.lim) if v.uav_ok[i] else (0.0, 0.0)
+            if not v.uav_ok[i]:
+                sp[i] = 0.0, 0.0
+                continue
+            psi, spd = action_to_setpoint(float(act[i, 0]), float(act[i, 1]), v.uav[i, S_PSI], lim)
+            if self.ground_speed:
+                k = v.kin[i]
+                we, wn = wind_estimate(k[KN_VX], k[KN_VY], k[KN_VAIR], v.uav[i, S_PSI])
+                spd = airspeed_for(psi, spd, we, wn, lim[L_VMIN], lim[L_VMAX])
+            sp[i] = psi, spd
         if self.shield_on:
             on = v.shield(sp, age)[v.uav_ok]
             self.shield_n += on.size

@@ -57,6 +57,7 @@ class FlyOptions:
     lockstep: bool = True            # with a scenario: hold the SITL's time at every decision
     shield: bool = True              # the safety shield between policy and setpoints
     lead: float | None = None        # s the observation is led by; None: as eval (obs_lead)
+    speed: str = "ground"            # the action's speed: over the ground or the airspeed (eval's --speed)
 
 
 class Flight:
@@ -243,6 +244,7 @@ class Flight:
                                       self.profile))
         loop = ControlLoop(self.cmd, self.view, self.m, self.act, self.lim, self.stream,
                            self.lockstep, shield=o.shield, rate_hz=o.rate_hz,
+                           ground_speed=o.speed == "ground" and not self.env_twin,
                            max_steps=o.max_steps or self.m.world.max_steps,
                            lost_after_s=o.lost_after_s, end_on_outcome=o.end_on_outcome,
                            kill_after_steps=o.kill_after_steps,

@@ -44,6 +44,15 @@ def add_world_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nominal", action="store_true", help="with --fidelity real: calm air and "
                    "perfect sensing and link; the airframe's response stays")
     add_lead_arg(p)
+    add_speed_arg(p)
+
+
+def add_speed_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--speed", choices=["ground", "air"], default=None,
+                   help="what the policy's speed means on the realistic vehicle: ground "
+                   "(default; train: the recipe's, air): sent as the airspeed that flies it "
+                   "over the ground in the estimated wind (sim/wind_triangle.py); air: sent as "
+                   "it is")
 
 
 def add_lead_arg(p: argparse.ArgumentParser) -> None:
@@ -67,7 +76,8 @@ def world_of(args: argparse.Namespace) -> dict:
     if args.nominal and fidelity != "real":
         raise UserError("--nominal: only with --fidelity real (the ideal step has no wind or "
                         "sensors to turn off)")
-    return {"fidelity": fidelity, "nominal": args.nominal, "lead": lead_of(args)}
+    return {"fidelity": fidelity, "nominal": args.nominal, "lead": lead_of(args),
+            "speed": getattr(args, "speed", None) or "ground"}
 
 
 def world_report(mission, world: dict) -> tuple[dict, str | None]:

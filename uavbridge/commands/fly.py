@@ -14,7 +14,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf") -> None:
-    from uavbridge.commands.episodes import add_lead_arg, add_shield_arg
+    from uavbridge.commands.episodes import add_lead_arg, add_shield_arg, add_speed_arg
     p.add_argument("--policy", default=policy_default,
                    help="a checkpoint (s4.pt: packaged policies/) or 'apf' (the potential-field expert)")
     p.add_argument("--mission", default="s4", help="packaged name (s1…s5) or a YAML path")
@@ -41,6 +41,7 @@ def add_fly_args(p: argparse.ArgumentParser, policy_default: str | None = "apf")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     add_shield_arg(p)
     add_lead_arg(p)
+    add_speed_arg(p)
     p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
                    help="serve the flight live over the Foxglove WebSocket protocol (default "
                         "port 8765, on --live-host)")
@@ -91,7 +92,7 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
                          end_mode=args.end, signing_key=key, heartbeat_timeout_s=args.heartbeat_timeout,
                          scenario=(i, args.episodes, seed) if many else None,
                          lockstep=not getattr(args, "no_lockstep", False), shield=shield,
-                         lead=lead)
+                         lead=lead, speed=getattr(args, "speed", None) or "ground")
         fl = Flight(mission, act, label, opt, stop=stop)
         fl.on_handover = on_handover
         if note:

@@ -99,6 +99,8 @@ def build_args(args: argparse.Namespace):
                  beta=args.beta, **world_of(args))
     if args.fidelity is None:  # not given: the recipe's (the shipped policies' world)
         given.pop("fidelity")
+    if args.speed is None:  # not given: the learner's (the world the sweep's cells trained in)
+        given.pop("speed")
     fields.update({k: v for k, v in given.items() if v is not None})
     fields.update(device=args.device, resume=None, progress=not args.no_progress)
     a = mod.Args(**{k: v for k, v in fields.items() if k in mod.ARG_FIELDS})
