@@ -64,27 +64,31 @@ def test_the_env_flies_the_policys_speed_over_the_ground(speed):
 
 
 def test_the_bridge_sends_the_envs_setpoint_for_the_same_sensed_world():
+    """Decision by decision from the episode's start: fed the env's sensed world, the
+    bridge's control loop sends the setpoint the env flies."""
     m, env = _headwind_env("ground")
     rng = np.random.default_rng(1)
-    for _ in range(6):
-        env.step(rng.uniform(-1, 1, (env.num_envs, env.num_uavs, 2)).astype(np.float32))
-    act = rng.uniform(-1, 1, (env.num_envs, env.num_uavs, 2)).astype(np.float32)
-    sensed, kin = env.sensed.copy(), env._real.kin.copy()  # what the next step decides on
-    env.step(act)
-    want = env._sc.cmd[0].copy()  # the shield is off: the setpoints as the policy's action gave them
     v = WorldView(m)
-    v.uav[:], v.uav_ok[:] = sensed[0], True
-    v.kin[:] = kin[0]
     lim = pack_limits(m.uav, m.world.metres_per_unit)
     loop = ControlLoop(None, v, m, None, lim, SetpointStream(env.num_uavs, None), None,
                        shield=False, ground_speed=True, rate_hz=10.0, max_steps=10,
                        lost_after_s=2.0, end_on_outcome=True, kill_after_steps=None,
                        log_step=lambda *a: None, progress=None, notes=[])
-    loop.setpoints(act[0], np.zeros(env.num_uavs))
-    # the env's actions are float32 inside its kernel: the heading agrees to its precision
-    assert np.allclose(loop.cmd_sp[:, 0], want[:, 0], rtol=0, atol=1e-6)
-    assert np.allclose(loop.cmd_sp[:, 1], want[:, 1], rtol=0, atol=1e-9)
-    assert not np.allclose(want[:, 1], _plain_speeds(act[0], sensed[0], lim))  # the wind changed them
+    changed = False
+    for _ in range(8):
+        act = rng.uniform(-1, 1, (env.num_envs, env.num_uavs, 2)).astype(np.float32)
+        v.uav[:], v.uav_ok[:] = env.sensed[0], True  # what this decision is made on
+        v.kin[:] = env._real.kin[0]
+        plain = _plain_speeds(act[0], env.sensed[0], lim)
+        _, _, done, _ = env.step(act)
+        assert not done[0]
+        want = env._sc.cmd[0]  # the shield is off: the setpoints as the action gave them
+        loop.setpoints(act[0], np.zeros(env.num_uavs))
+        # the env's actions are float32 inside its kernel: they agree to its precision
+        assert np.allclose(loop.cmd_sp[:, 0], want[:, 0], rtol=0, atol=1e-6)  # rad
+        assert np.allclose(loop.cmd_sp[:, 1], want[:, 1], rtol=1e-6, atol=0)  # u/s
+        changed |= not np.allclose(want[:, 1], plain)
+    assert changed  # the wind changed the speeds sent
 
 
 def _plain_speeds(act, uav, lim):

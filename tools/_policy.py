@@ -14,7 +14,7 @@ from uavbridge.sim.rollout import Policy
 
 
 def parse(doc: str, policy: str = "apf", episodes: int = 500) -> tuple:
-    """``--mission --policy --episodes --seed --lead`` → (args, mission, policy). ``--policy`` is a
+    """``--mission --policy --episodes --seed --lead --speed`` → (args, mission, policy). ``--policy`` is a
     checkpoint or ``apf`` (the field itself, which needs the env's force)."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--mission", default="s5")
@@ -22,6 +22,8 @@ def parse(doc: str, policy: str = "apf", episodes: int = 500) -> tuple:
     ap.add_argument("--episodes", type=int, default=episodes)
     ap.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     ap.add_argument("--lead", default="auto", help="auto|off|SECONDS (sim/obs_lead.py)")
+    ap.add_argument("--speed", default="ground", choices=["ground", "air"],
+                    help="the action's speed over the ground or as airspeed (sim/wind_triangle.py)")
     a = ap.parse_args()
     a.lead = parse_lead(a.lead)
     torch.set_num_threads(1)

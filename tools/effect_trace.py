@@ -45,10 +45,10 @@ def main() -> None:
               f"{r['timeout_rate']:.3f} | {cost} |", flush=True)
 
     row("nominal (`--nominal`)", evaluate(m, fly, a.episodes, a.seed, nominal=True,
-                                                  lead=a.lead).summary())
+                                          lead=a.lead, speed=a.speed).summary())
     for label, fields in rows:
         mv = m.model_copy(update={"sensors": Sensors(**{**d, **fields})})
-        row(label, evaluate(mv, fly, a.episodes, a.seed, lead=a.lead).summary())
+        row(label, evaluate(mv, fly, a.episodes, a.seed, lead=a.lead, speed=a.speed).summary())
 
 
 if __name__ == "__main__":
