@@ -40,11 +40,14 @@ from uavbridge.sim.realism_params import (
     Q_JITTER,
     Q_SP_DELAY,
     Q_VEL_NOISE,
+    Q_WIND_E,
+    Q_WIND_N,
     pack_ranges,
 )
 from uavbridge.sim.rng import uniform
 from uavbridge.sim.shield import (
-    KN_DIM, KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, ideal_model, realistic_model,
+    KN_DIM, KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, KN_WE, KN_WN, ideal_model,
+    realistic_model,
 )
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, STATE_DIM, wrap_angle
 from uavbridge.sim.wind import WS_DIM, WS_E, WS_N, wind_advance
@@ -202,3 +205,5 @@ def real_sense(e, tick, rl):
         kn = rl.kin[e, i]
         kn[KN_VX], kn[KN_VY], kn[KN_VAIR], kn[KN_PHI] = vx, vy, s[S_V], s[A_PHI]
         kn[KN_PSI_SP], kn[KN_V_SP] = rl.prev[e, i, 0], rl.prev[e, i, 1]
+        # the autopilot's wind estimate, as the SITL's WIND / WIND_COV report it: the mean
+        kn[KN_WE], kn[KN_WN] = q[Q_WIND_E], q[Q_WIND_N]

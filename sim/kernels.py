@@ -33,14 +33,14 @@ from uavbridge.sim.params import (
     P_WITH_FORCE,
 )
 from uavbridge.sim.rng import episode_key
-from uavbridge.sim.shield import KN_VAIR, KN_VX, KN_VY, shield_world
+from uavbridge.sim.shield import KN_WE, KN_WN, shield_world
 from uavbridge.sim.spawn import reset_world
 from uavbridge.sim.state import alloc
 from uavbridge.sim.targets import move_targets
 from uavbridge.sim.vehicle import (
     L_VMAX, L_VMIN, S_PSI, S_X, S_Y, action_to_setpoint, step_vehicle, wrap_angle,
 )
-from uavbridge.sim.wind_triangle import airspeed_for, wind_estimate
+from uavbridge.sim.wind_triangle import airspeed_for
 from uavbridge.sim.world import build_obs, formation_holds, geometry, hazards
 
 # Imported from here by the SITL's world and the bridge's world view.
@@ -119,8 +119,7 @@ def _setpoints(e, actions, P, ulim, st, sc, rl, out):
     for i in range(st.uav.shape[1]):
         psi_c, v_c = action_to_setpoint(actions[e, i, 0], actions[e, i, 1], seen[i, S_PSI], ulim)
         if ground:
-            we, wn = wind_estimate(kin[i, KN_VX], kin[i, KN_VY], kin[i, KN_VAIR], seen[i, S_PSI])
-            v_c = airspeed_for(psi_c, v_c, we, wn, ulim[L_VMIN], ulim[L_VMAX])
+            v_c = airspeed_for(psi_c, v_c, kin[i, KN_WE], kin[i, KN_WN], ulim[L_VMIN], ulim[L_VMAX])
         sc.cmd[e, i, 0], sc.cmd[e, i, 1] = psi_c, v_c
     shield_world(seen, kin, st.uav_ok, sc.age[e], st.obst[e], st.obst_ok[e], P, ulim, rl.sq,
                  rl.sk, sc.cmd[e], out.shield_active[e], out.shield_dpsi[e], out.shield_dv[e])

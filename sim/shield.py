@@ -75,8 +75,9 @@ HEADING_STEPS = 12     # each side: 12 × 15° = 180°
 W_V = 0.5              # rad: a change over the full speed range weighs like ~29° of heading
 
 # ``kin[N, KN_DIM]``: what the realistic shield reads of each UAV besides its state row
-KN_VX, KN_VY, KN_VAIR, KN_PHI, KN_PSI_SP, KN_V_SP = range(6)
-KN_DIM = 6  # ground velocity (u/s), airspeed (u/s), bank (rad), the setpoint flown now
+KN_VX, KN_VY, KN_VAIR, KN_PHI, KN_PSI_SP, KN_V_SP, KN_WE, KN_WN = range(8)
+KN_DIM = 8  # ground velocity (u/s), airspeed (u/s), bank (rad), the setpoint flown now, and
+            # the autopilot's wind estimate (u/s; sim/wind_triangle.py)
 # ``sk[SK_DIM]``: the shield's vehicle model (zeros: the ideal step)
 SK_ON, SK_LAW, SK_ACCEL, SK_DELAY, SK_LAG, SK_GROW = range(6)
 SK_DIM = 6

@@ -9,11 +9,15 @@ airspeed whose air vector, added to the wind, gives the demanded speed along the
 
     airspeed = | g·(cos χ, sin χ) − w |,   clipped to the airframe's airspeed range,
 
-where the wind ``w`` is estimated as a dead-reckoning autopilot does from what telemetry
-gives — ground velocity (GPS) minus airspeed along the nose. Where the demand lies outside
-what the range can reach (downwind slower than airspeed_min + wind) the clip leaves the
-nearest airspeed. The env (``sim/kernels.py``), the shield's wind and the bridge
-(``bridge/control_loop.py``) use these two functions.
+where the wind ``w`` is the autopilot's own estimate as it reports it (ArduPilot ``WIND``,
+PX4 ``WIND_COV``; an EKF's wind settles on the mean wind, too slow for the gusts, and the
+SITL and the env, ``env_vehicle.real_sense``, report the mean), or for an autopilot that
+reports none, the estimate a
+dead-reckoning ground station makes from telemetry, :func:`wind_estimate`. Where the
+demand lies outside what the range can reach (downwind slower than airspeed_min + wind) the
+clip leaves the nearest airspeed. The env (``sim/kernels.py``) and the bridge
+(``bridge/control_loop.py``) solve it with :func:`airspeed_for`; the shield's model and the
+bridge's fallback estimate the wind with :func:`wind_estimate`.
 """
 
 from __future__ import annotations

@@ -100,6 +100,9 @@ def test_train_options_and_sets_override_the_recipe():
     assert (a.seed, a.env_steps, a.minutes, a.beta_cap, a.actor_frame) == \
         (3, 1000, None, 0.2, "body")
     assert a.out is None  # the run folder's policy.pt
+    # training keeps the airspeed as sent unless told; eval's world flies it over the ground
+    assert a.speed == "air"
+    assert _train_args("--mission", "s3", "--minutes", "1", "--speed", "ground").speed == "ground"
 
 
 @pytest.mark.parametrize("algo", list(ALGOS))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from uavbridge.sim import world
 from uavbridge.sim.env import UavEnv
-from uavbridge.sim.obs_spec import OBS_DIM, OWN_OFF, TGT_OFF, UAV_OFF, field_names, spec_dict
+from uavbridge.sim.obs_spec import OBS_DIM, OWN, OWN_OFF, TGT_OFF, UAV_OFF, field_names, spec_dict
 from uavbridge.sim.params import pack
 from uavbridge.sim.vehicle import S_PSI, S_V, S_X, S_Y, STATE_DIM
 
@@ -95,7 +95,9 @@ def test_auto_reset_and_final_obs():
     assert d[0] and info["out_of_bounds"][0] and not info["success"][0]
     assert env.steps[0] == 0                  # the env started its next episode
     assert not np.array_equal(info["final_obs"][0], obs[0])
-    assert np.abs(info["final_obs"][0] - prev[0]).max() < 0.2  # one step after prev
+    # one step after prev: the own state (the entity slots may re-sort as the UAV moves)
+    own = slice(OWN_OFF, OWN_OFF + len(OWN))
+    assert np.abs(info["final_obs"][0][:, own] - prev[0][:, own]).max() < 0.2
     assert (r[0] <= -1.0).any()               # out-of-bounds penalty paid
 
 

@@ -95,3 +95,27 @@ def _plain_speeds(act, uav, lim):
     from uavbridge.sim.vehicle import action_to_setpoint
     return np.array([action_to_setpoint(float(a[0]), float(a[1]), u[S_PSI], lim)[1]
                      for a, u in zip(act, uav)])
+
+
+def test_the_bridge_reads_the_autopilots_wind_and_falls_back_to_its_own_estimate():
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+
+    from uavbridge.bridge.fleet import Fleet
+    from uavbridge.mavlink.geo import Geo
+    from uavbridge.mission import load_mission
+    from uavbridge.sim.shield import KN_DIM, KN_WE, KN_WN
+
+    m = load_mission("s4")
+    mpu = m.world.metres_per_unit
+    f = Fleet(2, 2, Geo.of(m))
+    f.vel[:] = (15.0 / mpu, 3.0 / mpu)  # east 15, north 3 m/s over the ground
+    f.airspeed[:] = 15.0 / mpu
+    f.pos[:, 3] = 0.0                   # the nose east: a 3 m/s wind toward the north
+    f.ingest(0, mav.MAVLink_wind_message(270.0, 5.0, 0.0), 0.0)  # ArduPilot: from the west
+    kin = np.zeros((2, KN_DIM))
+    f.fill_kin(kin, np.zeros((2, 3)))
+    assert kin[0, [KN_WE, KN_WN]] * mpu == pytest.approx([5.0, 0.0], abs=1e-9)
+    assert kin[1, [KN_WE, KN_WN]] * mpu == pytest.approx([0.0, 3.0], abs=1e-9)  # not heard yet
+    f.ingest(1, mav.MAVLink_wind_cov_message(0, -2.0, 1.0, 0, 0, 0, 60.0, 0, 0), 0.0)  # PX4: N, E
+    f.fill_kin(kin, np.zeros((2, 3)))
+    assert kin[1, [KN_WE, KN_WN]] * mpu == pytest.approx([1.0, -2.0], abs=1e-6)

@@ -146,3 +146,15 @@ def test_telemetry_reports_the_sensed_state_lag_behind():
         assert math.hypot(x - truth[-1][0], y - truth[-1][1]) * mpu > 2.0  # 0.2 s at cruise
     finally:
         sitl.close()
+
+
+def test_the_autopilots_wind_estimate_is_the_mean_not_the_gusts(sitl_factory):
+    """WIND reports the mean wind (an EKF's wind states are too slow for the gusts), as the
+    env's sensed wind does (sim/wind_triangle.py); the vehicle itself flies in the gusts."""
+    sitl, gcs = sitl_factory(n=1, start="air", speedup=10.0, wind=5.0, wind_dir=90.0, gusts=2.0)
+    winds = [m for m in gcs.collect(3.0) if m.get_type() == "WIND"]
+    assert len(winds) >= 2
+    assert all(m.speed == pytest.approx(5.0, abs=1e-3) for m in winds)
+    assert all(m.direction == pytest.approx(90.0, abs=1e-2) for m in winds)
+    felt_n, felt_e = sitl.phys.wind_ne(0)
+    assert math.hypot(felt_n, felt_e + 5.0) > 1e-3  # gusts on top of 5 m/s blowing west

@@ -26,9 +26,9 @@ from uavbridge.bridge.worldview import WorldView
 from uavbridge.mission import Mission
 from uavbridge.sim.outcome import OUTCOME_NAMES, episode_outcome
 from uavbridge.sim.rollout import shield_figures
-from uavbridge.sim.shield import KN_VAIR, KN_VX, KN_VY
+from uavbridge.sim.shield import KN_WE, KN_WN
 from uavbridge.sim.vehicle import L_VMAX, L_VMIN, S_PSI, action_to_setpoint
-from uavbridge.sim.wind_triangle import airspeed_for, wind_estimate
+from uavbridge.sim.wind_triangle import airspeed_for
 
 
 class ControlLoop:
@@ -140,8 +140,7 @@ class ControlLoop:
             psi, spd = action_to_setpoint(float(act[i, 0]), float(act[i, 1]), v.uav[i, S_PSI], lim)
             if self.ground_speed:
                 k = v.kin[i]
-                we, wn = wind_estimate(k[KN_VX], k[KN_VY], k[KN_VAIR], v.uav[i, S_PSI])
-                spd = airspeed_for(psi, spd, we, wn, lim[L_VMIN], lim[L_VMAX])
+                spd = airspeed_for(psi, spd, k[KN_WE], k[KN_WN], lim[L_VMIN], lim[L_VMAX])
             sp[i] = psi, spd
         if self.shield_on:
             on = v.shield(sp, age)[v.uav_ok]

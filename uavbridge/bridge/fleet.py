@@ -23,12 +23,14 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from uavbridge.mavlink.geo import Geo, yaw_to_psi
-from uavbridge.sim.shield import KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY
+from uavbridge.sim.shield import KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, KN_WE, KN_WN
+from uavbridge.sim.wind_triangle import wind_estimate
 from uavbridge.sim.obs_spec import MAX_AGE_S
 from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y
 
 HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ADSB_VEHICLE = 0, 1, 33, 246
 ATTITUDE, VFR_HUD = mav.MAVLINK_MSG_ID_ATTITUDE, mav.MAVLINK_MSG_ID_VFR_HUD
+WIND, WIND_COV = mav.MAVLINK_MSG_ID_WIND, mav.MAVLINK_MSG_ID_WIND_COV
 STATUSTEXT, COMMAND_ACK = 253, 77
 PREARM = 1 << 28  # MAV_SYS_STATUS_PREARM_CHECK
 
@@ -41,6 +43,7 @@ class Fleet:
         self.vel = np.zeros((n, 2))          # vx, vy env units / s
         self.roll = np.zeros(n)              # ATTITUDE, rad (right wing down > 0)
         self.airspeed = np.full(n, np.nan)   # VFR_HUD, u/s (NaN: not heard yet)
+        self.wind = np.full((n, 2), np.nan)  # WIND / WIND_COV: east, north u/s (blowing toward)
         self.pos_t = np.full(n, -np.inf)     # vehicle time of the sample, s
         self.pos_wall = np.full(n, -np.inf)
         self.hb_wall = np.full(n, -np.inf)
@@ -88,6 +91,13 @@ class Fleet:
             self.roll[i] = m.roll
         elif t == VFR_HUD:
             self.airspeed[i] = m.airspeed / self.geo.mpu
+        elif t == WIND:  # ArduPilot: where it blows from, compass degrees; m/s
+            d = math.radians(m.direction)
+            self.wind[i] = (-m.speed * math.sin(d) / self.geo.mpu,
+                            -m.speed * math.cos(d) / self.geo.mpu)
+        elif t == WIND_COV:  # PX4: the wind's velocity, north and east m/s
+            if math.isfinite(m.wind_x) and math.isfinite(m.wind_y):
+                self.wind[i] = m.wind_y / self.geo.mpu, m.wind_x / self.geo.mpu
         elif t == HEARTBEAT:
             if m.type in (6, 27):  # GCS / ADSB: not a vehicle
                 return
@@ -139,8 +149,9 @@ class Fleet:
 
     def fill_kin(self, kin: np.ndarray, setpoints: np.ndarray) -> None:
         """The shield's view of each vehicle (``sim/shield.py`` ``KN_*``): ground velocity,
-        airspeed (its groundspeed until VFR_HUD is heard), bank, and the setpoint it flies
-        now (``setpoints[n, ≥2]``, heading and speed as last sent)."""
+        airspeed (its groundspeed until VFR_HUD is heard), bank, the setpoint it flies
+        now (``setpoints[n, ≥2]``, heading and speed as last sent), and the autopilot's wind
+        estimate (until WIND / WIND_COV is heard: ground velocity − airspeed along the nose)."""
         for i in range(self.n):
             k = kin[i]
             k[KN_VX], k[KN_VY] = self.vel[i]
@@ -148,6 +159,10 @@ class Fleet:
             k[KN_VAIR] = a if math.isfinite(a) and a > 0.0 else self.pos[i, 4]
             k[KN_PHI] = self.roll[i]
             k[KN_PSI_SP], k[KN_V_SP] = setpoints[i, 0], setpoints[i, 1]
+            if math.isfinite(self.wind[i, 0]):
+                k[KN_WE], k[KN_WN] = self.wind[i]
+            else:
+                k[KN_WE], k[KN_WN] = wind_estimate(k[KN_VX], k[KN_VY], k[KN_VAIR], self.pos[i, 3])
 
     def fill(self, t: float, uav: np.ndarray, uav_ok: np.ndarray, tgt: np.ndarray,
              tgt_ok: np.ndarray) -> None:

@@ -109,11 +109,11 @@ class Messages:
                                              max(0, min(100, thr)), float(s.geo.alt0 + r[D.D_ALT]),
                                              float(r[D.D_CLIMB]))
         if msgid == tm.WIND:  # ArduPilot: where the wind comes from, deg; speed m/s
-            wn, we = s.phys.wind_ne(i)
+            wn, we = s.phys.estimated_wind_ne(i)
             frm = math.degrees(math.atan2(-we, -wn)) % 360.0
             return M.MAVLink_wind_message(frm, math.hypot(wn, we), 0.0)
         if msgid == tm.WIND_COV:  # PX4: the wind velocity, NED m/s
-            wn, we = s.phys.wind_ne(i)
+            wn, we = s.phys.estimated_wind_ne(i)
             return M.MAVLink_wind_cov_message(int(s.clock.sim_time * 1e6), wn, we, 0.0, 0.0, 0.0,
                                               float(s.geo.alt0 + self._row(i)[D.D_ALT]), 0.0, 0.0)
         if msgid == tm.SYSTEM_TIME:

@@ -25,7 +25,9 @@ from uavbridge.sim.airframe import A_PHI, A_VGX, A_VGY, A_VZ, AF_DIM
 from uavbridge.sim.fleet import RealisticFleet
 from uavbridge.sim.guidance import LAW_HOLD, LAW_HOLD_HEADING, LAW_TRACK
 from uavbridge.sim.jit import jit
-from uavbridge.sim.realism_params import Q_GUST_SIG, Q_WIND_DIR, Q_WIND_SPD, derive_row, nav_params
+from uavbridge.sim.realism_params import (
+    Q_GUST_SIG, Q_WIND_DIR, Q_WIND_E, Q_WIND_N, Q_WIND_SPD, derive_row, nav_params,
+)
 from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, STATE_DIM, step_batch
 from uavbridge.sim.wind import WS_E, WS_N
 from uavbridge.sitl.options import SitlOptions
@@ -166,6 +168,16 @@ class Physics:
         return self.jsbsim.new_crashes if self.jsbsim is not None else []
 
     # -- wind and parameters ------------------------------------------------------------
+    def estimated_wind_ne(self, i: int) -> tuple[float, float]:
+        """The wind vehicle ``i``'s autopilot reports (WIND, WIND_COV), m/s (north, east):
+        the mean wind. An autopilot's wind states drift slowly (ArduPilot
+        ``EK3_WIND_PNOISE``, PX4 ``EKF2_WIND_NSD``): they settle on the mean, not the gusts.
+        The env's ``real_sense`` reports the same."""
+        if self.fleet is None:
+            return 0.0, 0.0
+        q = self.fleet.Q[i]
+        return float(q[Q_WIND_N] * self.mpu), float(q[Q_WIND_E] * self.mpu)
+
     def wind_ne(self, i: int) -> tuple[float, float]:
         """The wind vehicle ``i`` feels now, m/s (north, east: where it blows toward)."""
         if self.fleet is None:
