@@ -9,6 +9,12 @@ Each condition is ``fly --episodes N --seed S --no-lockstep`` (one in-process SI
 scenario reset per episode, so episode i is eval's episode i of seed S) vs ``eval
 --episodes N --seed S``. Wind rows give the mean speed and the Dryden gust intensity; the
 wind direction is drawn per episode from the seed (the mission's default range 0–360°).
+The decision latency is the bridge's own (telemetry in → setpoints out) in sim time, wall ×
+speedup: free-running, a setpoint acts that much later than the link's delay alone, so a
+fast speedup flies a longer delay than ``eval`` draws. A flight's steps are judged as
+``eval`` judges them, on the true states (the in-process SITL's, ``uavbridge/sitl/truth.py``);
+``--judge telemetry`` judges them on what a ground station sees instead (positions a GPS
+latency old, with the fix's noise).
 The JSBSim rows fly ``missions/variants/sN_aerosonde.yaml`` (the airframe's speed range)
 on both sides, the checkpoint flown there as ``--any-mission`` does. ``--json`` keeps the
 rows of earlier runs (a row is replaced by a run of the same mission, condition and
@@ -60,21 +66,22 @@ def _cpu() -> float:
 
 
 def measure(mission: str, condition: str, episodes: int, seed: int, speedup: float,
-            policy: str | None) -> dict:
+            policy: str | None, judge: str = "truth") -> dict:
     name, any_mission = mission_of(mission, condition)
     pol = policy or f"{mission}.pt"
     load0, cpu0 = os.getloadavg()[0], _cpu()
     r = run_parity_set(name, pol, episodes, seed, speedup, lockstep=False,
-                       sitl=CONDITIONS[condition][1], any_mission=any_mission)
+                       sitl=CONDITIONS[condition][1], any_mission=any_mission, judge=judge)
     ev, fl = r["eval"], r["fly"]
     return {"mission": mission, "flown": Path(name).stem, "condition": condition,
             "label": CONDITIONS[condition][0], "policy": pol, "episodes": episodes, "seed": seed,
-            "speedup": speedup, "any_mission": any_mission,
+            "speedup": speedup, "any_mission": any_mission, "judge": judge,
+            "truth_missed": r["truth_missed"],
             "eval": {k: ev[k] for k in ("success_rate", "collision_rate", "avg_step_cost", "mean_steps")},
             "fly": {k: fl[k] for k in ("success_rate", "collision_rate", "avg_step_cost", "mean_steps")},
             "gap_points": r["gap_points"], "outcome_agreement": r["outcome_agreement"],
             "fly_outcomes": r["fly_outcomes"], "eval_outcomes": r["eval_outcomes"],
-            "wall_s": round(r["wall_s"], 1), "sim_per_wall": round(r["sitl_sim_s"] / r["wall_s"], 2),
+            "latency_ms": r["fly_latency_ms"], "wall_s": round(r["wall_s"], 1), "sim_per_wall": round(r["sitl_sim_s"] / r["wall_s"], 2),
             "cpu_pct": round(100 * (_cpu() - cpu0) / r["wall_s"]),
             "load_avg": [round(load0, 2), round(os.getloadavg()[0], 2)],
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
@@ -84,19 +91,29 @@ def _f(x, fmt: str = ".2f") -> str:
     return "–" if x is None else format(x, fmt)
 
 
+def _latency(r: dict) -> str:
+    """The bridge's latency in sim time (wall × speedup): what free-running adds to the link."""
+    lat = r.get("latency_ms")
+    if not lat:
+        return "–"
+    return f"{lat['p50'] * r['speedup']:.0f} / {lat['p99'] * r['speedup']:.0f}"
+
+
 def table(rows: list[dict]) -> str:
     """The markdown table of ``rows``: fly / eval per figure, and the success gap."""
-    out = ["| mission | condition | speedup | N | success fly / eval (gap, points) | collisions "
-           "fly / eval | step cost fly / eval | same outcome | sim/wall | bench CPU | load avg |",
-           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    out = ["| mission | condition | speedup | judged on | N | success fly / eval (gap, points) | collisions "
+           "fly / eval | step cost fly / eval | same outcome | decision latency p50 / p99, sim ms "
+           "| sim/wall | bench CPU | load avg |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         fl, ev = r["fly"], r["eval"]
         out.append(
-            f"| {r['flown']} | {r['label']} | {r['speedup']:g}× | {r['episodes']} | "
+            f"| {r['flown']} | {r['label']} | {r['speedup']:g}× | {r.get('judge', 'telemetry')} | "
+            f"{r['episodes']} | "
             f"{_f(fl['success_rate'])} / {_f(ev['success_rate'])} ({r['gap_points']:+.1f}) | "
             f"{_f(fl['collision_rate'])} / {_f(ev['collision_rate'])} | "
             f"{_f(fl['avg_step_cost'], '.1f')} / {_f(ev['avg_step_cost'], '.1f')} | "
-            f"{_f(r['outcome_agreement'], '.0%')} | {r['sim_per_wall']:g} | {r['cpu_pct']} % | "
+            f"{_f(r['outcome_agreement'], '.0%')} | {_latency(r)} | {r['sim_per_wall']:g} | {r['cpu_pct']} % | "
             f"{r['load_avg'][0]:g}–{r['load_avg'][1]:g} |")
     return "\n".join(out) + "\n"
 
@@ -108,8 +125,9 @@ def _load(path: str | None) -> list[dict]:
 
 
 def _store(rows: list[dict], row: dict) -> None:
-    key = (row["mission"], row["condition"], row["speedup"])
-    rows[:] = [r for r in rows if (r["mission"], r["condition"], r["speedup"]) != key] + [row]
+    def key(r: dict) -> tuple:
+        return r["mission"], r["condition"], r["speedup"], r.get("judge", "telemetry")
+    rows[:] = [r for r in rows if key(r) != key(row)] + [row]
 
 
 def main() -> None:
@@ -121,6 +139,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     ap.add_argument("--speedup", type=float, default=10.0)
     ap.add_argument("--policy", help="a checkpoint for every mission (default: the shipped sN.pt)")
+    ap.add_argument("--judge", choices=("truth", "telemetry"), default="truth",
+                    help="the flight's steps judged on the SITL's true states, as eval judges "
+                         "(default), or on the telemetry a ground station sees")
     ap.add_argument("--json", help="rows, kept across runs and rewritten after each row")
     ap.add_argument("--md", help="write the markdown table of all rows in --json (or of this run) here")
     a = ap.parse_args()
@@ -137,7 +158,7 @@ def main() -> None:
         for c in conds:
             t = time.monotonic()
             try:
-                row = measure(m, c, a.episodes, a.seed, a.speedup, a.policy)
+                row = measure(m, c, a.episodes, a.seed, a.speedup, a.policy, a.judge)
             except Exception as e:  # one failed condition must not lose the others' rows
                 print(f"{m} {c}: FAILED {type(e).__name__}: {e}", flush=True)
                 continue

@@ -89,8 +89,8 @@ class Sensors(_Block):
     """σ of the roll noise (AHRS)."""
     setpoint_delay_ms: spread(0.0, 1000.0) = [0.0, 250.0]
     """Link and autopilot delay: a decision's setpoint reaches the vehicle this long after the
-    decision instant (the previous one is flown until then). Modelled by the env; the SITL
-    and the bridge have their own, real latency."""
+    decision instant (the previous one is flown until then). The env and the realistic SITL
+    (``SIM_SP_DELAY_MS``) model it; over MAVLink the bridge's own latency adds to it."""
     decision_jitter_ms: Annotated[float, Field(ge=0, le=500)] = 50.0
     """Each decision's setpoint arrives a further uniform 0…this late (the decision loop's
-    timing jitter); env only, like ``setpoint_delay_ms``."""
+    timing jitter; the SITL's ``SIM_SP_JITTER_MS``), like ``setpoint_delay_ms``."""

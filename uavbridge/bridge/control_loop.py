@@ -5,9 +5,11 @@ Decision ``k`` is taken at vehicle time ``t0 + k·dt`` as soon as telemetry newe
 instant has arrived (with lockstep: once the SITL's snapshot of that instant is in).
 Between decisions the current setpoints are re-sent at ``rate`` Hz (wall clock: the
 autopilots' setpoint timeouts are wall-clock). Step ``k`` is checked like the env checks
-it: hazards and the formation on the world at ``t0 + k·dt``, the hold counter, and
-:func:`~uavbridge.sim.outcome.episode_outcome`. The setpoints pass the env's safety shield
-(``sim/shield.py``, unless ``shield=False``) on that world, with each vehicle's data age.
+it: hazards and the formation on the world at ``t0 + k·dt`` — the telemetry's, or with
+``truth`` (an in-process SITL's true states, ``sitl/truth.py``) the true world, as the env
+judges — the hold counter, and :func:`~uavbridge.sim.outcome.episode_outcome`. The
+setpoints pass the env's safety shield (``sim/shield.py``, unless ``shield=False``) on the
+telemetry's world, with each vehicle's data age.
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ class ControlLoop:
                  stream: SetpointStream, lockstep: Lockstep, *, shield: bool = True,
                  ground_speed: bool = False, rate_hz: float, max_steps: int,
                  lost_after_s: float, end_on_outcome: bool, kill_after_steps: int | None,
-                 log_step: Callable, progress: Callable | None, notes: list[str]) -> None:
+                 log_step: Callable, progress: Callable | None, notes: list[str],
+                 truth: Callable | None = None) -> None:
         self.cmd, self.view, self.m, self.act, self.lim = cmd, view, mission, act, lim
         self.stream, self.lockstep = stream, lockstep
         self.rate_hz, self.max_steps, self.lost_after_s = rate_hz, max_steps, lost_after_s
@@ -47,6 +50,8 @@ class ControlLoop:
         self.steps = 0
         self.ack_failures = 0
         self.shield_on = shield
+        self.truth = truth  # vehicle time → true (vehicles, targets) or None
+        self.truth_missed = 0  # decisions judged on telemetry, the truth not held
         self.ground_speed = ground_speed  # the action's speed over the ground (wind_triangle)
         self.cmd_sp = np.zeros((view.N, 2))  # this decision's setpoints (heading, speed)
         # the shield's tally: UAV-decisions, interventions, Σ|Δψ|, Σ|Δv|
@@ -85,11 +90,15 @@ class ControlLoop:
                 rx_wall = max((w for _, _, w in got), default=time.monotonic())
                 f.fill(t_k, v.uav, v.uav_ok, v.tgt, v.tgt_ok)
                 f.fill_kin(v.kin, stream.sp)  # the lead's and the shield's, before new setpoints
-                v.geometry()
+                truth = None
+                if self.truth is not None and k > 0:
+                    truth = self.truth(t_k)
+                    self.truth_missed += truth is None
+                if truth is None:
+                    v.geometry()
                 if k > 0:
-                    holds, col, out = v.check()
+                    holds, col, out, d, g = v.judge(truth)
                     hold = hold + 1 if holds else 0
-                    d, g = v.min_separation()
                     min_sep, min_gap = min(min_sep, d), min(min_gap, g)
                     collisions += int(col)
                     outcome = OUTCOME_NAMES[episode_outcome(hold, m.task.hold_steps, col, out,
@@ -122,6 +131,8 @@ class ControlLoop:
                     min_separation_m=None if not math.isfinite(min_sep) else min_sep * mpu,
                     min_obstacle_gap_m=None if not math.isfinite(min_gap) else min_gap * mpu,
                     lost=sorted(i + 1 for i in lost_seen), setpoint_nacks=self.ack_failures,
+                    judged="telemetry" if self.truth is None else "truth",
+                    truth_missed=self.truth_missed,
                     shield=self.shield_on, shield_decisions=self.shield_n,
                     shield_interventions=self.shield_k, shield_dpsi_sum=self.shield_dpsi,
                     shield_dv_sum=self.shield_dv,

@@ -58,6 +58,7 @@ class FlyOptions:
     shield: bool = True              # the safety shield between policy and setpoints
     lead: float | None = None        # s the observation is led by; None: as eval (obs_lead)
     speed: str = "ground"            # the action's speed: over the ground or the airspeed (eval's --speed)
+    truth: object = None             # a harness's SitlThread.truth_at: judge each step on the truth
 
 
 class Flight:
@@ -249,7 +250,7 @@ class Flight:
                            lost_after_s=o.lost_after_s, end_on_outcome=o.end_on_outcome,
                            kill_after_steps=o.kill_after_steps,
                            log_step=lambda *a: self._log_step(*a), progress=self.progress,
-                           notes=self.notes)
+                           notes=self.notes, truth=o.truth)
         loop.latency_ms = self.latency_ms
         self._loop = loop
         try:

@@ -72,6 +72,25 @@ class WorldView:
                                 sc.d_ut[0], sc.near[0], sc.fill[0], sc.bear[0])
         return bool(holds), bool(self.collided.any()), bool(self.outside.any())
 
+    def judge(self, truth: tuple[np.ndarray, np.ndarray] | None = None
+              ) -> tuple[bool, bool, bool, float, float]:
+        """The step's outcome test — (formation holds, any collision, any out of bounds,
+        min separation, min obstacle gap) — on the telemetry's world (after
+        :meth:`geometry`), or on ``truth`` (vehicles, targets: true states, as the env judges)
+        with the telemetry's geometry current again afterwards, as the env observes."""
+        if truth is None:
+            return (*self.check(), *self.min_separation())
+        keep_u, keep_t = self.uav.copy(), self.tgt.copy()
+        try:
+            ok, tok = self.uav_ok, self.tgt_ok
+            self.uav[ok, :truth[0].shape[1]] = truth[0][ok]
+            self.tgt[tok, :truth[1].shape[1]] = truth[1][tok]
+            self.geometry()
+            return (*self.check(), *self.min_separation())
+        finally:
+            self.uav[:], self.tgt[:] = keep_u, keep_t
+            self.geometry()
+
     def observe(self, hold: int) -> np.ndarray:
         """After :meth:`geometry`: the observation ``[N, OBS_DIM]`` (led by :attr:`lead`
         along the ground velocity in :attr:`kin`, which ``Fleet.fill_kin`` fills first) and

@@ -85,14 +85,14 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
         seed = HELD_OUT_SEED
     reports: list[dict] = []
 
-    def one(connect: str, i: int, on_handover) -> dict:
+    def one(connect: str, i: int, on_handover, truth=None) -> dict:
         from uavbridge.bridge.controller import Flight, FlyOptions
         from uavbridge.bridge.mcaplog import FlightLog
         opt = FlyOptions(connect=connect, profile=args.profile, rate_hz=args.rate,
                          end_mode=args.end, signing_key=key, heartbeat_timeout_s=args.heartbeat_timeout,
                          scenario=(i, args.episodes, seed) if many else None,
                          lockstep=not getattr(args, "no_lockstep", False), shield=shield,
-                         lead=lead, speed=getattr(args, "speed", None) or "ground")
+                         lead=lead, speed=getattr(args, "speed", None) or "ground", truth=truth)
         fl = Flight(mission, act, label, opt, stop=stop)
         fl.on_handover = on_handover
         if note:
@@ -114,9 +114,9 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
             r["seed"] = seed
         return r
 
-    def all_episodes(connect: str, on_handover=None) -> None:
+    def all_episodes(connect: str, on_handover=None, truth=None) -> None:
         for i in range(args.episodes):
-            reports.append(one(connect, i, on_handover if i == 0 else None))
+            reports.append(one(connect, i, on_handover if i == 0 else None, truth))
             if reports[-1].get("outcome") == "interrupted":
                 break
 
@@ -128,7 +128,10 @@ def fly(args: argparse.Namespace, policy: str, note: str | None = None, stop=Non
     try:
         if vehicles is not None:
             with vehicles as v:
-                all_episodes(v.connect, getattr(v, "on_handover", None))
+                # a harness's in-process SITL: judge each step on its truth, as eval does
+                judge = getattr(args, "judge", None)
+                truth = getattr(v, "truth_at", None) if judge == "truth" else None
+                all_episodes(v.connect, getattr(v, "on_handover", None), truth)
         else:
             all_episodes(args.connect)
     finally:

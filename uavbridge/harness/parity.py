@@ -92,13 +92,26 @@ def env_outcomes(mission, policy: str, episodes: int, seed: int,
     return out
 
 
+def pooled_latency(per_episode: list[dict | None]) -> dict | None:
+    """The bridge's decision latency (telemetry in → setpoints out, wall ms) over a set: the
+    median of the episodes' medians and the worst episode's p99. Free-running, a setpoint
+    acts that much × the speedup later in sim time than eval's link delay alone."""
+    lat = [x for x in per_episode if x]
+    if not lat:
+        return None
+    return {"p50": round(float(sorted(x["p50"] for x in lat)[len(lat) // 2]), 3),
+            "p99": round(max(x["p99"] for x in lat), 3), "episodes": len(lat)}
+
+
 def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, speedup: float,
                    profile: str = "ardupilot", lockstep: bool = True, sitl: dict | None = None,
-                   any_mission: bool = False) -> dict:
+                   any_mission: bool = False, judge: str = "truth") -> dict:
     """``fly --episodes N --seed S`` (one in-process SITL, its scenario reset per episode)
     vs ``eval --episodes N --seed S``: the same episode set, summary figures compared.
     ``sitl``: further :class:`SitlOptions` (default the env twin, ``fidelity="env"``);
-    ``any_mission``: fly a checkpoint on a mission other than its own (both sides)."""
+    ``any_mission``: fly a checkpoint on a mission other than its own (both sides);
+    ``judge``: the flight's steps judged on the SITL's true states (``truth``, as eval judges)
+    or on the telemetry (``telemetry``, as ``fly`` against any other vehicle)."""
     from uavbridge.sitl.physics import with_wind
     from uavbridge.sitl.thread import SitlThread
     from uavbridge.commands.fly import fly
@@ -115,17 +128,21 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=episodes, seed=seed, end="loiter",
                             signing_key_file=None, heartbeat_timeout=10.0, any_mission=any_mission,
-                            no_lockstep=not lockstep)
+                            no_lockstep=not lockstep, judge=judge)
     wall0 = time.monotonic()
-    f = fly(fa, policy, vehicles=st)["summary"]
+    flown = fly(fa, policy, vehicles=st)
+    f = flown["summary"]
     wall, sim_s = time.monotonic() - wall0, st.sitl.clock.sim_time
     eo = (env_outcomes(em, policy, episodes, seed, strict, sitl["fidelity"])
           if episodes <= 1024 else None)
     return {"mission": mission_name, "policy": policy, "episodes": episodes, "seed": seed,
-            "speedup": speedup, "eval_success": e.success_rate, "fly_success": f["success_rate"],
+            "speedup": speedup, "judge": judge,
+            "truth_missed": sum(r.get("truth_missed", 0) for r in flown["reports"]),
+            "eval_success": e.success_rate, "fly_success": f["success_rate"],
             "gap_points": round(100 * (f["success_rate"] - e.success_rate), 1),
             "eval_mean_steps": e.mean_steps, "fly_mean_steps": f["mean_steps"],
             "fly_outcomes": f["outcomes"], "eval_outcomes": eo,
             "eval": e.summary(), "fly": f, "wall_s": wall, "sitl_sim_s": sim_s,
+            "fly_latency_ms": pooled_latency([r.get("latency_ms") for r in flown["reports"]]),
             "outcome_agreement": None if eo is None else
             sum(a == b for a, b in zip(eo, f["outcomes"])) / len(eo)}

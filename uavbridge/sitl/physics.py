@@ -30,6 +30,7 @@ from uavbridge.sim.realism_params import (
 )
 from uavbridge.sim.vehicle import G, S_ALT, S_PSI, S_V, S_W, STATE_DIM, step_batch
 from uavbridge.sim.wind import WS_E, WS_N
+from uavbridge.sitl.link_delay import SetpointDelay
 from uavbridge.sitl.options import SitlOptions
 from uavbridge.sitl.realism import RealismParams
 from uavbridge.sitl.response import make_response
@@ -74,10 +75,13 @@ class Physics:
         self.jsbsim = None  # --model jsbsim: sitl/model_jsbsim.py
         self.response = None
         self.params: RealismParams | None = None
+        self.delay: SetpointDelay | None = None
+        self.seed = seed
         if self.real:
             self.fleet = RealisticFleet(self.mission, n, opt.profile, physics_hz=1.0 / tick_dt,
                                         seed=seed, max_lag_s=MAX_LAG_S)
             self.af, self.af_sensed = self.fleet.state, self.fleet.sensed
+            self.delay = SetpointDelay(self.fleet.Q, tick_dt)
             self.law, self.accel = self.fleet.law, self.fleet.accel
             if opt.model == "jsbsim":
                 from uavbridge.sitl.model_jsbsim import JsbsimModel
@@ -110,6 +114,7 @@ class Physics:
                 self.response.reset()
             return
         self.fleet.reset(self.states.copy(), env=env, episode=episode)
+        self.delay.reset((self.seed, env, episode), self.states)
         if self.jsbsim is not None:
             self.jsbsim.reset()
         for i, user in enumerate(self.user):  # a value set over MAVLink outlives the episode
@@ -129,6 +134,8 @@ class Physics:
         speed u/s, alt m); ``client``: those on a client's heading/speed setpoint."""
         if frozen:
             return
+        if self.delay is not None:
+            sp = self.delay(sp, client & flying)
         if self.jsbsim is not None:
             self.jsbsim.step(sp, flying)
             return

@@ -23,9 +23,11 @@ from uavbridge.sim.realism_params import (
     Q_GPS_NOISE,
     Q_GUST_SIG,
     Q_H,
+    Q_JITTER,
     Q_NAV_K,
     Q_ROLL_RMAX,
     Q_ROLL_TAU,
+    Q_SP_DELAY,
     Q_V_TAU,
     Q_VMAX,
     Q_VMIN,
@@ -44,6 +46,9 @@ _COMMON = {
     "SIM_GPS_LAG_MS": ((Q_GPS_LAG,), 1000.0),
     "SIM_GPS_NOISE": ((Q_GPS_NOISE,), "mpu"),
     "SIM_BARO_RND": ((Q_ALT_NOISE,), 1.0),
+    # the link's delay on a client's setpoints (sitl/link_delay.py), as the env draws it
+    "SIM_SP_DELAY_MS": ((Q_SP_DELAY,), 1000.0),
+    "SIM_SP_JITTER_MS": ((Q_JITTER,), 1000.0),
 }
 _ARDUPILOT = {
     "LIM_ROLL_CD": ((Q_BANK_MAX,), 100.0 * _DEG),
@@ -66,6 +71,7 @@ _PX4 = {
 _NAV = {"ardupilot": ("NAVL1_PERIOD", "NAVL1_DAMPING"), "px4": ("NPFG_PERIOD", "NPFG_DAMPING")}
 _GPS_HZ = "SIM_GPS_HZ"
 _TYPES = {"LIM_ROLL_CD": mav.MAV_PARAM_TYPE_INT16, "SIM_GPS_LAG_MS": mav.MAV_PARAM_TYPE_INT16,
+          "SIM_SP_DELAY_MS": mav.MAV_PARAM_TYPE_INT16, "SIM_SP_JITTER_MS": mav.MAV_PARAM_TYPE_INT16,
           _GPS_HZ: mav.MAV_PARAM_TYPE_INT8}
 
 

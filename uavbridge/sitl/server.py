@@ -42,6 +42,7 @@ from uavbridge.sitl.params import ParamTable
 from uavbridge.sitl.physics import Physics
 from uavbridge.mavlink.signing import Verifier, now_timestamp, sign_outgoing
 from uavbridge.sitl.transport import UdpEndpoint, split_frames
+from uavbridge.sitl.truth import TruthLog
 from uavbridge.sitl.world import World
 
 M = mav
@@ -75,6 +76,7 @@ class Sitl:
         self.clock = SimClock(opt.tick_hz, opt.speedup)
         self.dt = self.clock.dt
         self.phys = Physics(opt, mission, n, self.lim, self.dt, seed, self.geo)
+        self.truth = TruthLog(n, len(self.world.tgt), self.dt)
         self.states = self.phys.states    # true states, [n, STATE_DIM] (a view, live)
         self.sensed = self.phys.sensed    # what the autopilot and telemetry see
         self.states[:] = self.world.uav0
@@ -384,6 +386,7 @@ class Sitl:
         if not frozen and self.clock.sim_time >= self._next_target_t - 1e-9:
             self.world.move_targets()
             self._next_target_t += self.mission.world.dt
+        self.truth.record(tick, self.states, self.world.tgt)
         # 10 Hz slow checks, staggered by vehicle index
         phase = tick % 5
         for i in range(phase, self.n, 5):

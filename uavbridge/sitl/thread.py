@@ -70,6 +70,10 @@ class SitlThread:
             c.t0 = time.monotonic() - c.tick * c.dt / self.speedup
             c.speedup = self.speedup
 
+    def truth_at(self, t: float):
+        """(vehicles, targets) true states at vehicle time ``t`` s (``sitl/truth.py``), or None."""
+        return self.sitl.truth.at(t)
+
     def __exit__(self, *exc) -> None:
         self.stop.set()
         if self.thread is not None:
