@@ -81,7 +81,8 @@ def measure(mission: str, condition: str, episodes: int, seed: int, speedup: flo
             "fly": {k: fl[k] for k in ("success_rate", "collision_rate", "avg_step_cost", "mean_steps")},
             "gap_points": r["gap_points"], "outcome_agreement": r["outcome_agreement"],
             "fly_outcomes": r["fly_outcomes"], "eval_outcomes": r["eval_outcomes"],
-            "latency_ms": r["fly_latency_ms"], "wall_s": round(r["wall_s"], 1), "sim_per_wall": round(r["sitl_sim_s"] / r["wall_s"], 2),
+            "latency_ms": r["fly_latency_ms"], "wall_s": round(r["wall_s"], 1),
+            "sim_per_wall": round(r["sitl_sim_s"] / r["wall_s"], 2),
             "cpu_pct": round(100 * (_cpu() - cpu0) / r["wall_s"]),
             "load_avg": [round(load0, 2), round(os.getloadavg()[0], 2)],
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
@@ -113,7 +114,8 @@ def table(rows: list[dict]) -> str:
             f"{_f(fl['success_rate'])} / {_f(ev['success_rate'])} ({r['gap_points']:+.1f}) | "
             f"{_f(fl['collision_rate'])} / {_f(ev['collision_rate'])} | "
             f"{_f(fl['avg_step_cost'], '.1f')} / {_f(ev['avg_step_cost'], '.1f')} | "
-            f"{_f(r['outcome_agreement'], '.0%')} | {_latency(r)} | {r['sim_per_wall']:g} | {r['cpu_pct']} % | "
+            f"{_f(r['outcome_agreement'], '.0%')} | {_latency(r)} | {r['sim_per_wall']:g} | "
+            f"{r['cpu_pct']} % | "
             f"{r['load_avg'][0]:g}–{r['load_avg'][1]:g} |")
     return "\n".join(out) + "\n"
 

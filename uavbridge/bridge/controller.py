@@ -10,6 +10,7 @@ per-step log and scene (``steplog``), the report (``report``).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,7 +59,7 @@ class FlyOptions:
     shield: bool = True              # the safety shield between policy and setpoints
     lead: float | None = None        # s the observation is led by; None: as eval (obs_lead)
     speed: str = "ground"            # the action's speed: over the ground or the airspeed (eval's --speed)
-    truth: object = None             # a harness's SitlThread.truth_at: judge each step on the truth
+    truth: Callable | None = None    # a harness's SitlThread.truth_at: judge each step on the truth
 
 
 class Flight:

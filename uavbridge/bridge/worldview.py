@@ -83,8 +83,7 @@ class WorldView:
         keep_u, keep_t = self.uav.copy(), self.tgt.copy()
         try:
             ok, tok = self.uav_ok, self.tgt_ok
-            self.uav[ok, :truth[0].shape[1]] = truth[0][ok]
-            self.tgt[tok, :truth[1].shape[1]] = truth[1][tok]
+            self.uav[ok], self.tgt[tok] = truth[0][ok], truth[1][tok]
             self.geometry()
             return (*self.check(), *self.min_separation())
         finally:

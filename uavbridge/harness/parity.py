@@ -124,7 +124,8 @@ def run_parity_set(mission_name: str, policy: str, episodes: int, seed: int, spe
     em = with_wind(m, sitl.get("wind"), sitl.get("wind_dir"), sitl.get("gusts"))
     e = evaluate(em, env_policy(m, policy, strict), episodes, seed, fidelity=sitl["fidelity"])
     st = SitlThread(n=m.uav.count, mission=mission_name, profile=profile, speedup=speedup,
-                    seed=seed, start="air", handshake_speedup=1.0, **sitl)
+                    seed=seed, start="air", handshake_speedup=1.0,
+                    keep_truth=judge == "truth", **sitl)
     fa = argparse.Namespace(mission=mission_name, profile="auto", connect=st.connect, rate=10.0,
                             log=None, episodes=episodes, seed=seed, end="loiter",
                             signing_key_file=None, heartbeat_timeout=10.0, any_mission=any_mission,

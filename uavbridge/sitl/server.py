@@ -76,7 +76,7 @@ class Sitl:
         self.clock = SimClock(opt.tick_hz, opt.speedup)
         self.dt = self.clock.dt
         self.phys = Physics(opt, mission, n, self.lim, self.dt, seed, self.geo)
-        self.truth = TruthLog(n, len(self.world.tgt), self.dt)
+        self.truth: TruthLog | None = None  # kept only for a harness that asks (keep_truth)
         self.states = self.phys.states    # true states, [n, STATE_DIM] (a view, live)
         self.sensed = self.phys.sensed    # what the autopilot and telemetry see
         self.states[:] = self.world.uav0
@@ -215,6 +215,12 @@ class Sitl:
         return True
 
     # -- lockstep (SITL only: MAV_CMD_USER_2, docs/sitl.md) -------------------------------
+    def keep_truth(self) -> None:
+        """Log the true states every tick from now on (``sitl/truth.py``), for an in-process
+        harness that judges flights on them; off by default, as nothing over MAVLink reads it."""
+        if self.truth is None:
+            self.truth = TruthLog(self.n, len(self.world.tgt), self.dt)
+
     def lockstep_grant(self, until_ms: int) -> int:
         return self.lock.grant(until_ms)
 
@@ -386,7 +392,8 @@ class Sitl:
         if not frozen and self.clock.sim_time >= self._next_target_t - 1e-9:
             self.world.move_targets()
             self._next_target_t += self.mission.world.dt
-        self.truth.record(tick, self.states, self.world.tgt)
+        if self.truth is not None:
+            self.truth.record(tick, self.states, self.world.tgt)
         # 10 Hz slow checks, staggered by vehicle index
         phase = tick % 5
         for i in range(phase, self.n, 5):

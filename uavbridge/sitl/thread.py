@@ -37,10 +37,12 @@ def free_udp_port(span: int = 1) -> int:
 class SitlThread:
     """``with SitlThread(mission='s4', speedup=20) as st: fly(connect=st.connect)``."""
 
-    def __init__(self, handshake_speedup: float | None = None, **options) -> None:
+    def __init__(self, handshake_speedup: float | None = None, keep_truth: bool = False,
+                 **options) -> None:
         """``handshake_speedup``: run at this speedup until :meth:`on_handover` (the bridge
         calls it when the policy takes control), then at ``speedup`` — so the wall time the
-        handshake takes does not turn into many seconds of vehicle time."""
+        handshake takes does not turn into many seconds of vehicle time. ``keep_truth``: log
+        the true states for :meth:`truth_at`."""
         from uavbridge.sitl.options import SitlOptions
         from uavbridge.sitl.server import Sitl
         self.port = free_udp_port()
@@ -50,6 +52,8 @@ class SitlThread:
         if handshake_speedup is not None:
             opt.speedup = handshake_speedup
         self.sitl = Sitl(opt)
+        if keep_truth:
+            self.sitl.keep_truth()
         self.connect = f"udpin:127.0.0.1:{self.port}"
         self.stop = threading.Event()
         self.thread: threading.Thread | None = None
@@ -71,8 +75,10 @@ class SitlThread:
             c.speedup = self.speedup
 
     def truth_at(self, t: float):
-        """(vehicles, targets) true states at vehicle time ``t`` s (``sitl/truth.py``), or None."""
-        return self.sitl.truth.at(t)
+        """(vehicles, targets) true states at vehicle time ``t`` s (``sitl/truth.py``), or None
+        (not held, or not kept: ``keep_truth``)."""
+        truth = self.sitl.truth
+        return None if truth is None else truth.at(t)
 
     def __exit__(self, *exc) -> None:
         self.stop.set()
