@@ -2,12 +2,17 @@
 
 Positions come from GLOBAL_POSITION_INT (lat/lon → env units about the mission origin,
 heading, velocity NED), stamped with the vehicle clock (``time_boot_ms``). Targets come
-from the tracker's ADSB_VEHICLE traffic, stamped with the fleet clock at receipt (ADSB
-carries no time). The fleet clock is the newest vehicle time seen.
+from the tracker's ADSB_VEHICLE traffic, stamped with the fleet clock at receipt less the
+report's ``tslc`` (ADSB carries no time). The fleet clock is the newest vehicle time seen.
 
 :meth:`Fleet.fill` writes a world at one vehicle time ``t``: each vehicle is carried from
 its latest sample to ``t`` along its velocity (samples of N vehicles are staggered over a
-few ticks; the correction is millimetres), and any entity whose data is older than
+few ticks; the correction is millimetres) and its heading along ATTITUDE's yaw rate (a
+vehicle turning 40°/s reads 4° stale after 0.1 s; the env's decision reads the AHRS at its
+instant), each target from its report along its heading and
+speed (a tracker feed is slower — 2 Hz from the SITL, 1–2 Hz from an ADS-B receiver — so a
+report is up to half a second old, a target turning 45°/s meets the decision a fifth of a
+radian off, and the env's decision sees its targets as they are), and any entity whose data is older than
 ``MAX_AGE_S`` — or a vehicle silent on the wall clock for more than ``lost_after_s`` — is
 absent (``ok = False``), which ``build_obs`` turns into ``present = 0``. Nothing stale is
 reused silently: :attr:`age` of every field is available and logged.
@@ -42,6 +47,7 @@ class Fleet:
         self.pos = np.zeros((n, 6))          # x, y, alt(m), psi, v (u/s), vn/ve unused
         self.vel = np.zeros((n, 2))          # vx, vy env units / s
         self.roll = np.zeros(n)              # ATTITUDE, rad (right wing down > 0)
+        self.psi_rate = np.zeros(n)          # ATTITUDE's yaw rate as dψ/dt, rad/s (ψ counter-clockwise)
         self.airspeed = np.full(n, np.nan)   # VFR_HUD, u/s (NaN: not heard yet)
         self.wind = np.full((n, 2), np.nan)  # WIND / WIND_COV: east, north u/s (blowing toward)
         self.pos_t = np.full(n, -np.inf)     # vehicle time of the sample, s
@@ -89,6 +95,7 @@ class Fleet:
                 self.clock = tb
         elif t == ATTITUDE:
             self.roll[i] = m.roll
+            self.psi_rate[i] = -m.yawspeed if math.isfinite(m.yawspeed) else 0.0
         elif t == VFR_HUD:
             self.airspeed[i] = m.airspeed / self.geo.mpu
         elif t == WIND:  # ArduPilot: where it blows from, compass degrees; m/s
@@ -128,7 +135,7 @@ class Fleet:
         self.tgt[j, 0], self.tgt[j, 1] = x, y
         self.tgt[j, 2] = yaw_to_psi(math.radians(m.heading * 0.01))
         self.tgt[j, 3] = m.hor_velocity * 0.01 / self.geo.mpu
-        self.tgt_t[j] = self.clock
+        self.tgt_t[j] = self.clock - m.tslc  # tslc: whole seconds since the tracker heard it
 
     # -- state -----------------------------------------------------------------------------
     def armed(self, i: int) -> bool:
@@ -181,7 +188,8 @@ class Fleet:
             uav[i, S_X] = p[0] + self.vel[i, 0] * dt
             uav[i, S_Y] = p[1] + self.vel[i, 1] * dt
             uav[i, S_ALT] = p[2]
-            uav[i, S_PSI] = p[3]
+            a = p[3] + self.psi_rate[i] * dt
+            uav[i, S_PSI] = a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
             uav[i, S_V] = p[4]
             uav[i, S_W] = 0.0
         for j in range(self.T):
@@ -190,6 +198,10 @@ class Fleet:
             if not ok:
                 tgt[j] = 0.0
                 continue
-            tgt[j, S_X], tgt[j, S_Y] = self.tgt[j, 0], self.tgt[j, 1]
-            tgt[j, S_PSI], tgt[j, S_V] = self.tgt[j, 2], self.tgt[j, 3]
+            g, dt = self.tgt[j], ta[j]
+            if abs(dt) < 1e-6:  # lockstep: the report of this instant, as sent
+                dt = 0.0
+            tgt[j, S_X] = g[0] + g[3] * math.cos(g[2]) * dt
+            tgt[j, S_Y] = g[1] + g[3] * math.sin(g[2]) * dt
+            tgt[j, S_PSI], tgt[j, S_V] = g[2], g[3]
             tgt[j, S_ALT] = tgt[j, S_W] = 0.0
