@@ -26,6 +26,7 @@ from uavbridge.bridge.report import flight_meta, latency_summary, link_stats
 from uavbridge.bridge.setpoints import SetpointStream, for_profile
 from uavbridge.bridge.sitl_control import Lockstep, reset_scenario
 from uavbridge.bridge.steplog import StepLog
+from uavbridge.bridge.streams import request_streams
 from uavbridge.bridge.worldview import WorldView
 from uavbridge.mavlink.geo import Geo
 from uavbridge.mavlink.modes import Mode, Profile
@@ -45,6 +46,7 @@ class FlyOptions:
     connect: str = "udpin:127.0.0.1:14540+"
     profile: str = "auto"
     rate_hz: float = 10.0
+    telemetry_hz: float = 10.0       # positions, attitude, airspeed asked at least this fast (streams.py)
     end_mode: str = "loiter"         # loiter | rtl
     heartbeat_timeout_s: float = 10.0
     takeoff_timeout_s: float = 120.0
@@ -137,6 +139,7 @@ class Flight:
         self.modes = Profile(self.profile)
         self.stream.wire = for_profile(self.profile, link, self.geo.mpu,
                                        lateral_accel_limit(self.m))
+        self.notes += request_streams(self.cmd, self.opt.telemetry_hz)
         self.wait_world()
 
     def wait_world(self, after: float = -np.inf) -> None:

@@ -37,6 +37,7 @@ HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ADSB_VEHICLE = 0, 1, 33, 246
 ATTITUDE, VFR_HUD = mav.MAVLINK_MSG_ID_ATTITUDE, mav.MAVLINK_MSG_ID_VFR_HUD
 WIND, WIND_COV = mav.MAVLINK_MSG_ID_WIND, mav.MAVLINK_MSG_ID_WIND_COV
 STATUSTEXT, COMMAND_ACK = 253, 77
+MESSAGE_INTERVAL = mav.MAVLINK_MSG_ID_MESSAGE_INTERVAL
 PREARM = 1 << 28  # MAV_SYS_STATUS_PREARM_CHECK
 
 
@@ -68,6 +69,7 @@ class Fleet:
         self.texts: list[tuple[int, int, str]] = []
         self.acks: list[tuple[int, int, int]] = []
         self.ack_param2: dict[tuple[int, int], int] = {}  # (vehicle, command) → last result_param2
+        self.intervals: dict[tuple[int, int], int] = {}  # (vehicle, message id) → µs (-1 off)
 
     # -- ingest ----------------------------------------------------------------------------
     def ingest(self, i: int, m, wall: float) -> None:
@@ -118,6 +120,8 @@ class Fleet:
             self.health_ok[i] = bool(m.onboard_control_sensors_health & PREARM) if need else True
         elif t == STATUSTEXT:
             self.texts.append((i, m.severity, m.text))
+        elif t == MESSAGE_INTERVAL:
+            self.intervals[(i, m.message_id)] = m.interval_us
         elif t == COMMAND_ACK:
             self.acks.append((i, m.command, m.result))
             self.ack_param2[(i, m.command)] = getattr(m, "result_param2", 0)
