@@ -30,7 +30,8 @@ SALTS = (0, 0x9E3779B97F4A7C15, 0xD1B54A32D192ED03, 0x94D049BB133111EB, 0xBF5847
 
 def fly_path(m, fly, episodes: int, seed: int, salt: int) -> tuple[np.ndarray, np.ndarray]:
     """(success, collision) per episode, episode e in env e, its gusts re-keyed by ``salt``."""
-    env = UavEnv(m, num_envs=episodes, seed=seed)
+    env = UavEnv(m, num_envs=episodes, seed=seed,
+                 with_force=bool(getattr(fly, "needs_force", False)))  # apf flies the field
     # the wind streams the reset drew from (sim/env_vehicle.py ``Real.keys[..., 0]``); a
     # diagnostic's reach into them, not an API: the env's worlds are fixed by the seed
     env._real.keys[:, :, 0] ^= np.uint64(salt)
