@@ -19,6 +19,9 @@ The JSBSim rows fly ``missions/variants/sN_aerosonde.yaml`` (the airframe's spee
 on both sides, the checkpoint flown there as ``--any-mission`` does. ``--json`` keeps the
 rows of earlier runs (a row is replaced by a run of the same mission, condition and
 speedup) and is rewritten after every row, so a long run can be read as it goes.
+``--gust-paths K`` also evaluates the gusty rows' episodes on K gust paths (path 0 is
+``eval``'s; ``uavbridge/harness/gust_paths.py``): the SITL meets another realization of the
+same gusts, so the flight's gap reads against that spread (mean and range in the table).
 """
 
 from __future__ import annotations
@@ -31,8 +34,9 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from uavbridge.harness.parity import run_parity_set
-from uavbridge.mission import MISSIONS_DIR
+from uavbridge.harness.gust_paths import SALTS, path_spread
+from uavbridge.harness.parity import env_policy, run_parity_set
+from uavbridge.mission import MISSIONS_DIR, load_mission
 from uavbridge.seeds import HELD_OUT_SEED
 
 GUSTS = 1.5  # m/s, Dryden σ_u = σ_v: between MIL-F-8785C's light (1.2) and moderate (2.4) at 60 m
@@ -65,14 +69,29 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def gust_spread(name: str, condition: str, pol: str, episodes: int, seed: int,
+                paths: int, any_mission: bool) -> dict | None:
+    """``eval`` of the episodes on ``paths`` gust paths (None: no paths asked, or no gusts)."""
+    from uavbridge.sitl.physics import with_wind
+    c = CONDITIONS[condition][1]
+    if paths < 2 or not c.get("gusts"):
+        return None
+    m = load_mission(name)
+    em = with_wind(m, c.get("wind"), c.get("wind_dir"), c["gusts"])
+    return path_spread(em, env_policy(m, pol, not any_mission), episodes, seed, paths)
+
+
 def measure(mission: str, condition: str, episodes: int, seed: int, speedup: float,
-            policy: str | None, judge: str = "truth") -> dict:
+            policy: str | None, judge: str = "truth", gust_paths: int = 0) -> dict:
     name, any_mission = mission_of(mission, condition)
     pol = policy or f"{mission}.pt"
     load0, cpu0 = os.getloadavg()[0], _cpu()
     r = run_parity_set(name, pol, episodes, seed, speedup, lockstep=False,
                        sitl=CONDITIONS[condition][1], any_mission=any_mission, judge=judge)
     ev, fl = r["eval"], r["fly"]
+    # after the flight: the bench's CPU and load figures are the flight's alone
+    cpu_pct, load1 = round(100 * (_cpu() - cpu0) / r["wall_s"]), os.getloadavg()[0]
+    spread = gust_spread(name, condition, pol, episodes, seed, gust_paths, any_mission)
     return {"mission": mission, "flown": Path(name).stem, "condition": condition,
             "label": CONDITIONS[condition][0], "policy": pol, "episodes": episodes, "seed": seed,
             "speedup": speedup, "any_mission": any_mission, "judge": judge,
@@ -83,8 +102,8 @@ def measure(mission: str, condition: str, episodes: int, seed: int, speedup: flo
             "fly_outcomes": r["fly_outcomes"], "eval_outcomes": r["eval_outcomes"],
             "latency_ms": r["fly_latency_ms"], "wall_s": round(r["wall_s"], 1),
             "sim_per_wall": round(r["sitl_sim_s"] / r["wall_s"], 2),
-            "cpu_pct": round(100 * (_cpu() - cpu0) / r["wall_s"]),
-            "load_avg": [round(load0, 2), round(os.getloadavg()[0], 2)],
+            "cpu_pct": cpu_pct, "load_avg": [round(load0, 2), round(load1, 2)],
+            "eval_gust_paths": spread,
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
 
@@ -100,18 +119,25 @@ def _latency(r: dict) -> str:
     return f"{lat['p50'] * r['speedup']:.0f} / {lat['p99'] * r['speedup']:.0f}"
 
 
+def _paths(r: dict) -> str:
+    g = r.get("eval_gust_paths")
+    return "–" if not g else f"{g['mean']:.3f} ({g['min']:.3f}–{g['max']:.3f}, {g['paths']})"
+
+
 def table(rows: list[dict]) -> str:
     """The markdown table of ``rows``: fly / eval per figure, and the success gap."""
-    out = ["| mission | condition | speedup | judged on | N | success fly / eval (gap, points) | collisions "
+    out = ["| mission | condition | speedup | judged on | N | success fly / eval (gap, points) | "
+           "eval over gust paths: mean (range, paths) | collisions "
            "fly / eval | step cost fly / eval | same outcome | decision latency p50 / p99, sim ms "
            "| sim/wall | bench CPU | load avg |",
-           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         fl, ev = r["fly"], r["eval"]
         out.append(
             f"| {r['flown']} | {r['label']} | {r['speedup']:g}× | {r.get('judge', 'telemetry')} | "
             f"{r['episodes']} | "
             f"{_f(fl['success_rate'])} / {_f(ev['success_rate'])} ({r['gap_points']:+.1f}) | "
+            f"{_paths(r)} | "
             f"{_f(fl['collision_rate'])} / {_f(ev['collision_rate'])} | "
             f"{_f(fl['avg_step_cost'], '.1f')} / {_f(ev['avg_step_cost'], '.1f')} | "
             f"{_f(r['outcome_agreement'], '.0%')} | {_latency(r)} | {r['sim_per_wall']:g} | "
@@ -144,6 +170,8 @@ def main() -> None:
     ap.add_argument("--judge", choices=("truth", "telemetry"), default="truth",
                     help="the flight's steps judged on the SITL's true states, as eval judges "
                          "(default), or on the telemetry a ground station sees")
+    ap.add_argument("--gust-paths", type=int, default=0, metavar=f"0|2..{len(SALTS)}",
+                    help="also eval the gusty rows' episodes on this many gust paths")
     ap.add_argument("--json", help="rows, kept across runs and rewritten after each row")
     ap.add_argument("--md", help="write the markdown table of all rows in --json (or of this run) here")
     a = ap.parse_args()
@@ -153,6 +181,8 @@ def main() -> None:
         ap.error(f"--conditions: unknown {', '.join(bad)} (known: {', '.join(CONDITIONS)})")
     if a.episodes < 1 or a.speedup <= 0:
         ap.error("--episodes must be ≥ 1 and --speedup > 0")
+    if a.gust_paths and not 2 <= a.gust_paths <= len(SALTS):
+        ap.error(f"--gust-paths must be 0 or in 2..{len(SALTS)}")
     rows = _load(a.json)
     print(f"# {os.cpu_count()} CPUs · load average {os.getloadavg()[0]:.2f} at start · "
           f"{a.episodes} episodes, seed {a.seed}, {a.speedup:g}×, free-running", flush=True)
@@ -160,7 +190,8 @@ def main() -> None:
         for c in conds:
             t = time.monotonic()
             try:
-                row = measure(m, c, a.episodes, a.seed, a.speedup, a.policy, a.judge)
+                row = measure(m, c, a.episodes, a.seed, a.speedup, a.policy, a.judge,
+                              a.gust_paths)
             except Exception as e:  # one failed condition must not lose the others' rows
                 print(f"{m} {c}: FAILED {type(e).__name__}: {e}", flush=True)
                 continue

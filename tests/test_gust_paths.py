@@ -1,19 +1,13 @@
-"""tools/gust_paths.py: path 0 is eval's, another salt changes the gusts and nothing else."""
-
-import importlib.util
-from pathlib import Path
+"""harness/gust_paths.py: path 0 is eval's, another salt changes the gusts and nothing else."""
 
 import numpy as np
+import pytest
 
+from uavbridge.harness import gust_paths
 from uavbridge.mission import load_mission
 from uavbridge.sim.env import UavEnv
 from uavbridge.sim.rollout import apf_policy, evaluate
 from uavbridge.sitl.physics import with_wind
-
-_spec = importlib.util.spec_from_file_location(
-    "gust_paths", Path(__file__).resolve().parents[1] / "tools" / "gust_paths.py")
-gust_paths = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(gust_paths)
 
 M = with_wind(load_mission("s3"), 5.0, None, 1.5)
 
@@ -36,3 +30,11 @@ def test_a_salt_rekeys_only_the_gusts():
     # the next noisy gust stages (GU, GV1) draw from another stream: every vehicle's differ
     assert (np.abs(a._real.WS[..., :2] - b._real.WS[..., :2]) > 1e-9).all()
     assert np.array_equal(a.tgt, b.tgt)  # targets do not feel the wind
+
+
+def test_spread_over_paths():
+    r = gust_paths.path_spread(M, apf_policy, 6, 11, 3)
+    assert len(r["success"]) == 3 and len(r["differ_from_0"]) == 2
+    assert r["min"] <= r["mean"] <= r["max"]
+    with pytest.raises(ValueError, match="paths"):
+        gust_paths.path_spread(M, apf_policy, 6, 11, 1)
