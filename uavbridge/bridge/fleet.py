@@ -31,7 +31,7 @@ from uavbridge.mavlink.geo import Geo, yaw_to_psi
 from uavbridge.sim.shield import KN_PHI, KN_PSI_SP, KN_V_SP, KN_VAIR, KN_VX, KN_VY, KN_WE, KN_WN
 from uavbridge.sim.wind_triangle import wind_estimate
 from uavbridge.sim.obs_spec import MAX_AGE_S
-from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y
+from uavbridge.sim.vehicle import S_ALT, S_PSI, S_V, S_W, S_X, S_Y, wrap_angle
 
 HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ADSB_VEHICLE = 0, 1, 33, 246
 ATTITUDE, VFR_HUD = mav.MAVLINK_MSG_ID_ATTITUDE, mav.MAVLINK_MSG_ID_VFR_HUD
@@ -180,6 +180,10 @@ class Fleet:
         """Write the world at vehicle time ``t`` into env-layout arrays."""
         self.update_lost()
         ua, ta = self.ages(t)
+        # a sample of this very instant (lockstep) is taken as reported, whatever the
+        # vehicle clock's float rounding
+        ua[np.abs(ua) < 1e-6] = 0.0
+        ta[np.abs(ta) < 1e-6] = 0.0
         for i in range(self.n):
             ok = not self.lost[i] and ua[i] <= MAX_AGE_S
             uav_ok[i] = ok
@@ -187,13 +191,10 @@ class Fleet:
                 uav[i] = 0.0
                 continue
             p, dt = self.pos[i], ua[i]
-            if abs(dt) < 1e-6:  # a sample of this instant (lockstep): exactly as reported,
-                dt = 0.0        # whatever the vehicle clock's float rounding
             uav[i, S_X] = p[0] + self.vel[i, 0] * dt
             uav[i, S_Y] = p[1] + self.vel[i, 1] * dt
             uav[i, S_ALT] = p[2]
-            a = p[3] + self.psi_rate[i] * dt
-            uav[i, S_PSI] = a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+            uav[i, S_PSI] = wrap_angle(p[3] + self.psi_rate[i] * dt)
             uav[i, S_V] = p[4]
             uav[i, S_W] = 0.0
         for j in range(self.T):
@@ -203,8 +204,6 @@ class Fleet:
                 tgt[j] = 0.0
                 continue
             g, dt = self.tgt[j], ta[j]
-            if abs(dt) < 1e-6:  # lockstep: the report of this instant, as sent
-                dt = 0.0
             tgt[j, S_X] = g[0] + g[3] * math.cos(g[2]) * dt
             tgt[j, S_Y] = g[1] + g[3] * math.sin(g[2]) * dt
             tgt[j, S_PSI], tgt[j, S_V] = g[2], g[3]

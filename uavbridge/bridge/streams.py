@@ -37,7 +37,8 @@ def request_streams(cmd: Commander, rate_hz: float, timeout: float = 2.0) -> lis
         f.intervals.pop(key, None)
     _until(cmd, timeout, lambda: [k for k in keys if k not in f.intervals],
            lambda i, m: cmd.link.command(i, mav.MAV_CMD_GET_MESSAGE_INTERVAL, m))
-    fast = lambda k: 0 < f.intervals.get(k, -1) <= want_us * 1.01  # noqa: E731
+    def fast(k) -> bool:
+        return 0 < f.intervals.get(k, -1) <= want_us * 1.01
     slow = [k for k in keys if not fast(k)]
     refused: dict[int, int] = {}  # vehicle → the result of a SET it did not accept
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavbridge.harness.parity import first_outcomes
 from uavbridge.mission import Mission
 from uavbridge.sim.env import UavEnv
 
@@ -28,13 +29,8 @@ def fly_path(m: Mission, fly, episodes: int, seed: int, salt: int) -> tuple[np.n
     # the wind streams the reset drew from (sim/env_vehicle.py ``Real.keys[..., 0]``): the
     # reset's draws stand, every later gust step reads the salted key
     env._real.keys[:, :, 0] ^= np.uint64(salt)
-    out, hit, obs = np.full(episodes, -1), np.zeros(episodes, bool), env.obs
-    while (out < 0).any():
-        obs, _, done, info = env.step(fly(obs, env))
-        hit |= info["collision"] & (out < 0)
-        for e in np.flatnonzero(done & (out < 0)):
-            out[e] = int(info["success"][e])
-    return out.astype(bool), hit
+    out = np.array(first_outcomes(env, fly))
+    return out == "success", out == "collision"
 
 
 def path_spread(m: Mission, fly, episodes: int, seed: int, paths: int) -> dict:

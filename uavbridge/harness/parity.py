@@ -73,16 +73,21 @@ def run_parity(mission_name: str, policy: str, seeds: list[int], speedup: float,
 def env_outcomes(mission, policy: str, episodes: int, seed: int,
                  strict_mission: bool = True, fidelity: str = "env") -> list[str]:
     """Per-episode outcomes of ``eval --episodes N --seed S`` (N ≤ 1024: episode i = env i)."""
-    import numpy as np
-
     from uavbridge.sim.env import UavEnv
-    from uavbridge.sim.rollout import MAX_ENVS
-    if episodes > MAX_ENVS:
-        raise ValueError(f"per-episode outcomes need episodes ≤ {MAX_ENVS}")
     env = UavEnv(mission, num_envs=episodes, seed=seed, with_force=policy == "apf",
                  fidelity=fidelity)
-    act = env_policy(mission, policy, strict_mission)
-    out: list[str | None] = [None] * episodes
+    return first_outcomes(env, env_policy(mission, policy, strict_mission))
+
+
+def first_outcomes(env, act) -> list[str]:
+    """The outcome of each env's first episode under policy ``act``: with one env per
+    episode (≤ 1024, ``evaluate``'s single round), env i's is ``eval``'s episode i."""
+    import numpy as np
+
+    from uavbridge.sim.rollout import MAX_ENVS
+    if env.num_envs > MAX_ENVS:
+        raise ValueError(f"per-episode outcomes need episodes ≤ {MAX_ENVS}")
+    out: list[str | None] = [None] * env.num_envs
     while any(o is None for o in out):
         _, _, done, info = env.step(act(env.obs, env))
         for e in np.flatnonzero(done):
