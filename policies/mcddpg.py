@@ -134,6 +134,14 @@ class Args(OffPolicyArgs):
     """env-steps before the actor's first update: the critics learn the value of the actor
     as it is first (fine-tuning from ``init_actor``, whose fresh critics would otherwise
     steer a good actor by a random gradient)"""
+    anchor: float = 0.0
+    """with ``init_actor``: the actor's loss adds ``anchor · ‖π(o) − π₀(o)‖²`` toward the
+    starting actor π₀ (a behaviour-regularized update as TD3+BC's, Fujimoto & Gu 2021, with
+    the starting policy in place of the data's). A fresh Critic1's action gradient on a
+    six-UAV world is wrong often enough that an unheld fine-tune collapses within a few
+    hundred thousand env-steps; the anchor keeps each step inside the region where the
+    starting policy still flies. The critics' action gradients are scaled to norm ≈ 1, so
+    ``anchor = a`` lets an action stray about 1/(2a) from π₀'s"""
 
     def check(self) -> None:
         self.beta_value()
@@ -163,6 +171,9 @@ class Args(OffPolicyArgs):
             raise UserError("--set c2_obstacle_weight must be ≥ 0 and c2_obstacle_range > 0")
         if self.c2_obstacle_weight > 0 and self.critic2 != "velocity":
             raise UserError("--set c2_obstacle_weight: only with --set critic2=velocity")
+        if self.anchor < 0 or (self.anchor > 0 and not self.init_actor):
+            raise UserError(f"--set anchor={self.anchor}: must be ≥ 0, and needs "
+                            "--set init_actor")
         if self.actor_starts < 0:
             raise UserError(f"--set actor_starts={self.actor_starts}: must be ≥ 0")
         if self.actor_frame not in ACTOR_FRAMES:
@@ -286,13 +297,19 @@ def train(args: Args, log=print) -> dict:
     use_c1 = beta_fixed is None or beta_fixed > 0
 
     actor = actor_net(args.actor_hidden, args.actor_frame).to(dev)
-    if args.init_actor and not args.resume:
+    anchor = None
+    if args.init_actor:
         init, meta = load_policy(args.init_actor, mission)
         if meta["actor_layers"][1:-1] != list(args.actor_hidden) or meta.get(
                 "actor_frame", "world") != args.actor_frame:
             raise UserError(f"{args.init_actor}: its actor ({meta['actor_layers']}, "
                             f"{meta.get('actor_frame', 'world')} frame) is not this run's")
-        actor.load_state_dict(init.state_dict())
+        if not args.resume:
+            actor.load_state_dict(init.state_dict())
+        if args.anchor > 0:  # frozen π₀, kept across a resume
+            anchor = actor_net(args.actor_hidden, args.actor_frame).to(dev)
+            anchor.load_state_dict(init.state_dict())
+            anchor.requires_grad_(False)
     actor_t = actor_net(args.actor_hidden, args.actor_frame).to(dev)
     actor_t.load_state_dict(actor.state_dict())
     c_in = OBS_DIM + S + 2 * N
@@ -410,6 +427,10 @@ def train(args: Args, log=print) -> dict:
             ddp.update(last["g1"], last["g2"])
         g = actor_action_grad(g1, g2, cur_beta(), c["n1"] or 1.0, c["n2"] or 1.0)
         loss_a = -(a_pi * g.detach()).sum(-1).mean()
+        if anchor is not None:
+            with torch.no_grad():
+                a0 = anchor(o)
+            loss_a = loss_a + args.anchor * ((a_pi - a0) ** 2).sum(-1).mean()
         opt_a.zero_grad(set_to_none=True)
         loss_a.backward()
         nn.utils.clip_grad_norm_(actor.parameters(), args.max_grad_norm)

@@ -267,3 +267,25 @@ def test_init_actor_starts_training_from_a_policy(tmp_path, ckpt):
     bad = small_args(tmp_path / "b", env_steps=48, init_actor=str(ckpt), actor_hidden=[16, 16])
     with pytest.raises(UserError, match="not this run's"):
         train(bad)
+
+
+def test_anchor_holds_a_fine_tune_near_its_starting_actor(tmp_path, ckpt):
+    """``anchor``: the same run, the same updates, ends with actions nearer the starting
+    actor's the stronger the pull; without ``init_actor`` it is refused."""
+    from uavbridge.sim.obs_spec import OBS_DIM
+    init = actor_net([32, 32])
+    init.load_state_dict(read_checkpoint(ckpt)["actor"])
+    o = torch.randn(512, OBS_DIM, generator=torch.Generator().manual_seed(3))
+    drift = {}
+    for k in (0.0, 50.0):
+        a = small_args(tmp_path / str(k), env_steps=1024, init_actor=str(ckpt), anchor=k,
+                       fidelity="env", beta="1", lr_actor=3e-3)
+        train(a, log=lambda *x: None)
+        final = actor_net([32, 32])
+        final.load_state_dict(torch.load(tmp_path / str(k) / "run" / "final_actor.pt",
+                                         weights_only=True))
+        with torch.no_grad():
+            drift[k] = float((final(o) - init(o)).abs().mean())
+    assert drift[0.0] > 0.02 and drift[50.0] < 0.3 * drift[0.0], drift
+    with pytest.raises(UserError, match="anchor"):
+        train(small_args(tmp_path / "n", anchor=1.0))
