@@ -33,7 +33,7 @@ range: the filter knows the autopilot's tuning, not the episode's draw). Every o
 flies its own new setpoint on the same model (the plan of each is made once per decision
 and remade when the filter changes its setpoint, so a later UAV avoids an earlier one's
 final plan). The separation required grows by ``GROW_SIGMAS`` gust σ per second ahead, for
-what the model cannot know.
+what the model cannot know (σ at least ``GROW_FLOOR_MPS`` off nominal).
 
 The env calls :func:`shield_world` for every env inside its step kernel; the bridge calls
 :func:`shield_batch` on the world it rebuilds from telemetry, with the fleet's ages.
@@ -85,6 +85,10 @@ SHIELD_STEP_S = 0.1  # the realistic prediction's physics step (roll lag τ ≥ 
 GROW_SIGMAS = 2.0
 """The realistic prediction's separation grows by this many gust σ (u/s) × the time ahead:
 what gusts, the position's latency and the link's delay make uncertain (docs/design.md)."""
+GROW_FLOOR_MPS = 1.5
+"""m/s: the σ that growth assumes at least, off ``nominal``: in calm air the latency's and
+delay's spread, the noise and the episode's airframe draw still make the prediction
+uncertain (without it s5 in calm air with the sensors had 10 % collisions; docs/design.md)."""
 
 
 def realistic_model(m: Mission, profile: str = "ardupilot", nominal: bool = False,
@@ -93,7 +97,8 @@ def realistic_model(m: Mission, profile: str = "ardupilot", nominal: bool = Fals
     range, calm: the wind is estimated per UAV) at ``SHIELD_STEP_S``, and the model's
     configuration — the guided law, the expected setpoint delay (middle of its range + half
     the jitter), position latency (middle of the GPS lag + half a fix period; 0 when
-    ``nominal``) and the growth of its separation (``GROW_SIGMAS``)."""
+    ``nominal``) and the growth of its separation (``GROW_SIGMAS`` × the middle gust σ, at
+    least ``GROW_FLOOR_MPS`` off ``nominal``)."""
     lo, hi = pack_ranges(m, profile, 1.0 / SHIELD_STEP_S, nominal)
     sq = 0.5 * (lo + hi)
     sq[Q_WIND_SPD] = 0.0
@@ -105,7 +110,8 @@ def realistic_model(m: Mission, profile: str = "ardupilot", nominal: bool = Fals
     if gps_period_s is None:
         gps_period_s = 1.0 / (m.sensors.gps_rate_hz if m.sensors else 5.0)
     sk[SK_LAG] = 0.0 if nominal else sq[Q_GPS_LAG] + 0.5 * gps_period_s
-    sk[SK_GROW] = GROW_SIGMAS * sq[Q_GUST_SIG]
+    floor = 0.0 if nominal else GROW_FLOOR_MPS / m.world.metres_per_unit
+    sk[SK_GROW] = GROW_SIGMAS * max(sq[Q_GUST_SIG], floor)
     return sq, sk
 
 

@@ -199,3 +199,21 @@ def test_realistic_shield_ends_the_experts_collisions_on_the_realistic_vehicle()
     on = evaluate(M, apf_policy, 20, seed=3, shield=True, nominal=True)
     assert off.collision_rate >= 0.2
     assert on.collision_rate <= 0.25 * off.collision_rate
+
+
+def test_growth_assumes_the_floor_where_the_air_is_calm_but_the_sensing_is_not():
+    # calm air still leaves the latency's spread, the noise and the airframe's draw: the
+    # separation grows as if gusts were at least GROW_FLOOR_MPS; nominal (exact, instant)
+    # it does not grow; above the floor the mission's gusts decide
+    from uavbridge.sim.realism_params import Q_GUST_SIG
+    from uavbridge.sim.shield import GROW_FLOOR_MPS, GROW_SIGMAS, SK_GROW, realistic_model
+    from uavbridge.mission import MISSIONS_DIR
+    calm = load_mission(MISSIONS_DIR / "variants" / "s4_calm.yaml")
+    mpu = calm.world.metres_per_unit
+    _, sk = realistic_model(calm, "ardupilot")
+    assert sk[SK_GROW] == pytest.approx(GROW_SIGMAS * GROW_FLOOR_MPS / mpu)
+    _, sk_nom = realistic_model(calm, "ardupilot", nominal=True)
+    assert sk_nom[SK_GROW] == 0.0
+    sq, sk_gusty = realistic_model(M, "ardupilot")  # s4: gusts 1.2–2.4 m/s, middle 1.8
+    assert sq[Q_GUST_SIG] * mpu > GROW_FLOOR_MPS
+    assert sk_gusty[SK_GROW] == pytest.approx(GROW_SIGMAS * sq[Q_GUST_SIG])
