@@ -307,9 +307,7 @@ def train(args: Args, log=print) -> dict:
         if not args.resume:
             actor.load_state_dict(init.state_dict())
         if args.anchor > 0:  # frozen π₀, kept across a resume
-            anchor = actor_net(args.actor_hidden, args.actor_frame).to(dev)
-            anchor.load_state_dict(init.state_dict())
-            anchor.requires_grad_(False)
+            anchor = init.to(dev).requires_grad_(False)
     actor_t = actor_net(args.actor_hidden, args.actor_frame).to(dev)
     actor_t.load_state_dict(actor.state_dict())
     c_in = OBS_DIM + S + 2 * N
