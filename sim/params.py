@@ -35,7 +35,7 @@ KIND_ENCIRCLE, KIND_REACH = 0, 1
 MODEL_STATIC, MODEL_ROUTE, MODEL_RANDOM = 0, 1, 2
 
 # The safety shield's settings (sim/shield.py), tuned on the validation seed 8.
-SHIELD_HORIZON_S = 3.0   # prediction horizon
+SHIELD_HORIZON_S = 4.0   # prediction horizon (s)
 SHIELD_MARGIN = 0.01     # units added to every clearance
 SHIELD_TURN = 0.8        # predicted turn rate / limit: room for the real vehicle's roll lag
 
