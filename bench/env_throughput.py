@@ -12,7 +12,9 @@ this row is its worst case), and with ``with_force=True`` (the potential-field f
 MCDDPG's Critic2 reads). The peers compute neither, so the plain row is the like-for-like
 one. The missions of ``--realistic`` (default s4) run a fourth time as the env trains by
 default: the realistic vehicle with the default randomization (``fidelity="real"``:
-guidance and airframe sub-stepped, wind, sensors, setpoint delay; shield off). Peers, when installed, run in this same process:
+guidance and airframe sub-stepped, wind, sensors, setpoint delay; shield off), and a fifth
+with the shield on (its realistic model: every UAV's plan at 10 Hz over the horizon, and
+under random actions a search in most decisions). Peers, when installed, run in this same process:
 VMAS ``simple_spread`` (6 agents, torch CPU), JaxMARL ``MPE_simple_facmac_6a_v1`` and
 ``MPE_simple_spread_v3`` (6 agents; jitted, vmapped ``step`` in a Python loop) and
 PettingZoo ``mpe2`` ``simple_spread_v4`` (6 agents, one env). Prints a table and the ratio
@@ -111,9 +113,11 @@ def main() -> None:
     realistic = [m for m in a.realistic.split(",") if m]
     for m in a.missions.split(","):
         # the plain env, with the shield, with MCDDPG's APF force, the realistic vehicle
+        # without and with the shield
         for suffix, wf, sh, fid in (("", False, False, "env"), (" + shield", False, True, "env"),
                                     (" + APF force", True, False, "env"),
-                                    (" realistic", False, False, "real")):
+                                    (" realistic", False, False, "real"),
+                                    (" realistic + shield", False, True, "real")):
             if fid == "real" and m not in realistic:
                 continue
             name = f"uavbridge {m}{suffix}"

@@ -196,29 +196,42 @@ def _clearance(i, psi_t, v_t, uav, uav_ok, age, obst, obst_ok, P, lim, floor) ->
 
 
 @jit(inline="always")
+def _plan_start(i, uav, kin, sk, s, out) -> tuple:
+    """Start UAV ``i``'s plan: ``s`` (an ``AF_DIM`` row) its state from telemetry, its
+    position carried over the position's latency, ``out[0]`` that position; → the wind
+    estimate (u/s) it flies in."""
+    k = kin[i]
+    vx, vy, va, psi = k[KN_VX], k[KN_VY], max(k[KN_VAIR], 1e-9), uav[i, S_PSI]
+    for d in range(AF_DIM):
+        s[d] = 0.0
+    s[S_X], s[S_Y] = uav[i, S_X] + vx * sk[SK_LAG], uav[i, S_Y] + vy * sk[SK_LAG]
+    s[S_ALT], s[S_PSI], s[S_V] = uav[i, S_ALT], psi, va
+    s[A_PHI], s[A_VGX], s[A_VGY] = k[KN_PHI], vx, vy
+    out[0, 0], out[0, 1] = s[S_X], s[S_Y]
+    return wind_estimate(vx, vy, va, psi)
+
+
+@jit(inline="always")
+def _plan_step(n, i, psi_t, v_t, uav, kin, sq, sk, s, out, we, wn, consts) -> None:
+    """Step ``n`` of the plan: ``out[n + 1]`` after one ``SHIELD_STEP_S`` — the setpoint
+    flown now while the link's delay lasts, then (ψ_t, v_t)."""
+    if n * sq[Q_H] + 1e-9 < sk[SK_DELAY]:
+        cc, cv = kin[i, KN_PSI_SP], kin[i, KN_V_SP]
+    else:
+        cc, cv = psi_t, v_t
+    vehicle_fly_with(s, cc, cv, uav[i, S_ALT], int(sk[SK_LAW]), sq, we, wn, consts)
+    out[n + 1, 0], out[n + 1, 1] = s[S_X], s[S_Y]
+
+
+@jit(inline="always")
 def _plan(i, psi_t, v_t, uav, kin, sq, sk, s, out) -> None:
     """UAV ``i``'s predicted positions ``out[k] = (x, y)`` at ``k·SHIELD_STEP_S`` flying
     (ψ_t, v_t) after the link's delay, on the realistic vehicle (module docstring); ``s``
     (an ``AF_DIM`` row) ends as its state at the horizon."""
-    h, lag, delay = sq[Q_H], sk[SK_LAG], sk[SK_DELAY]
-    law, accel, alt = int(sk[SK_LAW]), sk[SK_ACCEL], uav[i, S_ALT]
-    k = kin[i]
-    vx, vy, va, psi = k[KN_VX], k[KN_VY], max(k[KN_VAIR], 1e-9), uav[i, S_PSI]
-    we, wn = wind_estimate(vx, vy, va, psi)
-    consts = vehicle_constants(sq, law, accel)
-    for d in range(AF_DIM):
-        s[d] = 0.0
-    s[S_X], s[S_Y] = uav[i, S_X] + vx * lag, uav[i, S_Y] + vy * lag
-    s[S_ALT], s[S_PSI], s[S_V] = alt, psi, va
-    s[A_PHI], s[A_VGX], s[A_VGY] = k[KN_PHI], vx, vy
-    out[0, 0], out[0, 1] = s[S_X], s[S_Y]
+    we, wn = _plan_start(i, uav, kin, sk, s, out)
+    consts = vehicle_constants(sq, int(sk[SK_LAW]), sk[SK_ACCEL])
     for n in range(out.shape[0] - 1):
-        if n * h + 1e-9 < delay:
-            cc, cv = k[KN_PSI_SP], k[KN_V_SP]
-        else:
-            cc, cv = psi_t, v_t
-        vehicle_fly_with(s, cc, cv, alt, law, sq, we, wn, consts)
-        out[n + 1, 0], out[n + 1, 1] = s[S_X], s[S_Y]
+        _plan_step(n, i, psi_t, v_t, uav, kin, sq, sk, s, out, we, wn, consts)
 
 
 @jit(inline="always")
@@ -228,13 +241,17 @@ def _clearance_real(i, psi_t, v_t, uav, kin, uav_ok, age, obst, obst_ok, P, lim,
     ``buf[2]`` (:func:`_plan` of each one's setpoint); ``buf``: (state row, own plan,
     plans)."""
     s, mine, plans = buf
-    _plan(i, psi_t, v_t, uav, kin, sq, sk, s, mine)
+    # the own plan is flown step by step beside the checks, so a candidate that fails
+    # early (most of a search's) costs only the steps up to its violation
+    we, wn = _plan_start(i, uav, kin, sk, s, mine)
+    consts = vehicle_constants(sq, int(sk[SK_LAW]), sk[SK_ACCEL])
     margin, wfrac = P[P_SH_MARGIN], P[P_SH_TURN]
     ru, N, M = P[P_UAV_R], uav.shape[0], obst.shape[0]
     own_pad = age[i] * math.sqrt(kin[i, KN_VX] ** 2 + kin[i, KN_VY] ** 2)
     c = _bound_slack(mine[0, 0], mine[0, 1], P, margin)
     grow = sk[SK_GROW] * sq[Q_H]  # the prediction's uncertainty, per step (gusts, lag, delay)
     for n in range(mine.shape[0] - 1):
+        _plan_step(n, i, psi_t, v_t, uav, kin, sq, sk, s, mine, we, wn, consts)
         x0, y0 = mine[n, 0], mine[n, 1]
         pad = grow * (n + 1)
         dx, dy = mine[n + 1, 0] - x0, mine[n + 1, 1] - y0
